@@ -1,0 +1,34 @@
+"""Writing metric files: JSON, sorted keys, floats rounded so that re-runs diff cleanly."""
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+
+def _clean(x, digits: int):
+    if isinstance(x, dict):
+        return {str(k): _clean(v, digits) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_clean(v, digits) for v in x]
+    if isinstance(x, (np.integer,)):
+        return int(x)
+    if isinstance(x, (float, np.floating)):
+        x = float(x)
+        if not math.isfinite(x):
+            return None
+        return round(x, digits)
+    if isinstance(x, np.ndarray):
+        return _clean(x.tolist(), digits)
+    return x
+
+
+def write_metrics(path: str | Path, metrics: dict, digits: int = 6) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(json.dumps(_clean(metrics, digits), indent=2, sort_keys=True) + "\n")
+    tmp.replace(path)
+    return path

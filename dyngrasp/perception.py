@@ -1,0 +1,141 @@
+"""Depth images and what is estimated from them alone: the object's centroid and yaw phi0.
+
+The depth image is metric depth [m] along the optical axis of the overhead
+camera, rendered at the native resolution (320 x 240) and pooled 10x10 to the
+paper's 32 x 24. Pooling keeps the **minimum depth** of each block (the maximum
+height above the table): a block that contains any part of the object shows the
+object, so thin objects and edges survive pooling instead of being eroded into
+the table, which is what the paper's "max pooling to retain the object's edge
+information" achieves (their max-pooling is over height, i.e. min over depth).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from .objects import min_area_rectangle
+from .scene import CameraConfig, Scene
+
+POOLED_SHAPE = (24, 32)  # rows (H), columns (W)
+SEGMENT_THRESHOLD_M = 0.0008  # a pixel belongs to the object if it is this much above the table
+PCA_ANISOTROPY = 1.3  # eigenvalue ratio above which the footprint's principal axis gives phi0
+
+
+class DepthCamera:
+    """Offscreen depth renderer of a scene's ``overhead`` camera (EGL or OSMesa, no display).
+
+    Use as a context manager or call :meth:`close`: GL contexts are not garbage collected.
+    """
+
+    def __init__(self, scene: Scene):
+        cam = scene.config.camera
+        self.scene = scene
+        self.camera = cam
+        self._renderer = mujoco.Renderer(scene.model, height=cam.height_px, width=cam.width)
+        self._renderer.enable_depth_rendering()
+        self._opt = mujoco.MjvOption()
+        self._opt.geomgroup[:] = 0
+        self._opt.geomgroup[0] = 1  # table
+        self._opt.geomgroup[2] = 1  # visual meshes (object; the hand is out of view)
+
+    def render(self, data: mujoco.MjData) -> np.ndarray:
+        """Native-resolution metric depth image (H, W) [m], row 0 = +y (far side)."""
+        self._renderer.update_scene(data, camera="overhead", scene_option=self._opt)
+        return np.array(self._renderer.render(), dtype=np.float32)
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+def pool_depth(depth: np.ndarray, shape: tuple[int, int] = POOLED_SHAPE) -> np.ndarray:
+    """Min-pool a depth image (H, W) to ``shape`` (keeps the nearest surface of each block)."""
+    H, W = depth.shape
+    h, w = shape
+    if H % h or W % w:
+        raise ValueError(f"depth image {depth.shape} is not an integer multiple of {shape}")
+    return depth.reshape(h, H // h, w, W // w).min(axis=(1, 3))
+
+
+def pixel_rays(cam: CameraConfig) -> tuple[np.ndarray, np.ndarray]:
+    """Per-pixel (x/z, y/z) of the pinhole model in the camera frame (x right, y up)."""
+    f = cam.focal_px
+    cols = (np.arange(cam.width) + 0.5 - cam.width / 2) / f
+    rows = (cam.height_px / 2 - np.arange(cam.height_px) - 0.5) / f
+    return np.meshgrid(cols, rows)
+
+
+def backproject(depth: np.ndarray, cam: CameraConfig) -> np.ndarray:
+    """World coordinates (H, W, 3) of every pixel of a native depth image."""
+    rx, ry = pixel_rays(cam)
+    pts = np.empty(depth.shape + (3,))
+    pts[..., 0] = rx * depth
+    pts[..., 1] = ry * depth
+    pts[..., 2] = cam.height - depth
+    return pts
+
+
+@dataclass
+class PoseEstimate:
+    centroid: np.ndarray  # world frame [m]
+    phi0: float  # yaw of the footprint's long axis, in [-pi/2, pi/2) [rad]
+    length: float  # footprint long side [m]
+    width: float  # footprint short side [m]
+    height: float  # highest point above the table [m]
+    n_pixels: int
+
+
+class PerceptionError(RuntimeError):
+    """Nothing (or too little) of an object is visible in the depth image."""
+
+
+def estimate_pose(depth: np.ndarray, cam: CameraConfig, min_pixels: int = 12) -> PoseEstimate:
+    """Centroid and rotation phi0 of the object from a native depth image alone.
+
+    Pixels more than :data:`SEGMENT_THRESHOLD_M` above the table plane are the
+    object. Each is back-projected to 3-D; the centroid's x, y is the mean of
+    those points weighted by the table area each pixel covers (depth^2), which
+    makes it the centroid of the visible surface's top-down projection, and its z
+    is half the object's height (exact for shapes symmetric about their mid
+    height: boxes, cylinders, spheres, lying capsules). phi0 is the direction of
+    the footprint's principal axis when the footprint is elongated (second-moment
+    eigenvalue ratio above :data:`PCA_ANISOTROPY`), else the long side of its
+    minimum-area rectangle (squares, triangles).
+    """
+    pts = backproject(depth, cam)
+    height = pts[..., 2]
+    mask = height > SEGMENT_THRESHOLD_M
+    n = int(mask.sum())
+    if n < min_pixels:
+        raise PerceptionError(f"only {n} object pixels in the depth image (need {min_pixels})")
+    p = pts[mask]
+    w = depth[mask].astype(float) ** 2
+    xy = (p[:, :2] * w[:, None]).sum(0) / w.sum()
+    top = float(height[mask].max())
+    phi0, length, width = min_area_rectangle(p[:, :2])
+    # an elongated footprint: the principal axis of its area moments is the more robust
+    # direction estimate (it uses every pixel, not only the boundary); a square, round or
+    # triangular footprint has no principal axis, so the rectangle's side is kept
+    d = p[:, :2] - xy
+    cov = (d * w[:, None]).T @ d / w.sum()
+    evals, evecs = np.linalg.eigh(cov)
+    if evals[1] > PCA_ANISOTROPY * evals[0]:
+        major = evecs[:, 1]
+        phi0 = float((np.arctan2(major[1], major[0]) + np.pi / 2) % np.pi - np.pi / 2)
+    return PoseEstimate(centroid=np.array([xy[0], xy[1], top / 2]), phi0=phi0, length=length,
+                        width=width, height=top, n_pixels=n)
+
+
+def angle_error(estimate: float, truth: float, period: float) -> float:
+    """Smallest |estimate - truth| modulo ``period`` [rad]."""
+    d = (estimate - truth) % period
+    return float(min(d, period - d))

@@ -1,0 +1,131 @@
+import mujoco
+import numpy as np
+import pytest
+
+from dyngrasp import gestures, hand, scene
+from dyngrasp.paths import HAND_SCENE_XML
+
+
+@pytest.fixture(scope="module")
+def sc():
+    return scene.build_scene(None)
+
+
+def test_model_structure(sc):
+    m = sc.model
+    assert m.nu == 6
+    assert tuple(m.actuator(i).name for i in range(m.nu)) == hand.ACTUATORS
+    assert m.ntendon == 5
+    for digit, joints in hand.FINGER_JOINTS.items():
+        p = hand.tendon_params(m)[digit]
+        assert len(p.coefs) == 3 and np.all(p.coefs > 0)
+        # shape adaptation: pulley/stiffness ratio falls toward the fingertip
+        assert np.all(np.diff(p.coefs / p.stiffness) < 0), digit
+        for j in joints:
+            assert m.joint(j).type[0] == mujoco.mjtJoint.mjJNT_HINGE
+    # thumb ab/adduction is a direct joint actuator, the rest pull tendons
+    assert m.actuator_trntype[m.actuator("thumb_aa").id] == mujoco.mjtTrn.mjTRN_JOINT
+    for a in ("index", "middle", "ring", "little", "thumb_fe"):
+        assert m.actuator_trntype[m.actuator(a).id] == mujoco.mjtTrn.mjTRN_TENDON
+        assert m.actuator_forcerange[m.actuator(a).id, 1] <= 100  # plausible tendon force [N]
+    assert m.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC and m.opt.impratio == pytest.approx(10)
+    mass = m.body_subtreemass[m.body("hand").id]
+    assert 0.2 < mass < 1.0
+    # nails on every distal phalanx, collision geoms in group 3
+    for d in hand.DIGITS:
+        g = m.geom(f"{d}_nail")
+        assert g.group[0] == 3
+    for i in range(m.ngeom):
+        if m.geom_contype[i] == 2:  # hand collision geoms
+            assert m.geom_group[i] == 3
+
+
+def test_scene_xml_compiles():
+    m = mujoco.MjModel.from_xml_path(str(HAND_SCENE_XML))
+    assert m.nu == 6
+
+
+def _random_run(sc, seed, seconds=1.0):
+    m = sc.model
+    d = sc.new_data()
+    rng = np.random.default_rng(seed)
+    scene.set_wrist_pose(m, d, [0, 0, 0.2], teleport=True)
+    traj = []
+    steps = int(seconds / m.opt.timestep)
+    for k in range(steps):
+        if k % 50 == 0:  # a new random command every 0.1 s
+            lo, hi = m.actuator_ctrlrange.T
+            d.ctrl[:] = rng.uniform(lo, hi)
+            scene.set_wrist_pose(m, d, [0, 0, 0.2] + rng.uniform(-0.02, 0.02, 3))
+        mujoco.mj_step(m, d)
+        traj.append(d.qpos.copy())
+    return d, np.array(traj)
+
+
+def test_random_commands_no_warnings(sc):
+    d, traj = _random_run(sc, seed=3)
+    assert np.all(np.isfinite(traj))
+    assert [w.number for w in d.warning] == [0] * len(d.warning)
+
+
+def test_same_seed_bit_identical(sc):
+    _, a = _random_run(sc, seed=11, seconds=0.5)
+    _, b = _random_run(sc, seed=11, seconds=0.5)
+    _, c = _random_run(sc, seed=12, seconds=0.5)
+    assert np.array_equal(a, b)
+    assert not np.array_equal(a, c)
+
+
+@pytest.mark.parametrize("gesture", gestures.GESTURES)
+def test_free_air_targets_reached(sc, gesture):
+    m = sc.model
+    for q in (0.0, 0.3, 0.7, 1.0):
+        d = sc.new_data()
+        scene.set_wrist_pose(m, d, [0, 0, 0.2], teleport=True)
+        hand.apply_controls(m, d, hand.gesture_controls(m, gesture, q))
+        for _ in range(int(1.5 / m.opt.timestep)):
+            mujoco.mj_step(m, d)
+        reached = hand.finger_angles(m, d)
+        for coord, target in gestures.joint_targets(gesture, q).items():
+            assert reached[coord] == pytest.approx(target, abs=0.03), (gesture, q, coord)
+
+
+def test_free_air_model_matches_simulation(sc):
+    """The analytic free-air joint angles (spring balance) are what the simulator reaches."""
+    m = sc.model
+    d = sc.new_data()
+    scene.set_wrist_pose(m, d, [0, 0, 0.2], teleport=True)
+    hand.apply_controls(m, d, hand.gesture_controls(m, "power", 0.6))
+    for _ in range(int(1.5 / m.opt.timestep)):
+        mujoco.mj_step(m, d)
+    p = hand.tendon_params(m)["index"]
+    expected = p.free_air_joint_angles(0.6 * 1.57)
+    got = [d.joint(j).qpos[0] for j in hand.FINGER_JOINTS["index"]]
+    np.testing.assert_allclose(got, expected, atol=0.03)
+    assert got[0] > got[1] > got[2]  # the base joint bends first
+
+
+def test_shape_adaptation():
+    """A blocked proximal phalanx does not stop the other joints: the tendon keeps closing them.
+
+    The block is a joint stop on the MCP at 0.4 rad (a contact would do the same, but a
+    stop isolates the tendon mechanism from contact geometry).
+    """
+
+    def close(mcp_stop: float | None):
+        sc = scene.build_scene(None)
+        if mcp_stop is not None:
+            sc.spec.joint("index_mcp").range = [0.0, mcp_stop]
+        m = sc.spec.compile()
+        d = mujoco.MjData(m)
+        scene.set_wrist_pose(m, d, [0, 0, 0.2], teleport=True)
+        hand.apply_controls(m, d, {"index": hand.gesture_controls(m, "power", 0.8)["index"]})
+        for _ in range(1000):
+            mujoco.mj_step(m, d)
+        return (np.array([d.joint(j).qpos[0] for j in hand.FINGER_JOINTS["index"]]),
+                float(d.actuator("index").force[0]))
+
+    (free, t_free), (blocked, t_blocked) = close(None), close(0.4)
+    assert blocked[0] == pytest.approx(0.4, abs=0.05)  # soft joint limit
+    assert blocked[1] > free[1] + 0.2 and blocked[2] > free[2] + 0.2  # PIP and DIP close further
+    assert t_blocked > 1.5 * t_free  # ... because the tendon tension rises

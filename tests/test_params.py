@@ -1,0 +1,51 @@
+import copy
+
+import pytest
+import yaml
+
+from dyngrasp import config
+
+
+@pytest.fixture(scope="module")
+def good():
+    return config.load_params()
+
+
+def _write(tmp_path, params):
+    f = tmp_path / "params.yaml"
+    f.write_text(yaml.safe_dump(params))
+    return f
+
+
+def test_default_params_are_valid(good):
+    assert good["world"]["n_perception_objects"] >= 1
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda p: p["world"].update(n_perception_objects=-5), "world.n_perception_objects = -5 must be >= 1"),
+    (lambda p: p["world"].update(n_perception_objects=2.5), "must be an integer"),
+    (lambda p: p["objects"].update(density_kg_m3=[900, 300]), "objects.density_kg_m3.*inverted"),
+    (lambda p: p["objects"]["sizes"]["box"].update(x=[0.1, 0.02]), "objects.sizes.box.x.*inverted"),
+    (lambda p: p["objects"]["sizes"].update(torus={"r": [0.01, 0.02]}), "unknown shape type"),
+    (lambda p: p["objects"]["sizes"].pop("card"), "no entry for shape type 'card'"),
+    (lambda p: p["scene"].update(camera_height_m="high"), "scene.camera_height_m must be a number"),
+    (lambda p: p["scene"].update(camera_fovy_deg=float("nan")), "must be finite"),
+    (lambda p: p.pop("world"), "missing section 'world'"),
+])
+def test_bad_params(tmp_path, good, edit, message):
+    bad = copy.deepcopy(good)
+    edit(bad)
+    with pytest.raises(config.ParamsError, match=message):
+        config.load_params(_write(tmp_path, bad))
+
+
+def test_missing_file(tmp_path):
+    with pytest.raises(FileNotFoundError, match="params file not found"):
+        config.load_params(tmp_path / "nope.yaml")
+
+
+def test_not_yaml(tmp_path):
+    f = tmp_path / "params.yaml"
+    f.write_text("seed: [1, 2\n")
+    with pytest.raises(config.ParamsError, match="not valid YAML"):
+        config.load_params(f)

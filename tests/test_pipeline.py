@@ -1,0 +1,54 @@
+"""End-to-end: `dvc repro` of the whole pipeline on tiny parameters, in a temporary copy."""
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def _project_files() -> list[str]:
+    out = subprocess.run(["git", "ls-files", "--cached", "--others", "--exclude-standard", "-z"],
+                         cwd=REPO, check=True, capture_output=True, text=True).stdout
+    return [f for f in out.split("\0") if f and (REPO / f).is_file()]
+
+
+@pytest.mark.slow
+def test_dvc_repro_tiny(tmp_path):
+    if shutil.which("git") is None:
+        pytest.skip("git not installed")
+    copy = tmp_path / "repo"
+    for f in _project_files():
+        dst = copy / f
+        dst.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(REPO / f, dst)
+    # tiny parameters
+    params = yaml.safe_load((copy / "params.yaml").read_text())
+    params["world"]["n_perception_objects"] = 4
+    params["world"]["settle_s"] = 0.2
+    (copy / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
+    for p in ("dvc.lock",):
+        (copy / p).unlink(missing_ok=True)
+    env = dict(os.environ)
+    venv_bin = str(Path(sys.executable).parent)
+    env["PATH"] = venv_bin + os.pathsep + env.get("PATH", "")
+    env["PYTHONPATH"] = str(copy)  # the copy's library, not the checkout's
+    env.setdefault("MUJOCO_GL", "egl")
+    subprocess.run(["git", "init", "-q"], cwd=copy, check=True)
+    r = subprocess.run([os.path.join(venv_bin, "dvc"), "repro"], cwd=copy, env=env,
+                       capture_output=True, text=True, timeout=1200)
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    lock = yaml.safe_load((copy / "dvc.lock").read_text())
+    assert "world" in lock["stages"]
+    m = json.loads((copy / "metrics" / "world.json").read_text())
+    assert m["perception"]["n_objects"] == 4
+    for f in ("fig2_gestures.png", "world_depth.png"):
+        assert (copy / "figures" / f).is_file()
+    r = subprocess.run([os.path.join(venv_bin, "dvc"), "status"], cwd=copy, env=env,
+                       capture_output=True, text=True)
+    assert "up to date" in r.stdout, r.stdout
