@@ -15,7 +15,20 @@ stages:
       -p camera_fovy_deg ${scene.camera_fovy_deg}
     deps:
       - notebooks/00_world.ipynb
-      - dyngrasp
+      - dyngrasp/paths.py
+      - dyngrasp/config.py
+      - dyngrasp/dataset.py
+      - dyngrasp/episode.py
+      - dyngrasp/parallel.py
+      - dyngrasp/gestures.py
+      - dyngrasp/hand.py
+      - dyngrasp/objects.py
+      - dyngrasp/scene.py
+      - dyngrasp/perception.py
+      - dyngrasp/world.py
+      - dyngrasp/render.py
+      - dyngrasp/figures.py
+      - dyngrasp/metrics.py
       - assets/hand
       - assets/ycb/mustard_bottle
     params:
@@ -41,3 +54,160 @@ stages:
           x: sample
           y: err_xy_mm
           template: scatter
+  generate_data:
+    cmd: >-
+      papermill notebooks/01_generate_data.ipynb reports/01_generate_data.ipynb -k python3 --no-progress-bar
+      -p params_file params.yaml
+      -p n_grasp_objects ${data.n_grasp_objects}
+      -p grasps_per_object ${data.grasps_per_object}
+      -p n_gesture_images ${data.n_gesture_images}
+      -p n_workers ${data.n_workers}
+      -p heatmap_step_m ${data.heatmap_step_m}
+      -p heatmap_trials ${data.heatmap_trials}
+      -p card_trials ${data.card_trials}
+    deps:  # the modules this stage runs (a new module elsewhere does not redo the data)
+      - notebooks/01_generate_data.ipynb
+      - dyngrasp/paths.py
+      - dyngrasp/config.py
+      - dyngrasp/gestures.py
+      - dyngrasp/hand.py
+      - dyngrasp/objects.py
+      - dyngrasp/scene.py
+      - dyngrasp/perception.py
+      - dyngrasp/world.py
+      - dyngrasp/episode.py
+      - dyngrasp/dataset.py
+      - dyngrasp/probes.py
+      - dyngrasp/parallel.py
+      - dyngrasp/render.py
+      - dyngrasp/figures.py
+      - dyngrasp/metrics.py
+      - assets/hand
+    params:
+      - seed
+      - scene
+      - objects
+      - world.settle_s
+      - episode
+      - randomization
+      - action_space
+      - data
+    outs:
+      # persist: an interrupted run resumes from its finished shards; the library wipes
+      # shards made with other parameters (their config hash differs)
+      - data/grasps:
+          persist: true
+      - data/gestures:
+          persist: true
+      - reports/01_generate_data.ipynb:
+          cache: false
+      - figures/action_convention.png:
+          cache: false
+      - figures/fig4c_quality_distribution.png:
+          cache: false
+      - figures/fig4e_heatmap.png:
+          cache: false
+      - figures/card_pickup.png:
+          cache: false
+      - figures/gesture_examples.png:
+          cache: false
+    metrics:
+      - metrics/data.json:
+          cache: false
+  train_gsnn:
+    cmd: >-
+      papermill notebooks/02_train_gsnn.ipynb reports/02_train_gsnn.ipynb -k python3 --no-progress-bar
+      -p params_file params.yaml
+      -p lr ${train.gsnn.lr}
+      -p batch_size ${train.gsnn.batch_size}
+      -p epochs ${train.gsnn.epochs}
+      -p momentum ${train.gsnn.momentum}
+      -p dropout ${train.gsnn.dropout}
+    deps:
+      - notebooks/02_train_gsnn.ipynb
+      - data/gestures
+      - dyngrasp/paths.py
+      - dyngrasp/config.py
+      - dyngrasp/dataset.py
+      - dyngrasp/episode.py
+      - dyngrasp/hand.py
+      - dyngrasp/objects.py
+      - dyngrasp/perception.py
+      - dyngrasp/scene.py
+      - dyngrasp/world.py
+      - dyngrasp/nets.py
+      - dyngrasp/training.py
+      - dyngrasp/gestures.py
+      - dyngrasp/figures.py
+      - dyngrasp/metrics.py
+    params:
+      - train.split
+      - train.split_seed
+      - train.seed
+      - train.threads
+      - train.gsnn
+    outs:
+      - models/gsnn.pt
+      - reports/02_train_gsnn.ipynb:
+          cache: false
+      - figures/gsnn_confusion.png:
+          cache: false
+    metrics:
+      - metrics/gsnn.json:
+          cache: false
+    plots:
+      - metrics/gsnn_history.csv:
+          cache: false
+          x: epoch
+          y: val_loss
+  train_dgqnn:
+    cmd: >-
+      papermill notebooks/03_train_dgqnn.ipynb reports/03_train_dgqnn.ipynb -k python3 --no-progress-bar
+      -p params_file params.yaml
+      -p lr ${train.dgqnn.lr}
+      -p batch_size ${train.dgqnn.batch_size}
+      -p epochs ${train.dgqnn.epochs}
+      -p momentum ${train.dgqnn.momentum}
+      -p dropout ${train.dgqnn.dropout}
+    deps:
+      - notebooks/03_train_dgqnn.ipynb
+      - data/grasps
+      - metrics/gsnn_history.csv
+      - dyngrasp/paths.py
+      - dyngrasp/config.py
+      - dyngrasp/dataset.py
+      - dyngrasp/episode.py
+      - dyngrasp/hand.py
+      - dyngrasp/objects.py
+      - dyngrasp/perception.py
+      - dyngrasp/scene.py
+      - dyngrasp/world.py
+      - dyngrasp/nets.py
+      - dyngrasp/training.py
+      - dyngrasp/gestures.py
+      - dyngrasp/figures.py
+      - dyngrasp/metrics.py
+    params:
+      - train.split
+      - train.split_seed
+      - train.seed
+      - train.threads
+      - train.dgqnn
+    outs:
+      - models/dgqnn.pt
+      - reports/03_train_dgqnn.ipynb:
+          cache: false
+      - figures/fig6_training_curves.png:
+          cache: false
+    metrics:
+      - metrics/dgqnn.json:
+          cache: false
+    plots:
+      - metrics/dgqnn_history.csv:
+          cache: false
+          x: epoch
+          y: val_loss
+      - metrics/dgqnn_calibration.csv:
+          cache: false
+          x: mean_predicted
+          y: observed

@@ -23,3 +23,46 @@ world:
   n_perception_objects: 200  # random objects (all types) for the perception accuracy check
   perception_seed: 7
   settle_s: 0.5              # objects settle on the table before the depth image is taken
+
+episode:                     # one dynamic grasp (dyngrasp.episode); SI units
+  timestep_s: 0.002          # larger steps soften contacts into >4 mm penetrations (benchmark)
+  lift_height_m: 0.30        # the paper's 30 cm
+  n_pushes: 6
+  push_force_max_n: 5.0      # push magnitudes uniform in [0, 5] N, directions uniform on the sphere
+  penetration_tol_m: 0.004   # deeper hand-object penetration marks the grasp as a failure
+
+randomization:               # sim-to-real draws, recorded with every sample
+  friction_scale: [0.8, 1.2] # multiplies every geom's sliding friction
+  mass_scale: [0.8, 1.2]     # multiplies the object's mass and inertia
+  actuator_scale: [0.8, 1.2] # multiplies the six actuators' force limits
+  depth_noise_m: [0.0, 0.001] # std of Gaussian depth noise, per image
+
+action_space:                # the paper's sampling space; x, y, z in m (paper: [-3, 3] cm)
+  x: [-0.03, 0.03]
+  y: [-0.03, 0.03]
+  z: [-0.03, 0.03]
+  psi: [-0.2, 0.2]
+  theta: [-0.1, 0.6]
+  dphi: [-1.57, 1.57]        # phi = phi0 + dphi
+  q: [0.2, 1.0]              # below 0.2 the hand barely closes
+
+data:
+  n_grasp_objects: 2000      # grasp dataset: objects x grasps_per_object rows (paper: ~300,000)
+  grasps_per_object: 10
+  grasp_seed: 1
+  n_gesture_images: 6000     # gesture dataset for the GSNN (paper: ~60,000)
+  gesture_seed: 2
+  objects_per_shard: 25
+  n_workers: 2               # processes; the data do not depend on it
+  heatmap_step_m: 0.01       # Figure 4E grid step (paper: 2 mm)
+  heatmap_trials: 4          # randomised trials per cell (paper: 20)
+  card_trials: 300           # sampled actions on 1-2 mm cards
+  figure_seed: 3
+
+train:                       # paper Table 2 (SGD with momentum, cross-entropy)
+  split: [0.8, 0.1, 0.1]     # train / val / test, by object instance
+  split_seed: 5
+  seed: 7                    # weight initialisation and batch order
+  threads: 2
+  gsnn: {lr: 0.01, batch_size: 64, epochs: 30, momentum: 0.5, dropout: 0.5}
+  dgqnn: {lr: 0.0001, batch_size: 100, epochs: 100, momentum: 0.9, dropout: 0.5}

@@ -54,7 +54,7 @@ def main():
     print(f"scene build (MjSpec compile):  {1000 * build_s:8.2f} ms")
     print(f"mj_step, hand + prism + table: {1e6 * step_s:8.2f} us  ({1 / step_s:,.0f} steps/s)")
     print(f"mj_step, hand alone (baseline): {1e6 * bare_step_s:7.2f} us  ({1 / bare_step_s:,.0f} steps/s)")
-    print(f"depth render 320x240 (EGL):    {1000 * render_s:8.2f} ms")
+    print(f"depth image 320x240 (ray cast): {1000 * render_s:7.2f} ms")
     print(f"min-pool to 32x24:             {1000 * pool_s:8.3f} ms")
     print(f"centroid + phi0 estimate:      {1000 * est_s:8.2f} ms")
     print(f"steps_per_s={1 / step_s:.0f} bare_steps_per_s={1 / bare_step_s:.0f} "

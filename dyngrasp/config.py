@@ -93,6 +93,48 @@ def validate(params: dict, src: str = "params") -> None:
         if kind not in TRAINING_TYPES:
             raise ParamsError(f"{src}: objects.sizes.{kind}: unknown shape type "
                               f"(expected {', '.join(TRAINING_TYPES)})")
+    ep = _section(params, "episode", src)
+    _num(ep.get("timestep_s"), "episode.timestep_s", 1e-4, 0.01, src=src)
+    _num(ep.get("lift_height_m"), "episode.lift_height_m", 0.05, 1.0, src=src)
+    check_count(ep.get("n_pushes"), "episode.n_pushes", 1, src=src)
+    _num(ep.get("push_force_max_n"), "episode.push_force_max_n", 0.0, 100.0, src=src)
+    _num(ep.get("penetration_tol_m"), "episode.penetration_tol_m", 1e-4, 0.05, src=src)
+    rd = _section(params, "randomization", src)
+    for k in ("friction_scale", "mass_scale", "actuator_scale"):
+        check_range(rd.get(k), f"randomization.{k}", 0.01, 10.0, src=src)
+    check_range(rd.get("depth_noise_m"), "randomization.depth_noise_m", 0.0, 0.01, src=src)
+    asp = _section(params, "action_space", src)
+    for k in ("x", "y", "z"):
+        check_range(asp.get(k), f"action_space.{k}", -0.2, 0.2, src=src)
+    for k in ("psi", "theta", "dphi"):
+        check_range(asp.get(k), f"action_space.{k}", -math.pi, math.pi, src=src)
+    check_range(asp.get("q"), "action_space.q", 0.0, 1.0, src=src)
+    dt = _section(params, "data", src)
+    for k in ("n_grasp_objects", "grasps_per_object", "n_gesture_images", "objects_per_shard",
+              "heatmap_trials", "card_trials"):
+        check_count(dt.get(k), f"data.{k}", 1, src=src)
+    for k in ("grasp_seed", "gesture_seed", "figure_seed"):
+        check_count(dt.get(k), f"data.{k}", 0, src=src)
+    check_count(dt.get("n_workers"), "data.n_workers", 0, src=src)
+    _num(dt.get("heatmap_step_m"), "data.heatmap_step_m", 0.001, 0.03, src=src)
+    tr = params.get("train")
+    if tr is not None:
+        sp = tr.get("split")
+        if not isinstance(sp, list) or len(sp) != 3 or any(not isinstance(v, (int, float)) or v < 0 for v in sp) \
+                or abs(sum(sp) - 1) > 1e-9:
+            raise ParamsError(f"{src}: train.split must be three non-negative fractions summing to 1, got {sp!r}")
+        check_count(tr.get("split_seed"), "train.split_seed", 0, src=src)
+        check_count(tr.get("seed"), "train.seed", 0, src=src)
+        check_count(tr.get("threads"), "train.threads", 1, src=src)
+        for net in ("gsnn", "dgqnn"):
+            t = tr.get(net)
+            if not isinstance(t, dict):
+                raise ParamsError(f"{src}: missing train.{net}")
+            _num(t.get("lr"), f"train.{net}.lr", 1e-8, 10.0, src=src)
+            check_count(t.get("batch_size"), f"train.{net}.batch_size", 1, src=src)
+            check_count(t.get("epochs"), f"train.{net}.epochs", 1, src=src)
+            _num(t.get("momentum"), f"train.{net}.momentum", 0.0, 0.999, src=src)
+            _num(t.get("dropout"), f"train.{net}.dropout", 0.0, 0.95, src=src)
     wd = _section(params, "world", src)
     check_count(wd.get("n_perception_objects"), "world.n_perception_objects", 1, src=src)
     check_count(wd.get("perception_seed"), "world.perception_seed", 0, src=src)
@@ -109,3 +151,45 @@ def scene_config(params: dict) -> SceneConfig:
 
 def size_ranges(params: dict) -> dict[str, dict[str, tuple[float, float]]]:
     return {k: {d: tuple(map(float, r)) for d, r in v.items()} for k, v in params["objects"]["sizes"].items()}
+
+
+def episode_config(params: dict):
+    from .episode import EpisodeConfig
+
+    ep = params["episode"]
+    return EpisodeConfig(timestep=float(ep["timestep_s"]), lift_height=float(ep["lift_height_m"]),
+                         n_pushes=int(ep["n_pushes"]), push_force_max=float(ep["push_force_max_n"]),
+                         penetration_tol=float(ep["penetration_tol_m"]))
+
+
+def gen_config(params: dict, kind: str, n_objects: int | None = None, seed: int | None = None):
+    """The dataset configuration of ``kind`` ("grasp" or "gesture") from params."""
+    from .dataset import ActionSpace, GenConfig
+
+    d, r = params["data"], params["randomization"]
+    grasp = kind == "grasp"
+    return GenConfig(
+        kind=kind,
+        n_objects=int(n_objects if n_objects is not None else (d["n_grasp_objects"] if grasp else d["n_gesture_images"])),
+        grasps_per_object=int(d["grasps_per_object"]) if grasp else 1,
+        seed=int(seed if seed is not None else (d["grasp_seed"] if grasp else d["gesture_seed"])),
+        objects_per_shard=int(d["objects_per_shard"]) if grasp else 10 * int(d["objects_per_shard"]),
+        size_ranges=size_ranges(params),
+        density=tuple(params["objects"]["density_kg_m3"]),
+        workspace_half=float(params["scene"]["workspace_half_m"]),
+        settle_s=float(params["world"]["settle_s"]),
+        action_space=ActionSpace(**{k: tuple(v) for k, v in params["action_space"].items()}),
+        randomization={k: tuple(r[k]) for k in ("friction_scale", "mass_scale", "actuator_scale")},
+        depth_noise=tuple(r["depth_noise_m"]),
+        episode=episode_config(params),
+        scene=scene_config(params),
+    )
+
+
+def train_config(params: dict, net: str):
+    from .training import TrainConfig
+
+    t = params["train"][net]
+    return TrainConfig(lr=float(t["lr"]), batch_size=int(t["batch_size"]), epochs=int(t["epochs"]),
+                       momentum=float(t["momentum"]), dropout=float(t["dropout"]),
+                       seed=int(params["train"]["seed"]), threads=int(params["train"]["threads"]))

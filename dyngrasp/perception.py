@@ -24,26 +24,57 @@ PCA_ANISOTROPY = 1.3  # eigenvalue ratio above which the footprint's principal a
 
 
 class DepthCamera:
-    """Offscreen depth renderer of a scene's ``overhead`` camera (EGL or OSMesa, no display).
+    """Metric depth images of a scene's ``overhead`` camera, without a display.
 
-    Use as a context manager or call :meth:`close`: GL contexts are not garbage collected.
+    Two backends give the same pinhole image (same pixel centres, depth along the optical
+    axis): ``"raycast"`` (default) casts one ray per pixel with ``mujoco.mj_multiRay`` against
+    the table (group 0) and the object's visual mesh (group 2): exact geometry, no GL context,
+    about 15 ms per image, and cheap to create for every new scene; ``"gl"`` renders with
+    ``mujoco.Renderer`` (EGL or OSMesa; about 5 ms per image but ~0.2 s to create a context per
+    model). The tests check that the two agree.
+
+    Use as a context manager or call :meth:`close` (a GL context is not garbage collected).
     """
 
-    def __init__(self, scene: Scene):
+    def __init__(self, scene: Scene, backend: str = "raycast"):
+        if backend not in ("raycast", "gl"):
+            raise ValueError(f"unknown depth backend {backend!r} (raycast or gl)")
         cam = scene.config.camera
         self.scene = scene
         self.camera = cam
-        self._renderer = mujoco.Renderer(scene.model, height=cam.height_px, width=cam.width)
-        self._renderer.enable_depth_rendering()
-        self._opt = mujoco.MjvOption()
-        self._opt.geomgroup[:] = 0
-        self._opt.geomgroup[0] = 1  # table
-        self._opt.geomgroup[2] = 1  # visual meshes (object; the hand is out of view)
+        self.backend = backend
+        self._renderer = None
+        if backend == "gl":
+            self._renderer = mujoco.Renderer(scene.model, height=cam.height_px, width=cam.width)
+            self._renderer.enable_depth_rendering()
+            self._opt = mujoco.MjvOption()
+            self._opt.geomgroup[:] = 0
+            self._opt.geomgroup[0] = 1  # table
+            self._opt.geomgroup[2] = 1  # visual meshes (object; the hand is out of view)
+        else:
+            rx, ry = pixel_rays(cam)
+            vec = np.stack([rx, ry, -np.ones_like(rx)], axis=-1).reshape(-1, 3)
+            self._vec = np.ascontiguousarray(vec, dtype=np.float64)
+            self._n = len(vec)
+            self._groups = np.array([1, 0, 1, 0, 0, 0], np.uint8)
+            self._geomid = np.zeros(self._n, np.int32)
+            self._dist = np.zeros(self._n, np.float64)
 
     def render(self, data: mujoco.MjData) -> np.ndarray:
         """Native-resolution metric depth image (H, W) [m], row 0 = +y (far side)."""
-        self._renderer.update_scene(data, camera="overhead", scene_option=self._opt)
-        return np.array(self._renderer.render(), dtype=np.float32)
+        cam = self.camera
+        if self.backend == "gl":
+            self._renderer.update_scene(data, camera="overhead", scene_option=self._opt)
+            return np.array(self._renderer.render(), dtype=np.float32)
+        pos = data.cam("overhead").xpos.astype(np.float64)
+        R = data.cam("overhead").xmat.reshape(3, 3)
+        vec = np.ascontiguousarray(self._vec @ R.T)
+        mujoco.mj_multiRay(self.scene.model, data, pos, vec.ravel(), self._groups, 1, -1,
+                           self._geomid, self._dist, None, self._n, 10.0)
+        dist = np.where(self._geomid >= 0, self._dist, 10.0)
+        # the ray direction has unit optical-axis component, so the distance along the ray
+        # (in units of the direction vector) is the depth along the optical axis
+        return dist.reshape(cam.height_px, cam.width).astype(np.float32)
 
     def close(self) -> None:
         if self._renderer is not None:

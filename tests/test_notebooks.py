@@ -16,7 +16,44 @@ TINY = {
         "fig_dir": str(tmp / "figures"), "metrics_file": str(tmp / "metrics" / "world.json"),
         "errors_file": str(tmp / "metrics" / "perception_errors.csv"),
     },
+    "01_generate_data.ipynb": lambda tmp: {
+        "params_file": str(REPO / "params.yaml"), "n_grasp_objects": 6, "grasps_per_object": 2,
+        "n_gesture_images": 10, "n_workers": 0, "heatmap_step_m": 0.03, "heatmap_trials": 1,
+        "card_trials": 3, "data_dir": str(tmp / "data"), "fig_dir": str(tmp / "figures"),
+        "metrics_file": str(tmp / "metrics" / "data.json"),
+    },
 }
+
+
+def _tiny_data(tmp):
+    """A tiny grasp and gesture dataset for the training notebooks (made once per session)."""
+    from dyngrasp import dataset
+
+    root = tmp.parent / "tiny-data"
+    if not (root / "grasps" / "manifest.json").exists():
+        dataset.generate(dataset.GenConfig(kind="grasp", n_objects=12, grasps_per_object=4, objects_per_shard=6,
+                                           seed=1, settle_s=0.2), root / "grasps", progress=False)
+        dataset.generate(dataset.GenConfig(kind="gesture", n_objects=40, objects_per_shard=20, seed=2,
+                                           settle_s=0.2), root / "gestures", progress=False)
+    return root
+
+
+def _train_params(tmp, net):
+    root = _tiny_data(tmp)
+    common = {"params_file": str(REPO / "params.yaml"), "epochs": 2, "fig_dir": str(tmp / "figures"),
+              "model_file": str(tmp / "models" / f"{net}.pt"), "metrics_file": str(tmp / "metrics" / f"{net}.json"),
+              "history_file": str(tmp / "metrics" / f"{net}_history.csv")}
+    if net == "gsnn":
+        return common | {"data_dir": str(root / "gestures")}
+    hist = tmp / "metrics" / "gsnn_history.csv"
+    hist.parent.mkdir(parents=True, exist_ok=True)
+    hist.write_text("epoch,train_loss,val_loss,val_accuracy\n1,1.0,1.0,0.5\n2,0.9,0.9,0.6\n")
+    return common | {"data_dir": str(root / "grasps"), "gsnn_history_file": str(hist),
+                     "calibration_file": str(tmp / "metrics" / "cal.csv")}
+
+
+TINY["02_train_gsnn.ipynb"] = lambda tmp: _train_params(tmp, "gsnn")
+TINY["03_train_dgqnn.ipynb"] = lambda tmp: _train_params(tmp, "dgqnn")
 
 
 def test_every_notebook_has_tiny_parameters():
@@ -46,3 +83,17 @@ def test_notebook_executes(nb, tmp_path):
         assert m["perception"]["n_objects"] == 7
         for f in ("fig2_gestures.png", "world_depth.png", "perception_errors.png"):
             assert (tmp_path / "figures" / f).stat().st_size > 10_000
+    if nb.name == "01_generate_data.ipynb":
+        m = json.loads((tmp_path / "metrics" / "data.json").read_text())
+        assert m["n_grasps"] == 12 and m["n_gesture_images"] == 10
+        for k in ("success_fraction", "card_lift_fraction", "heatmap_best_cell_cm", "failure_reasons"):
+            assert k in m
+        for f in ("fig4c_quality_distribution.png", "fig4e_heatmap.png", "card_pickup.png"):
+            assert (tmp_path / "figures" / f).is_file()
+    if nb.name == "02_train_gsnn.ipynb":
+        m = json.loads((tmp_path / "metrics" / "gsnn.json").read_text())
+        assert 0 <= m["test_accuracy"] <= 1 and (tmp_path / "models" / "gsnn.pt").is_file()
+    if nb.name == "03_train_dgqnn.ipynb":
+        m = json.loads((tmp_path / "metrics" / "dgqnn.json").read_text())
+        assert {"test_accuracy", "roc_auc", "train_samples_per_s"} <= set(m)
+        assert (tmp_path / "figures" / "fig6_training_curves.png").is_file()

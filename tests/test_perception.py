@@ -69,3 +69,19 @@ def test_camera_config_errors():
         CameraConfig(height=-1)
     with pytest.raises(ValueError, match="fovy"):
         CameraConfig(fovy_deg=200)
+
+
+@pytest.mark.parametrize("kind", ["box", "sphere", "prism", "card"])
+def test_raycast_and_gl_depth_agree(kind, rng):
+    """The ray-cast depth camera (used for data) and the GL renderer give the same image."""
+    from dyngrasp import objects
+
+    obj = objects.random_training_object(rng, kind=kind)
+    sc = scene.build_scene(obj, pos_xy=(0.03, -0.02), yaw=0.4)
+    d = sc.new_data()
+    with perception.DepthCamera(sc, "raycast") as a, perception.DepthCamera(sc, "gl") as b:
+        ra, gl = a.render(d), b.render(d)
+    assert ra.shape == gl.shape == (240, 320)
+    assert np.abs(ra - gl).max() < 5e-4  # well under a millimetre everywhere
+    with pytest.raises(ValueError, match="backend"):
+        perception.DepthCamera(sc, "lidar")

@@ -31,6 +31,8 @@ def test_dvc_repro_tiny(tmp_path):
     params = yaml.safe_load((copy / "params.yaml").read_text())
     params["world"]["n_perception_objects"] = 4
     params["world"]["settle_s"] = 0.2
+    params["data"].update(n_grasp_objects=6, grasps_per_object=2, n_gesture_images=12, n_workers=2,
+                          objects_per_shard=3, heatmap_step_m=0.03, heatmap_trials=1, card_trials=4)
     (copy / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
     for p in ("dvc.lock",):
         (copy / p).unlink(missing_ok=True)
@@ -44,7 +46,9 @@ def test_dvc_repro_tiny(tmp_path):
                        capture_output=True, text=True, timeout=1200)
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     lock = yaml.safe_load((copy / "dvc.lock").read_text())
-    assert "world" in lock["stages"]
+    assert {"world", "generate_data"} <= set(lock["stages"])
+    d = json.loads((copy / "metrics" / "data.json").read_text())
+    assert d["n_grasps"] == 12 and d["n_gesture_images"] == 12
     m = json.loads((copy / "metrics" / "world.json").read_text())
     assert m["perception"]["n_objects"] == 4
     for f in ("fig2_gestures.png", "world_depth.png"):

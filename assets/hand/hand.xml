@@ -5,7 +5,7 @@
   <default>
     <default class="hand">
       <joint type="hinge" axis="0 1 0" damping="0.005" armature="0.00002" limited="true"/>
-      <geom contype="2" conaffinity="1" density="1100"/>
+      <geom contype="2" conaffinity="1" density="1100" priority="1"/>
       <default class="visual"><geom group="2" contype="0" conaffinity="0" density="0" material="shell"/></default>
       <default class="nail_visual"><geom group="2" contype="0" conaffinity="0" density="0" material="nail"/></default>
       <default class="collision"><geom group="3" condim="3" friction="0.8 0.005 0.0001" solref="0.004 1" solimp="0.95 0.99 0.001"/></default>
@@ -36,6 +36,8 @@
     <body name="hand" childclass="hand" gravcomp="1" pos="0 0 0.25">
       <freejoint name="wrist"/>
       <site name="palm_center" pos="0 0 0" size="0.003"/>
+      <!-- grasp reference point: where fingertips and thumb meet at mid closure -->
+      <site name="grasp_center" pos="0.05 0.015 -0.035" size="0.004" rgba="0 1 0 1" group="3"/>
       <geom class="visual" type="box" size="0.048 0.038 0.0125" pos="0 0 0.0125" material="palm"/>
       <geom name="palm_collision" class="collision" type="box" size="0.048 0.038 0.0125" pos="0 0 0.0125"/>
       <geom class="visual" type="cylinder" size="0.026 0.02" pos="-0.068 0 0.0125" euler="0 1.5708 0" material="palm"/>

@@ -1,0 +1,409 @@
+"""The grasp and gesture datasets: sharded Parquet, resumable, worker-count independent.
+
+Layout of a dataset folder::
+
+    config.json            what is being generated (its hash guards against mixing runs)
+    shard-00000.parquet    objects [0, K), all their rows
+    shard-00001.parquet    objects [K, 2K), ...
+    manifest.json          written last: counts, seeds, params hash, per-shard sha256
+
+Object ``i`` draws everything from ``numpy.random.default_rng([seed, i])`` and grasp ``j``
+of it from ``default_rng([seed, i, j + 1])``: a row depends only on the seed and its
+indices, never on the number of workers or on which shards were already done. A shard is
+written to a temporary file and renamed into place, so a run killed at any point (Ctrl-C,
+``kill -9``) leaves only whole shards; a re-run skips them and produces the remaining ones,
+and the final dataset is byte-identical to an uninterrupted run.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import time
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import asdict, dataclass, field
+from multiprocessing import get_context
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+from tqdm.auto import tqdm
+
+from . import objects, perception
+from .episode import ACTION_NAMES, EpisodeConfig, Randomization, run_episode
+from .scene import SceneConfig, build_scene
+from .world import random_placement, settle
+
+DATASET_VERSION = 1
+ROD_ASPECT = 2.0  # longest extent at least this many times the middle one
+ROD_SECTION_ASPECT = 1.5  # and a compact cross-section: middle at most 1.5x the smallest
+POWER_MIN_LONGEST = 0.04  # the paper's 4 cm
+
+
+# --------------------------------------------------------------------------- labels
+
+def gesture_label(extents) -> str:
+    """The paper's labelling rule for the gesture dataset.
+
+    With the object's extents sorted ``e1 >= e2 >= e3`` (m): it is **rod-shaped** when it is
+    elongated, ``e1 >= 2 e2``, with a compact cross-section, ``e2 <= 1.5 e3`` (a rod, not a
+    plank or a card), and gets the **medium wrap**; otherwise **power** when the longest side
+    ``e1`` exceeds 4 cm, else **precision**.
+    """
+    e1, e2, e3 = sorted((float(e) for e in extents), reverse=True)
+    if e1 >= ROD_ASPECT * e2 and e2 <= ROD_SECTION_ASPECT * e3:
+        return "medium_wrap"
+    return "power" if e1 > POWER_MIN_LONGEST else "precision"
+
+
+# --------------------------------------------------------------------------- configuration
+
+def _check_range(name, r, lo=None, hi=None):
+    a, b = float(r[0]), float(r[1])
+    if not (np.isfinite(a) and np.isfinite(b)):
+        raise ValueError(f"{name} must be finite, got {r}")
+    if a > b:
+        raise ValueError(f"{name} = [{a}, {b}] is inverted (low > high)")
+    if lo is not None and a < lo:
+        raise ValueError(f"{name} = [{a}, {b}] must not go below {lo}")
+    if hi is not None and b > hi:
+        raise ValueError(f"{name} = [{a}, {b}] must not exceed {hi}")
+    return (a, b)
+
+
+@dataclass
+class ActionSpace:
+    """The paper's sampling space of grasp actions (SI: m and rad; the paper gives cm)."""
+
+    x: tuple = (-0.03, 0.03)
+    y: tuple = (-0.03, 0.03)
+    z: tuple = (-0.03, 0.03)
+    psi: tuple = (-0.2, 0.2)
+    theta: tuple = (-0.1, 0.6)
+    dphi: tuple = (-1.57, 1.57)  # phi = phi0 + dphi
+    q: tuple = (0.2, 1.0)
+
+    def __post_init__(self):
+        for k in ("x", "y", "z", "psi", "theta", "dphi"):
+            setattr(self, k, _check_range(f"action space {k}", getattr(self, k)))
+        self.q = _check_range("action space q", self.q, 0.0, 1.0)
+
+    def sample(self, rng: np.random.Generator, phi0: float, n: int | None = None) -> np.ndarray:
+        """Uniform samples, shape (7,) or (n, 7): (x, y, z, psi, theta, phi, q)."""
+        size = None if n is None else (n,)
+        cols = [rng.uniform(*getattr(self, k), size=size) for k in ("x", "y", "z", "psi", "theta", "dphi", "q")]
+        cols[5] = cols[5] + phi0
+        return np.stack(cols, axis=-1)
+
+
+@dataclass
+class GenConfig:
+    """Everything that determines a generated dataset (hashed into its manifest)."""
+
+    kind: str  # "grasp" or "gesture"
+    n_objects: int
+    grasps_per_object: int = 1
+    seed: int = 0
+    objects_per_shard: int = 20
+    object_types: tuple = objects.TRAINING_TYPES
+    size_ranges: dict = field(default_factory=lambda: objects.DEFAULT_SIZE_RANGES)
+    density: tuple = (300.0, 900.0)
+    workspace_half: float = 0.05
+    settle_s: float = 0.3
+    action_space: ActionSpace = field(default_factory=ActionSpace)
+    randomization: dict | None = None  # ranges of friction_scale, mass_scale, actuator_scale
+    depth_noise: tuple = (0.0, 0.0)  # std of Gaussian depth noise [m], drawn per object
+    episode: EpisodeConfig = field(default_factory=EpisodeConfig)
+    scene: SceneConfig = field(default_factory=SceneConfig)
+
+    def __post_init__(self):
+        if self.kind not in ("grasp", "gesture"):
+            raise ValueError(f"dataset kind must be 'grasp' or 'gesture', got {self.kind!r}")
+        for name in ("n_objects", "grasps_per_object", "objects_per_shard"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
+                raise ValueError(f"{name} must be a positive integer, got {v!r}")
+        if not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
+            raise ValueError(f"seed must be a non-negative integer, got {self.seed!r}")
+        for t in self.object_types:
+            if t not in objects.TRAINING_TYPES:
+                raise ValueError(f"unknown object type {t!r}; expected one of {', '.join(objects.TRAINING_TYPES)}")
+        self.density = _check_range("density", self.density, 1.0)
+        self.depth_noise = _check_range("depth_noise", self.depth_noise, 0.0, 0.01)
+        if self.randomization:
+            for k in ("friction_scale", "mass_scale", "actuator_scale"):
+                if k not in self.randomization:
+                    raise ValueError(f"randomization lacks {k!r}")
+                self.randomization[k] = _check_range(f"randomization {k}", self.randomization[k], 0.01, 10.0)
+        if isinstance(self.action_space, dict):
+            self.action_space = ActionSpace(**self.action_space)
+
+    @property
+    def n_shards(self) -> int:
+        return -(-self.n_objects // self.objects_per_shard)
+
+    def to_json(self) -> dict:
+        d = asdict(self)
+        d["object_types"] = list(self.object_types)
+        d["version"] = DATASET_VERSION
+        return json.loads(json.dumps(d, default=float))
+
+    def hash(self) -> str:
+        return hashlib.sha256(json.dumps(self.to_json(), sort_keys=True).encode()).hexdigest()[:16]
+
+
+# --------------------------------------------------------------------------- one object
+
+def _perceive(scene, data, rng, noise_range):
+    cam = scene.config.camera
+    with perception.DepthCamera(scene) as dc:
+        depth = dc.render(data)
+    sigma = float(rng.uniform(*noise_range)) if noise_range[1] > 0 else 0.0
+    if sigma > 0:
+        depth = (depth + rng.normal(0.0, sigma, size=depth.shape)).astype(np.float32)
+    pooled = perception.pool_depth(depth)
+    try:
+        est = perception.estimate_pose(depth, cam)
+    except perception.PerceptionError:
+        est = None
+    return pooled, est, sigma
+
+
+def _object_rows(cfg: GenConfig, i: int) -> list[dict]:
+    """All rows of object ``i``: one per grasp (grasp set) or one image (gesture set)."""
+    rng = np.random.default_rng([cfg.seed, i])
+    kind = cfg.object_types[int(rng.integers(len(cfg.object_types)))]
+    obj = objects.random_training_object(rng, kind=kind, density=cfg.density, ranges=cfg.size_ranges,
+                                         name=f"{kind}_{i}")
+    xy, yaw = random_placement(rng, cfg.workspace_half)
+    sc = build_scene(obj, pos_xy=xy, yaw=yaw, config=cfg.scene)
+    sc.model.opt.timestep = cfg.episode.timestep
+    data = sc.new_data()
+    settle(sc, data, cfg.settle_s)
+    pooled, est, sigma = _perceive(sc, data, rng, cfg.depth_noise)
+    com = data.body("object").xipos.copy()
+    label = gesture_label(obj.extents)
+    base = {
+        "object_id": i, "object_type": kind, "object_params": json.dumps(obj.params, sort_keys=True),
+        "object_mass": obj.mass, "extent_x": obj.extents[0], "extent_y": obj.extents[1],
+        "extent_z": obj.extents[2], "gesture": label,
+        "depth": pooled.astype(np.float32).tobytes(),
+        "centroid_x": np.nan if est is None else est.centroid[0],
+        "centroid_y": np.nan if est is None else est.centroid[1],
+        "centroid_z": np.nan if est is None else est.centroid[2],
+        "phi0": np.nan if est is None else est.phi0,
+        "com_x": com[0], "com_y": com[1], "com_z": com[2], "depth_noise_m": sigma, "seed": cfg.seed,
+    }
+    if cfg.kind == "gesture":
+        return [{"sample": i, **base}]
+    state = np.zeros(mujoco.mj_stateSize(sc.model, mujoco.mjtState.mjSTATE_PHYSICS))
+    mujoco.mj_getState(sc.model, data, state, mujoco.mjtState.mjSTATE_PHYSICS)
+    rows = []
+    for j in range(cfg.grasps_per_object):
+        g_rng = np.random.default_rng([cfg.seed, i, j + 1])
+        phi0 = 0.0 if est is None else est.phi0
+        action = cfg.action_space.sample(g_rng, phi0)
+        rnd = Randomization.draw(g_rng, cfg.randomization)
+        row = {"sample": i * cfg.grasps_per_object + j, "grasp": j, **base,
+               **dict(zip(ACTION_NAMES, action.tolist())), "dphi": float(action[5] - phi0),
+               **asdict(rnd)}
+        if est is None:
+            res = {"Q": -1.0, "success": False, "x_cm2": np.inf, "lifted": False, "lift_rise_m": 0.0,
+                   "failure": "perception_failed", "sim_time_s": 0.0, "wall_time_s": 0.0, "n_steps": 0,
+                   "max_penetration_m": 0.0, "detail": "", "push_forces": []}
+        else:
+            res = run_episode(sc, state, est.centroid, label, action, g_rng, cfg.episode, rnd).as_row()
+        row.update(res)
+        rows.append(row)
+    return rows
+
+
+_SCHEMA_FLOATS = ("object_mass", "extent_x", "extent_y", "extent_z", "centroid_x", "centroid_y",
+                  "centroid_z", "phi0", "com_x", "com_y", "com_z", "depth_noise_m")
+
+
+def _to_table(rows: list[dict]) -> pa.Table:
+    df = pd.DataFrame(rows)
+    if "push_forces" in df:
+        df["push_forces"] = df["push_forces"].apply(lambda v: np.asarray(v, np.float64))
+    return pa.Table.from_pandas(df, preserve_index=False)
+
+
+def _shard_path(out: Path, s: int) -> Path:
+    return out / f"shard-{s:05d}.parquet"
+
+
+def _sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for chunk in iter(lambda: f.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def generate_shard(cfg: GenConfig, out: Path, s: int) -> tuple[int, int]:
+    """Generate shard ``s`` into ``out`` (atomically). Returns (shard index, number of rows)."""
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    lo, hi = s * cfg.objects_per_shard, min((s + 1) * cfg.objects_per_shard, cfg.n_objects)
+    rows = []
+    t0 = time.perf_counter()
+    for i in range(lo, hi):
+        rows.extend(_object_rows(cfg, i))
+    wall = time.perf_counter() - t0
+    # wall-clock times differ from run to run: they go to a side file, not into the data
+    episode_wall = float(sum(r.pop("wall_time_s", 0.0) for r in rows))
+    table = _to_table(rows)
+    final = _shard_path(out, s)
+    tmp = final.with_name(f".{final.name}.{os.getpid()}.tmp")
+    pq.write_table(table, tmp, compression="zstd", write_statistics=False)
+    timing = {"shard": s, "objects": hi - lo, "rows": len(rows), "wall_s": wall,
+              "episode_wall_s": episode_wall,
+              "sim_s": float(sum(r.get("sim_time_s", 0.0) for r in rows))}
+    tdir = timing_dir(out)
+    tdir.mkdir(parents=True, exist_ok=True)
+    (tdir / f"timing-{s:05d}.json").write_text(json.dumps(timing))
+    os.replace(tmp, final)
+    return s, len(rows)
+
+
+def timing_dir(out: str | Path) -> Path:
+    """Where wall-clock timings of a dataset go: beside it, not in it (they differ per run)."""
+    out = Path(out)
+    return out.parent / f"{out.name}-timing"
+
+
+def timings(out: str | Path) -> pd.DataFrame:
+    """Per-shard wall-clock timings of the run(s) that produced ``out``."""
+    return pd.DataFrame([json.loads(p.read_text()) for p in sorted(timing_dir(out).glob("timing-*.json"))])
+
+
+def _worker_init():
+    os.environ.setdefault("MUJOCO_GL", "egl")
+
+
+def generate(cfg: GenConfig, out: str | Path, n_workers: int = 0, progress: bool = True) -> dict:
+    """Generate (or resume) the dataset ``cfg`` into folder ``out``; returns the manifest.
+
+    ``n_workers``: 0 or 1 runs in this process; more uses a process pool (spawned workers).
+    """
+    out = Path(out)
+    if isinstance(n_workers, bool) or not isinstance(n_workers, (int, np.integer)) or n_workers < 0:
+        raise ValueError(f"n_workers must be a non-negative integer, got {n_workers!r}")
+    cfg_json = cfg.to_json()
+    digest = cfg.hash()
+    out.mkdir(parents=True, exist_ok=True)
+    cfg_file = out / "config.json"
+    if cfg_file.exists():
+        old = json.loads(cfg_file.read_text())
+        if old.get("hash") != digest:
+            # a different configuration's leftovers: start over (never mix two runs)
+            for p in out.iterdir():
+                if p.is_dir():
+                    shutil.rmtree(p)
+                else:
+                    p.unlink()
+    manifest_file = out / "manifest.json"
+    if manifest_file.exists():
+        man = json.loads(manifest_file.read_text())
+        if man.get("params_hash") == digest and verify(out, man):
+            return man
+        manifest_file.unlink()
+    for p in out.glob(".shard-*.tmp"):
+        p.unlink()  # leftovers of a killed run
+    cfg_file.write_text(json.dumps({"hash": digest, "config": cfg_json}, indent=2, sort_keys=True))
+    todo = [s for s in range(cfg.n_shards) if not _shard_path(out, s).exists()]
+    per_shard = lambda s: (min((s + 1) * cfg.objects_per_shard, cfg.n_objects) - s * cfg.objects_per_shard)  # noqa: E731
+    done_objects = cfg.n_objects - sum(per_shard(s) for s in todo)
+    bar = tqdm(total=cfg.n_objects, initial=done_objects, desc=f"{cfg.kind} dataset", unit="obj",
+               disable=not progress, smoothing=0.1)
+    try:
+        if n_workers <= 1:
+            for s in todo:
+                generate_shard(cfg, out, s)
+                bar.update(per_shard(s))
+        else:
+            ctx = get_context("spawn")
+            with ProcessPoolExecutor(max_workers=n_workers, mp_context=ctx, initializer=_worker_init) as ex:
+                pending = {ex.submit(generate_shard, cfg, out, s) for s in todo}
+                while pending:
+                    finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+                    for f in finished:
+                        s, _ = f.result()
+                        bar.update(per_shard(s))
+    finally:
+        bar.close()
+    return _write_manifest(cfg, out, digest)
+
+
+def _write_manifest(cfg: GenConfig, out: Path, digest: str) -> dict:
+    shards = []
+    n_rows = 0
+    for s in range(cfg.n_shards):
+        p = _shard_path(out, s)
+        rows = pq.ParquetFile(p).metadata.num_rows
+        n_rows += rows
+        shards.append({"file": p.name, "rows": rows, "sha256": _sha256(p)})
+    man = {"kind": cfg.kind, "version": DATASET_VERSION, "params_hash": digest, "seed": cfg.seed,
+           "n_objects": cfg.n_objects, "n_rows": n_rows, "grasps_per_object": cfg.grasps_per_object,
+           "objects_per_shard": cfg.objects_per_shard, "shards": shards}
+    tmp = out / ".manifest.json.tmp"
+    tmp.write_text(json.dumps(man, indent=2, sort_keys=True))
+    os.replace(tmp, out / "manifest.json")
+    return man
+
+
+def verify(out: str | Path, manifest: dict | None = None) -> bool:
+    """True if every shard named in the manifest exists with its recorded checksum."""
+    out = Path(out)
+    man = manifest or json.loads((out / "manifest.json").read_text())
+    for sh in man["shards"]:
+        p = out / sh["file"]
+        if not p.exists() or _sha256(p) != sh["sha256"]:
+            return False
+    return True
+
+
+def load(out: str | Path, columns: list[str] | None = None) -> pd.DataFrame:
+    """Read a finished dataset (all shards, in sample order) as a DataFrame."""
+    out = Path(out)
+    mf = out / "manifest.json"
+    if not mf.exists():
+        raise FileNotFoundError(f"{out} has no manifest.json: the dataset is missing or unfinished")
+    man = json.loads(mf.read_text())
+    frames = [pq.read_table(out / sh["file"], columns=columns).to_pandas() for sh in man["shards"]]
+    return pd.concat(frames, ignore_index=True)
+
+
+def depth_images(df: pd.DataFrame) -> np.ndarray:
+    """The pooled depth images of a dataset frame as an array (n, 24, 32) float32 [m]."""
+    return np.stack([np.frombuffer(b, np.float32).reshape(perception.POOLED_SHAPE) for b in df["depth"]])
+
+
+__all__ = ["ActionSpace", "GenConfig", "generate", "load", "verify", "gesture_label", "depth_images",
+           "summary", "timings"]
+
+
+# --------------------------------------------------------------------------- statistics
+
+def summary(df: pd.DataFrame) -> dict:
+    """Statistics of a grasp dataset frame: success per type and gesture, failure reasons."""
+    fail = df.loc[~df["success"], "failure"].value_counts()
+    by_type = df.groupby("object_type")["success"].agg(["mean", "size"])
+    by_gesture = df.groupby("gesture")["success"].agg(["mean", "size"])
+    return {
+        "n_grasps": int(len(df)),
+        "n_objects": int(df["object_id"].nunique()),
+        "success_fraction": float(df["success"].mean()),
+        "lifted_fraction": float(df["lifted"].mean()),
+        "failure_reasons": {k: int(v) for k, v in fail.items()},
+        "failure_fractions": {k: float(v / len(df)) for k, v in fail.items()},
+        "success_by_type": {k: float(v) for k, v in by_type["mean"].items()},
+        "grasps_by_type": {k: int(v) for k, v in by_type["size"].items()},
+        "success_by_gesture": {k: float(v) for k, v in by_gesture["mean"].items()},
+        "grasps_by_gesture": {k: int(v) for k, v in by_gesture["size"].items()},
+        "mean_sim_time_s": float(df["sim_time_s"].mean()),
+    }

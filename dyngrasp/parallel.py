@@ -1,0 +1,25 @@
+"""A process pool that keeps results in input order (spawned workers: safe with EGL)."""
+from __future__ import annotations
+
+import os
+from concurrent.futures import ProcessPoolExecutor
+from multiprocessing import get_context
+
+from tqdm.auto import tqdm
+
+
+def _init():
+    os.environ.setdefault("MUJOCO_GL", "egl")
+
+
+def pmap(fn, items, n_workers: int = 0, desc: str | None = None, progress: bool = True, chunksize: int = 1):
+    """``[fn(x) for x in items]``, on ``n_workers`` processes when more than one.
+
+    ``fn`` must be a module-level function (it is pickled to the workers).
+    """
+    items = list(items)
+    if n_workers <= 1:
+        return [fn(x) for x in tqdm(items, desc=desc, disable=not progress)]
+    with ProcessPoolExecutor(max_workers=n_workers, mp_context=get_context("spawn"), initializer=_init) as ex:
+        return list(tqdm(ex.map(fn, items, chunksize=chunksize), total=len(items), desc=desc,
+                         disable=not progress))

@@ -1,0 +1,275 @@
+"""Training the GSNN and the DGQNN: splits by object, SGD with momentum, metrics, checkpoints.
+
+Cross-entropy target of the DGQNN: the episode's **success** (lifted and x < 1 cm^2) as a
+binary class, the network outputting two logits. Q is a deterministic function of x with
+the success threshold at Q = -0.26; most of Q's range below it is "never lifted" (Q = -1),
+so regressing Q would spend the network on the failure modes, while the planner only needs
+to rank actions by their chance of holding. The class probability is that ranking, and its
+calibration is checked in the notebook.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import torch
+from torch import nn
+from tqdm.auto import tqdm
+
+from . import nets
+from .gestures import GESTURES
+
+CHECKPOINT_VERSION = 1
+
+
+@dataclass
+class TrainConfig:
+    """Optimiser settings (paper Table 2 gives the defaults per network)."""
+
+    lr: float
+    batch_size: int
+    epochs: int
+    momentum: float
+    dropout: float = 0.5
+    seed: int = 0
+    threads: int = 2
+
+    def __post_init__(self):
+        if not self.lr > 0:
+            raise ValueError(f"learning rate must be positive, got {self.lr}")
+        for k in ("batch_size", "epochs", "threads"):
+            v = getattr(self, k)
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
+                raise ValueError(f"{k} must be a positive integer, got {v!r}")
+        if not 0 <= self.momentum < 1:
+            raise ValueError(f"momentum must be in [0, 1), got {self.momentum}")
+        if not 0 <= self.dropout < 1:
+            raise ValueError(f"dropout must be in [0, 1), got {self.dropout}")
+
+
+GSNN_TABLE2 = TrainConfig(lr=0.01, batch_size=64, epochs=30, momentum=0.5, dropout=0.5)
+DGQNN_TABLE2 = TrainConfig(lr=0.0001, batch_size=100, epochs=100, momentum=0.9, dropout=0.5)
+
+
+def split_by_object(object_ids, fractions=(0.8, 0.1, 0.1), seed: int = 0) -> dict[str, np.ndarray]:
+    """Row indices of train / val / test, splitting by object instance (rows of one object
+    are strongly correlated, so they never straddle two splits)."""
+    f = np.asarray(fractions, float)
+    if f.shape != (3,) or np.any(f < 0) or not np.isclose(f.sum(), 1.0):
+        raise ValueError(f"split fractions must be three non-negative numbers summing to 1, got {fractions}")
+    ids = np.asarray(object_ids)
+    uniq = np.unique(ids)
+    perm = np.random.default_rng(seed).permutation(uniq)
+    n_train = int(round(f[0] * len(uniq)))
+    n_val = int(round(f[1] * len(uniq)))
+    groups = {"train": perm[:n_train], "val": perm[n_train:n_train + n_val], "test": perm[n_train + n_val:]}
+    return {k: np.flatnonzero(np.isin(ids, v)) for k, v in groups.items()}
+
+
+def set_determinism(seed: int, threads: int) -> torch.Generator:
+    torch.manual_seed(seed)
+    torch.set_num_threads(threads)
+    torch.use_deterministic_algorithms(True)
+    return torch.Generator().manual_seed(seed)
+
+
+def train(model: nn.Module, inputs: dict[str, tuple], targets: dict[str, np.ndarray], cfg: TrainConfig,
+          progress: bool = True, desc: str | None = None) -> pd.DataFrame:
+    """Train ``model`` with SGD + momentum and cross-entropy; returns the per-epoch history.
+
+    ``inputs[split]`` is the tuple of arrays the model's ``forward`` takes; ``targets[split]``
+    the integer classes. Data are held in memory as tensors and batched by index.
+    """
+    gen = set_determinism(cfg.seed, cfg.threads)
+    X = {k: tuple(torch.as_tensor(np.asarray(a)) for a in v) for k, v in inputs.items()}
+    Y = {k: torch.as_tensor(np.asarray(v, np.int64)) for k, v in targets.items()}
+    opt = torch.optim.SGD(model.parameters(), lr=cfg.lr, momentum=cfg.momentum)
+    loss_fn = nn.CrossEntropyLoss()
+    n = len(Y["train"])
+    hist = []
+    t_train = 0.0
+    bar = tqdm(range(cfg.epochs), desc=desc or f"training {type(model).__name__}", unit="epoch",
+               disable=not progress)
+    for epoch in bar:
+        model.train()
+        t0 = time.perf_counter()
+        perm = torch.randperm(n, generator=gen)
+        total = 0.0
+        for b in range(0, n, cfg.batch_size):
+            idx = perm[b:b + cfg.batch_size]
+            opt.zero_grad(set_to_none=True)
+            loss = loss_fn(model(*(x[idx] for x in X["train"])), Y["train"][idx])
+            loss.backward()
+            opt.step()
+            total += float(loss.detach()) * len(idx)
+        t_train += time.perf_counter() - t0
+        row = {"epoch": epoch + 1, "train_loss": total / n, "train_time_s": t_train}
+        for split in ("val",):
+            if split in X and len(Y[split]):
+                loss, acc = evaluate_loss(model, X[split], Y[split])
+                row[f"{split}_loss"], row[f"{split}_accuracy"] = loss, acc
+        hist.append(row)
+        bar.set_postfix(train_loss=f"{row['train_loss']:.4f}", val_loss=f"{row.get('val_loss', float('nan')):.4f}",
+                        samples_per_s=f"{n * (epoch + 1) / max(t_train, 1e-9):,.0f}")
+    bar.close()
+    return pd.DataFrame(hist)
+
+
+@torch.no_grad()
+def logits(model: nn.Module, X: tuple, batch: int = 4096) -> torch.Tensor:
+    model.eval()
+    n = len(X[0])
+    return torch.cat([model(*(x[b:b + batch] for x in X)) for b in range(0, n, batch)]) if n else torch.zeros(0, 2)
+
+
+def evaluate_loss(model, X, Y) -> tuple[float, float]:
+    out = logits(model, X)
+    return float(nn.functional.cross_entropy(out, Y)), float((out.argmax(1) == Y).float().mean())
+
+
+# --------------------------------------------------------------------------- metrics
+
+def roc_auc(scores: np.ndarray, labels: np.ndarray) -> float:
+    """Area under the ROC curve (Mann-Whitney U with tied ranks averaged)."""
+    s, y = np.asarray(scores, float), np.asarray(labels, bool)
+    n1, n0 = int(y.sum()), int((~y).sum())
+    if n1 == 0 or n0 == 0:
+        return float("nan")
+    order = np.argsort(s, kind="mergesort")
+    ranks = np.empty(len(s))
+    sorted_s = s[order]
+    i = 0
+    while i < len(s):
+        j = i
+        while j + 1 < len(s) and sorted_s[j + 1] == sorted_s[i]:
+            j += 1
+        ranks[order[i:j + 1]] = (i + j) / 2 + 1
+        i = j + 1
+    return float((ranks[y].sum() - n1 * (n1 + 1) / 2) / (n1 * n0))
+
+
+def average_precision(scores: np.ndarray, labels: np.ndarray) -> float:
+    """Average precision: the mean of the precision at each positive, ranked by score."""
+    s, y = np.asarray(scores, float), np.asarray(labels, bool)
+    if y.sum() == 0:
+        return float("nan")
+    order = np.argsort(-s, kind="mergesort")
+    hits = y[order]
+    precision = np.cumsum(hits) / np.arange(1, len(hits) + 1)
+    return float(precision[hits].mean())
+
+
+def calibration(probs: np.ndarray, labels: np.ndarray, bins: int = 10) -> pd.DataFrame:
+    """Reliability table: per probability bin, mean predicted vs observed success rate."""
+    p, y = np.asarray(probs, float), np.asarray(labels, float)
+    edges = np.linspace(0, 1, bins + 1)
+    idx = np.clip(np.digitize(p, edges) - 1, 0, bins - 1)
+    rows = []
+    for b in range(bins):
+        m = idx == b
+        rows.append({"bin_lo": edges[b], "bin_hi": edges[b + 1], "n": int(m.sum()),
+                     "mean_predicted": float(p[m].mean()) if m.any() else np.nan,
+                     "observed": float(y[m].mean()) if m.any() else np.nan})
+    return pd.DataFrame(rows)
+
+
+def binary_metrics(probs: np.ndarray, labels: np.ndarray, threshold: float = 0.5) -> dict:
+    p, y = np.asarray(probs, float), np.asarray(labels, bool)
+    pred = p >= threshold
+    tp, fp, fn = int((pred & y).sum()), int((pred & ~y).sum()), int((~pred & y).sum())
+    return {"test_accuracy": float((pred == y).mean()), "precision": tp / (tp + fp) if tp + fp else float("nan"),
+            "recall": tp / (tp + fn) if tp + fn else float("nan"), "roc_auc": roc_auc(p, y),
+            "average_precision": average_precision(p, y), "positive_rate": float(y.mean()),
+            "n_test": int(len(y))}
+
+
+def confusion(pred: np.ndarray, truth: np.ndarray, n: int = len(GESTURES)) -> np.ndarray:
+    m = np.zeros((n, n), int)
+    for t, p in zip(truth, pred):
+        m[int(t), int(p)] += 1
+    return m
+
+
+# --------------------------------------------------------------------------- checkpoints
+
+ARCHS = {"GSNN": nets.GSNN, "DGQNN": nets.DGQNN}
+
+
+class CheckpointError(ValueError):
+    """A checkpoint that does not match the network it is loaded into."""
+
+
+def new_model(arch: str, cfg: TrainConfig) -> nn.Module:
+    """A freshly initialised network, its weights drawn from ``cfg.seed`` (reproducible)."""
+    if arch not in ARCHS:
+        raise ValueError(f"unknown architecture {arch!r}; expected one of {', '.join(ARCHS)}")
+    set_determinism(cfg.seed, cfg.threads)
+    return ARCHS[arch](dropout=cfg.dropout)
+
+
+def save_checkpoint(path: str | Path, model: nn.Module, train_cfg: TrainConfig, extra: dict | None = None) -> Path:
+    arch = type(model).__name__
+    if arch not in ARCHS:
+        raise ValueError(f"unknown architecture {arch}")
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    payload = {"version": CHECKPOINT_VERSION, "arch": arch,
+               "state_dict": {k: v.detach().clone() for k, v in model.state_dict().items()},
+               "train_config": asdict(train_cfg), "extra": extra or {}}
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    torch.save(payload, tmp)
+    tmp.replace(path)
+    return path
+
+
+def load_checkpoint(path: str | Path, arch: str | None = None) -> tuple[nn.Module, dict]:
+    """Load a checkpoint safely (``weights_only=True``); returns (model, payload)."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"checkpoint not found: {path}")
+    try:
+        payload = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as exc:
+        raise CheckpointError(f"{path}: not a readable dyngrasp checkpoint ({type(exc).__name__}: {exc})") from exc
+    if not isinstance(payload, dict) or "state_dict" not in payload or "arch" not in payload:
+        raise CheckpointError(f"{path}: not a dyngrasp checkpoint (no arch/state_dict)")
+    if payload.get("version") != CHECKPOINT_VERSION:
+        raise CheckpointError(f"{path}: checkpoint version {payload.get('version')} != {CHECKPOINT_VERSION}")
+    if arch is not None and payload["arch"] != arch:
+        raise CheckpointError(f"{path}: holds a {payload['arch']}, expected a {arch}")
+    if payload["arch"] not in ARCHS:
+        raise CheckpointError(f"{path}: unknown architecture {payload['arch']!r}")
+    model = ARCHS[payload["arch"]](dropout=float(payload.get("train_config", {}).get("dropout", 0.5)))
+    try:
+        model.load_state_dict(payload["state_dict"], strict=True)
+    except RuntimeError as exc:
+        raise CheckpointError(f"{path}: weights do not match the {payload['arch']} network: {exc}") from exc
+    model.eval()
+    return model, payload
+
+
+# --------------------------------------------------------------------------- dataset -> arrays
+
+GRASP_ACTION_COLUMNS = ("x", "y", "z", "psi", "theta", "dphi", "q")
+
+
+def gesture_arrays(df: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
+    """(depth (N, 24, 32) float32, gesture class (N,) int64) from a gesture dataset frame."""
+    from .dataset import depth_images
+
+    cls = df["gesture"].map({g: i for i, g in enumerate(GESTURES)})
+    if cls.isna().any():
+        raise ValueError(f"unknown gesture labels: {sorted(set(df['gesture'][cls.isna()]))}")
+    return depth_images(df), cls.to_numpy(np.int64)
+
+
+def grasp_arrays(df: pd.DataFrame) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(depth, actions (N, 7) float32, gesture class (N,), success (N,) int64) from grasp rows."""
+    from .dataset import depth_images
+
+    depth, g = gesture_arrays(df)
+    actions = df[list(GRASP_ACTION_COLUMNS)].to_numpy(np.float32)
+    return depth, actions, g, df["success"].to_numpy(np.int64)

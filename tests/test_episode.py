@@ -1,0 +1,132 @@
+import dataclasses
+
+import mujoco
+import numpy as np
+import pytest
+
+from dyngrasp import episode, objects, scene
+from dyngrasp.config import gen_config, load_params
+from dyngrasp.probes import place
+
+
+@pytest.fixture(scope="module")
+def cfg():
+    return gen_config(load_params(), "grasp")
+
+
+@pytest.fixture(scope="module")
+def sphere(cfg):
+    obj = objects.make_shape("sphere", {"radius": 0.03}, np.random.default_rng(0), density=300)
+    return place(obj, (0.0, 0.0), 0.0, cfg)
+
+
+# a grasp of the 3 cm sphere that holds through the pushes (found by sampling, kept as a
+# regression case: it must keep working for every push seed below)
+GOOD_SPHERE_ACTION = [0.0, -0.01, 0.0, 0.0, 0.2, 0.0, 0.8]
+
+
+def test_quality_formula():
+    assert episode.quality_from_variance(0.0) == pytest.approx(1.0)
+    assert episode.quality_from_variance(np.inf) == -1.0
+    assert episode.quality_from_variance(1.0) == pytest.approx(episode.Q_SUCCESS_THRESHOLD)
+    assert episode.Q_SUCCESS_THRESHOLD == pytest.approx(2 * (np.exp(-1) - 0.5))
+    xs = np.linspace(0, 20, 50)
+    qs = [episode.quality_from_variance(x) for x in xs]
+    assert np.all(np.diff(qs) < 0) and min(qs) > -1 and max(qs) <= 1
+    with pytest.raises(ValueError):
+        episode.quality_from_variance(-0.1)
+
+
+def test_orientation_convention():
+    R = episode.hand_orientation(0.0, 0.0, np.pi / 2)
+    np.testing.assert_allclose(R, np.eye(3), atol=1e-12)  # phi = pi/2: fingers along world +x
+    R = episode.hand_orientation(0.0, 0.0, 0.0)
+    np.testing.assert_allclose(R[:, 1], [1, 0, 0], atol=1e-12)  # knuckle line along world +x
+    R = episode.hand_orientation(0.0, 0.3, np.pi / 2)
+    assert R[2, 0] < 0  # positive theta tips the fingers (hand x) down
+    R = episode.hand_orientation(0.1, -0.05, 1.0)
+    np.testing.assert_allclose(R @ R.T, np.eye(3), atol=1e-12)
+
+
+def test_reference_point_is_the_model_site(sphere):
+    m = sphere.scene.model
+    np.testing.assert_allclose(m.site("grasp_center").pos, episode.GRASP_CENTER_LOCAL)
+    d = mujoco.MjData(m)
+    u = [0.01, -0.02, 0.015, 0.1, 0.2, 0.7, 0.5]
+    pos, quat = episode.wrist_pose(sphere.centroid, u)
+    scene.set_wrist_pose(m, d, pos, quat, teleport=True)
+    np.testing.assert_allclose(d.site("grasp_center").xpos, sphere.centroid + u[:3], atol=1e-9)
+
+
+def test_bad_actions(sphere, cfg):
+    rng = np.random.default_rng(0)
+    with pytest.raises(ValueError, match="7 values"):
+        episode.run_episode(sphere.scene, sphere.state, sphere.centroid, "power", [0, 0, 0], rng)
+    with pytest.raises(ValueError, match="q must be in"):
+        episode.run_episode(sphere.scene, sphere.state, sphere.centroid, "power", [0] * 6 + [1.5], rng)
+    with pytest.raises(ValueError, match="unknown gesture"):
+        episode.run_episode(sphere.scene, sphere.state, sphere.centroid, "fist", [0] * 7, rng)
+    with pytest.raises(ValueError, match="timestep"):
+        episode.EpisodeConfig(timestep=0.5)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_known_good_grasp_succeeds(sphere, cfg, seed):
+    r = episode.run_episode(sphere.scene, sphere.state, sphere.centroid, sphere.gesture,
+                            GOOD_SPHERE_ACTION, np.random.default_rng(seed), cfg.episode)
+    assert r.success, (r.failure, r.detail, r.x_cm2)
+    assert r.lifted and r.lift_rise_m > 0.25
+    assert r.Q > episode.Q_SUCCESS_THRESHOLD and r.x_cm2 < 1.0
+
+
+def test_closing_on_air_fails(sphere, cfg):
+    u = [0.0, 0.0, 0.15, 0.0, 0.2, 0.0, 1.0]  # 15 cm above the object
+    r = episode.run_episode(sphere.scene, sphere.state, sphere.centroid, sphere.gesture, u,
+                            np.random.default_rng(0), cfg.episode)
+    assert not r.success and r.failure == "not_lifted" and r.Q == -1.0
+
+
+def test_episode_is_deterministic(sphere, cfg):
+    u = [0.005, -0.01, 0.0, 0.05, 0.25, 0.3, 0.7]
+    rnd = episode.Randomization(1.1, 0.9, 0.95)
+    a = episode.run_episode(sphere.scene, sphere.state, sphere.centroid, "power", u,
+                            np.random.default_rng(7), cfg.episode, rnd).as_row()
+    b = episode.run_episode(sphere.scene, sphere.state, sphere.centroid, "power", u,
+                            np.random.default_rng(7), cfg.episode, rnd).as_row()
+    a.pop("wall_time_s"), b.pop("wall_time_s")
+    assert a == b
+
+
+def test_randomization_is_restored(sphere, cfg):
+    m = sphere.scene.model
+    before = (m.geom_friction.copy(), m.body_mass.copy(), m.actuator_forcerange.copy())
+    episode.run_episode(sphere.scene, sphere.state, sphere.centroid, "power", GOOD_SPHERE_ACTION,
+                        np.random.default_rng(0), cfg.episode, episode.Randomization(1.2, 0.8, 0.8))
+    np.testing.assert_array_equal(before[0], m.geom_friction)
+    np.testing.assert_array_equal(before[1], m.body_mass)
+    np.testing.assert_array_equal(before[2], m.actuator_forcerange)
+
+
+def test_penetration_is_a_failure_not_a_success(sphere, cfg):
+    strict = dataclasses.replace(cfg.episode, penetration_tol=1e-6)
+    r = episode.run_episode(sphere.scene, sphere.state, sphere.centroid, sphere.gesture,
+                            GOOD_SPHERE_ACTION, np.random.default_rng(0), strict)
+    assert not r.success and r.failure == "penetration" and r.Q == -1.0
+    assert "penetration" in r.detail
+
+
+def test_nan_is_a_failure_not_a_crash(sphere, cfg):
+    def poison(phase, m, d):
+        if phase == "lift":
+            d.qvel[0] = np.nan
+
+    r = episode.run_episode(sphere.scene, sphere.state, sphere.centroid, sphere.gesture,
+                            GOOD_SPHERE_ACTION, np.random.default_rng(0), cfg.episode, recorder=poison)
+    assert not r.success and r.failure == "unstable_simulation"
+
+
+def test_pregrasp_collision_is_infeasible(sphere, cfg):
+    u = [0.0, 0.0, -0.12, 0.0, 0.0, 0.0, 0.5]  # pre-grasp pose inside the table
+    r = episode.run_episode(sphere.scene, sphere.state, sphere.centroid, sphere.gesture, u,
+                            np.random.default_rng(0), cfg.episode)
+    assert r.failure == "infeasible_pregrasp" and r.n_steps == 0

@@ -1,0 +1,147 @@
+import numpy as np
+import pytest
+import torch
+
+from dyngrasp import nets, training
+
+
+def test_parameter_counts():
+    assert abs(nets.n_parameters(nets.DGQNN()) - 60_000) <= 0.2 * 60_000
+    assert 20_000 < nets.n_parameters(nets.GSNN()) < 120_000
+
+
+def test_shapes_and_predict():
+    g, d = nets.GSNN(), nets.DGQNN()
+    x = np.full((5, 24, 32), 0.5, np.float32)
+    assert g(torch.as_tensor(x)).shape == (5, 3)
+    p = g.predict(x)
+    assert p.shape == (5, 3) and np.allclose(p.sum(1), 1, atol=1e-6)
+    q = d.predict(x, np.zeros((5, 7)), np.zeros(5, int))
+    assert q.shape == (5,) and np.all((q >= 0) & (q <= 1))
+    # one image, many actions: same as repeating the image
+    acts = np.random.default_rng(0).normal(size=(7, 7))
+    a = d.predict(x[0], acts, 2)
+    b = d.predict(np.repeat(x[:1], 7, 0), acts, np.full(7, 2))
+    np.testing.assert_allclose(a, b, rtol=1e-5, atol=1e-6)
+    with pytest.raises(ValueError, match="24, 32"):
+        g.predict(np.zeros((2, 32, 24)))
+    with pytest.raises(ValueError, match="actions must have shape"):
+        d.predict(x, np.zeros((5, 6)), np.zeros(5, int))
+
+
+def _toy_gesture(n, rng):
+    """Three separable image classes: a blob on the left, on the right, or none."""
+    x = np.full((n, 24, 32), 0.5, np.float32)
+    y = rng.integers(0, 3, n)
+    for i, c in enumerate(y):
+        r = rng.integers(4, 20)
+        if c == 1:
+            x[i, r - 3:r + 3, 4:12] = 0.45
+        elif c == 2:
+            x[i, r - 3:r + 3, 20:28] = 0.45
+    return x, y
+
+
+def test_gsnn_learns_separable_toy_problem():
+    rng = np.random.default_rng(0)
+    x, y = _toy_gesture(600, rng)
+    xt, yt = _toy_gesture(200, rng)
+    m = nets.GSNN()
+    m.set_normalisation(x)
+    cfg = training.TrainConfig(lr=0.05, batch_size=32, epochs=6, momentum=0.9, seed=1)
+    hist = training.train(m, {"train": (x,), "val": (xt,)}, {"train": y, "val": yt}, cfg)
+    assert hist["train_loss"].iloc[-1] < 0.5 * hist["train_loss"].iloc[0]
+    assert (m.predict(xt).argmax(1) == yt).mean() > 0.9
+
+
+def test_dgqnn_learns_separable_toy_problem():
+    rng = np.random.default_rng(0)
+    n = 1500
+    x = np.full((n, 24, 32), 0.5, np.float32) + rng.normal(0, 1e-3, (n, 24, 32)).astype(np.float32)
+    a = rng.uniform(-1, 1, (n, 7)).astype(np.float32)
+    g = rng.integers(0, 3, n)
+    y = (a[:, 0] + 0.5 * a[:, 6] > 0).astype(int)  # success depends on the action
+    m = nets.DGQNN()
+    m.set_normalisation(x[:1200], a[:1200])
+    cfg = training.TrainConfig(lr=0.05, batch_size=50, epochs=8, momentum=0.9, seed=1)
+    hist = training.train(m, {"train": (x[:1200], a[:1200], g[:1200]), "val": (x[1200:], a[1200:], g[1200:])},
+                          {"train": y[:1200], "val": y[1200:]}, cfg)
+    assert hist["train_loss"].iloc[-1] < hist["train_loss"].iloc[0]
+    p = m.predict(x[1200:], a[1200:], g[1200:])
+    assert ((p > 0.5) == y[1200:]).mean() > 0.85
+    assert training.roc_auc(p, y[1200:]) > 0.9
+
+
+def test_training_is_deterministic():
+    rng = np.random.default_rng(0)
+    x, y = _toy_gesture(200, rng)
+    cfg = training.TrainConfig(lr=0.05, batch_size=32, epochs=2, momentum=0.9, seed=3)
+    states = []
+    for _ in range(2):
+        m = training.new_model("GSNN", cfg)
+        m.set_normalisation(x)
+        training.train(m, {"train": (x,)}, {"train": y}, cfg)
+        states.append(m.state_dict())
+    for k in states[0]:
+        assert torch.equal(states[0][k], states[1][k]), k
+
+
+def test_checkpoint_round_trip(tmp_path):
+    m = nets.DGQNN()
+    m.set_normalisation(np.full((4, 24, 32), 0.48, np.float32), np.random.default_rng(0).normal(size=(4, 7)))
+    path = training.save_checkpoint(tmp_path / "d.pt", m, training.DGQNN_TABLE2, {"note": "x"})
+    m2, payload = training.load_checkpoint(path, "DGQNN")
+    for k, v in m.state_dict().items():
+        assert torch.equal(v, m2.state_dict()[k])
+    assert payload["extra"]["note"] == "x" and payload["train_config"]["lr"] == 0.0001
+    x = np.full((3, 24, 32), 0.49, np.float32)
+    np.testing.assert_allclose(m.predict(x, np.zeros((3, 7)), np.zeros(3, int)),
+                               m2.predict(x, np.zeros((3, 7)), np.zeros(3, int)))
+
+
+def test_bad_checkpoints(tmp_path):
+    with pytest.raises(FileNotFoundError):
+        training.load_checkpoint(tmp_path / "none.pt")
+    junk = tmp_path / "junk.pt"
+    junk.write_bytes(b"not a checkpoint")
+    with pytest.raises(training.CheckpointError, match="junk.pt"):
+        training.load_checkpoint(junk)
+    path = training.save_checkpoint(tmp_path / "g.pt", nets.GSNN(), training.GSNN_TABLE2)
+    with pytest.raises(training.CheckpointError, match="holds a GSNN, expected a DGQNN"):
+        training.load_checkpoint(path, "DGQNN")
+    payload = torch.load(path, weights_only=True)
+    payload["state_dict"]["classifier.1.weight"] = torch.zeros(3, 3)
+    torch.save(payload, tmp_path / "bad.pt")
+    with pytest.raises(training.CheckpointError, match="do not match"):
+        training.load_checkpoint(tmp_path / "bad.pt")
+
+
+def test_split_by_object():
+    ids = np.repeat(np.arange(50), 10)
+    s = training.split_by_object(ids, (0.8, 0.1, 0.1), seed=4)
+    sets = {k: set(ids[v]) for k, v in s.items()}
+    assert not (sets["train"] & sets["val"]) and not (sets["train"] & sets["test"]) and not (sets["val"] & sets["test"])
+    assert sum(len(v) for v in s.values()) == len(ids)
+    assert len(sets["train"]) == 40
+    s2 = training.split_by_object(ids, (0.8, 0.1, 0.1), seed=4)
+    assert all(np.array_equal(s[k], s2[k]) for k in s)
+    with pytest.raises(ValueError, match="summing to 1"):
+        training.split_by_object(ids, (0.8, 0.3, 0.1))
+
+
+def test_metrics_known_values():
+    y = np.array([0, 0, 1, 1])
+    assert training.roc_auc(np.array([0.1, 0.4, 0.35, 0.8]), y) == pytest.approx(0.75)
+    assert training.roc_auc(np.array([0.1, 0.2, 0.3, 0.4]), y) == 1.0
+    assert training.average_precision(np.array([0.9, 0.1, 0.8, 0.2]), np.array([1, 0, 0, 1])) == pytest.approx((1 + 2 / 3) / 2)
+    cal = training.calibration(np.array([0.05, 0.95, 0.97]), np.array([0, 1, 0]), bins=10)
+    assert cal.loc[9, "n"] == 2 and cal.loc[9, "observed"] == 0.5
+
+
+def test_bad_train_config():
+    with pytest.raises(ValueError, match="learning rate"):
+        training.TrainConfig(lr=0, batch_size=1, epochs=1, momentum=0.5)
+    with pytest.raises(ValueError, match="momentum"):
+        training.TrainConfig(lr=0.1, batch_size=1, epochs=1, momentum=1.5)
+    with pytest.raises(ValueError, match="epochs"):
+        training.TrainConfig(lr=0.1, batch_size=1, epochs=0, momentum=0.5)
