@@ -77,26 +77,28 @@ class GSNN(_Normalised):
 
 
 class DGQNN(_Normalised):
-    """GQ-CNN inspired two-stream quality network (~60k parameters).
+    """GQ-CNN inspired two-stream quality network (~54k parameters).
 
-    Image stream: 3 conv layers with pooling; action stream: the normalised action and the
-    gesture one-hot through 2 fully connected layers; merged by concatenation into 2 fully
-    connected layers ending in 2 logits (failure, success).
+    Image stream: 2 conv layers with pooling and a fully connected layer (GQ-CNN keeps most
+    of its parameters in fully connected layers too); action stream: the normalised action
+    and the gesture one-hot through 2 fully connected layers; merged by concatenation into 2
+    fully connected layers ending in 2 logits (failure, success). The convolutions are kept
+    narrow because they cost the CPU time (0.43 M multiply-adds per sample), the fully
+    connected layers hold the parameters.
     """
 
     def __init__(self, dropout: float = 0.5):
         super().__init__(N_ACTION)
         self.image = nn.Sequential(
-            nn.Conv2d(1, 16, 5, padding=2), nn.ReLU(), nn.MaxPool2d(2),   # 16 x 12 x 16
-            nn.Conv2d(16, 32, 3, padding=1), nn.ReLU(), nn.MaxPool2d(2),  # 32 x 6 x 8
-            nn.Conv2d(32, 32, 3, padding=1), nn.ReLU(), nn.MaxPool2d(2),  # 32 x 3 x 4
-            nn.Flatten(), nn.Linear(32 * 3 * 4, 64), nn.ReLU(),
+            nn.Conv2d(1, 8, 5, padding=2), nn.ReLU(), nn.MaxPool2d(2),    # 8 x 12 x 16
+            nn.Conv2d(8, 16, 3, padding=1), nn.ReLU(), nn.MaxPool2d(2),   # 16 x 6 x 8
+            nn.Flatten(), nn.Linear(16 * 6 * 8, 48), nn.ReLU(),
         )
         self.action = nn.Sequential(
             nn.Linear(N_ACTION + N_GESTURES, 64), nn.ReLU(), nn.Linear(64, 64), nn.ReLU(),
         )
         self.head = nn.Sequential(
-            nn.Linear(128, 128), nn.ReLU(), nn.Dropout(dropout), nn.Linear(128, 2),
+            nn.Linear(48 + 64, 96), nn.ReLU(), nn.Dropout(dropout), nn.Linear(96, 2),
         )
 
     def forward(self, depth: torch.Tensor, actions: torch.Tensor, gesture: torch.Tensor) -> torch.Tensor:

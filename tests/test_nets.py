@@ -46,9 +46,9 @@ def test_gsnn_learns_separable_toy_problem():
     rng = np.random.default_rng(0)
     x, y = _toy_gesture(600, rng)
     xt, yt = _toy_gesture(200, rng)
-    m = nets.GSNN()
+    cfg = training.TrainConfig(lr=0.01, batch_size=32, epochs=8, momentum=0.9, seed=1)
+    m = training.new_model("GSNN", cfg)  # seeded initialisation: no flaky runs
     m.set_normalisation(x)
-    cfg = training.TrainConfig(lr=0.05, batch_size=32, epochs=6, momentum=0.9, seed=1)
     hist = training.train(m, {"train": (x,), "val": (xt,)}, {"train": y, "val": yt}, cfg)
     assert hist["train_loss"].iloc[-1] < 0.5 * hist["train_loss"].iloc[0]
     assert (m.predict(xt).argmax(1) == yt).mean() > 0.9
@@ -61,9 +61,9 @@ def test_dgqnn_learns_separable_toy_problem():
     a = rng.uniform(-1, 1, (n, 7)).astype(np.float32)
     g = rng.integers(0, 3, n)
     y = (a[:, 0] + 0.5 * a[:, 6] > 0).astype(int)  # success depends on the action
-    m = nets.DGQNN()
+    cfg = training.TrainConfig(lr=0.02, batch_size=50, epochs=8, momentum=0.9, seed=1)
+    m = training.new_model("DGQNN", cfg)
     m.set_normalisation(x[:1200], a[:1200])
-    cfg = training.TrainConfig(lr=0.05, batch_size=50, epochs=8, momentum=0.9, seed=1)
     hist = training.train(m, {"train": (x[:1200], a[:1200], g[:1200]), "val": (x[1200:], a[1200:], g[1200:])},
                           {"train": y[:1200], "val": y[1200:]}, cfg)
     assert hist["train_loss"].iloc[-1] < hist["train_loss"].iloc[0]
