@@ -169,6 +169,9 @@ stages:
       -p epochs ${train.dgqnn.epochs}
       -p momentum ${train.dgqnn.momentum}
       -p dropout ${train.dgqnn.dropout}
+      -p fast_lr ${train.dgqnn_fast.lr}
+      -p fast_epochs ${train.dgqnn_fast.epochs}
+      -p fast_momentum ${train.dgqnn_fast.momentum}
     deps:
       - notebooks/03_train_dgqnn.ipynb
       - data/grasps
@@ -193,8 +196,10 @@ stages:
       - train.seed
       - train.threads
       - train.dgqnn
+      - train.dgqnn_fast
     outs:
       - models/dgqnn.pt
+      - models/dgqnn_fast.pt
       - reports/03_train_dgqnn.ipynb:
           cache: false
       - figures/fig6_training_curves.png:

@@ -66,3 +66,5 @@ train:                       # paper Table 2 (SGD with momentum, cross-entropy)
   threads: 2
   gsnn: {lr: 0.01, batch_size: 64, epochs: 30, momentum: 0.5, dropout: 0.5}
   dgqnn: {lr: 0.0001, batch_size: 100, epochs: 100, momentum: 0.9, dropout: 0.5}
+  # a faster schedule trained and reported beside Table 2's: 100x the learning rate, 5x fewer epochs
+  dgqnn_fast: {lr: 0.01, batch_size: 100, epochs: 20, momentum: 0.9, dropout: 0.5}

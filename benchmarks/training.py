@@ -5,8 +5,9 @@
 Trains the DGQNN with Table 2's batch size on synthetic data of the real shapes (depth
 32 x 24, 7 action values, gesture) from memory, with 1 thread (the baseline, measured in the
 same run) and with all cores. Ends with one line
-``train_samples_per_s=... paper_scale_minutes=... threads_speedup=...``, where
-paper_scale_minutes is 240,000 training rows (80 % of 300,000) x 100 epochs at that rate.
+``train_samples_per_s=... paper_scale_minutes=... paper_scale_minutes_fast_schedule=...
+threads_speedup=...``, where paper_scale_minutes is 240,000 training rows (80 % of 300,000) x
+100 epochs (Table 2) at that rate, and the fast schedule's uses its epochs (``train.dgqnn_fast``).
 """
 from __future__ import annotations
 
@@ -44,10 +45,16 @@ def main():
     rn, _ = rate(a.samples, a.epochs, os.cpu_count() or 1)
     best = max(r1, rn)
     minutes = 240_000 * 100 / best / 60
+    from dyngrasp.config import load_params
+
+    fast_epochs = training.schedule_from_params(load_params(), "dgqnn_fast").epochs
+    fast_minutes = 240_000 * fast_epochs / best / 60
     print(f"1 thread: {r1:,.0f} samples/s; {os.cpu_count()} threads: {rn:,.0f} samples/s (torch {torch.__version__})")
-    print(f"paper scale (240k training rows x 100 epochs, Table 2): {minutes:.1f} min at {best:,.0f} samples/s "
-          f"(target: under 10 min)")
-    print(f"train_samples_per_s={best:.0f} paper_scale_minutes={minutes:.2f} threads_speedup={rn / r1:.2f}")
+    print(f"paper scale (240k training rows x 100 epochs, Table 2): {minutes:.1f} min at {best:,.0f} samples/s; "
+          f"with the fast schedule ({fast_epochs} epochs, params train.dgqnn_fast): {fast_minutes:.1f} min "
+          f"(target: under 10 min; compare their test metrics in metrics/dgqnn.json)")
+    print(f"train_samples_per_s={best:.0f} paper_scale_minutes={minutes:.2f} "
+          f"paper_scale_minutes_fast_schedule={fast_minutes:.2f} threads_speedup={rn / r1:.2f}")
 
 
 if __name__ == "__main__":

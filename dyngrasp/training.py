@@ -50,6 +50,17 @@ class TrainConfig:
             raise ValueError(f"dropout must be in [0, 1), got {self.dropout}")
 
 
+def schedule_from_params(params: dict, key: str) -> TrainConfig:
+    """The TrainConfig of ``params["train"][key]``; a bad value raises ValueError naming the key."""
+    try:
+        t = params["train"][key]
+        return TrainConfig(lr=float(t["lr"]), batch_size=int(t["batch_size"]), epochs=int(t["epochs"]),
+                           momentum=float(t["momentum"]), dropout=float(t["dropout"]),
+                           seed=int(params["train"]["seed"]), threads=int(params["train"]["threads"]))
+    except (KeyError, TypeError, ValueError) as exc:
+        raise ValueError(f"params: train.{key}: {exc}") from exc
+
+
 GSNN_TABLE2 = TrainConfig(lr=0.01, batch_size=64, epochs=30, momentum=0.5, dropout=0.5)
 DGQNN_TABLE2 = TrainConfig(lr=0.0001, batch_size=100, epochs=100, momentum=0.9, dropout=0.5)
 

@@ -145,3 +145,16 @@ def test_bad_train_config():
         training.TrainConfig(lr=0.1, batch_size=1, epochs=1, momentum=1.5)
     with pytest.raises(ValueError, match="epochs"):
         training.TrainConfig(lr=0.1, batch_size=1, epochs=0, momentum=0.5)
+
+
+def test_schedule_from_params():
+    from dyngrasp.config import load_params
+
+    p = load_params()
+    cfg = training.schedule_from_params(p, "dgqnn_fast")
+    assert cfg.epochs == p["train"]["dgqnn_fast"]["epochs"]
+    p["train"]["dgqnn_fast"]["lr"] = -1
+    with pytest.raises(ValueError, match="train.dgqnn_fast.*learning rate"):
+        training.schedule_from_params(p, "dgqnn_fast")
+    with pytest.raises(ValueError, match="train.nope"):
+        training.schedule_from_params(p, "nope")

@@ -48,7 +48,8 @@ def _train_params(tmp, net):
     hist = tmp / "metrics" / "gsnn_history.csv"
     hist.parent.mkdir(parents=True, exist_ok=True)
     hist.write_text("epoch,train_loss,val_loss,val_accuracy\n1,1.0,1.0,0.5\n2,0.9,0.9,0.6\n")
-    return common | {"data_dir": str(root / "grasps"), "gsnn_history_file": str(hist),
+    return common | {"data_dir": str(root / "grasps"), "gsnn_history_file": str(hist), "fast_epochs": 2,
+                     "fast_model_file": str(tmp / "models" / "dgqnn_fast.pt"),
                      "calibration_file": str(tmp / "metrics" / "cal.csv")}
 
 
