@@ -1,0 +1,76 @@
+"""Ferrari-Canny grasp quality Q1 (the epsilon metric of GraspIt!, L1 wrench space).
+
+``q1(points, normals, mu, center)``: each contact's Coulomb friction cone is linearised into
+``n_edges`` edges of unit normal force, ``f_ij = n_i + mu (cos a_j t1_i + sin a_j t2_i)``; its
+wrench is ``(f_ij, (p_i - center) x f_ij / torque_scale)``. The grasp wrench space is the
+convex hull of all edge wrenches (Minkowski *union*, L1 norm: the total normal force is
+bounded by 1), and Q1 is the distance from the origin to the nearest facet of that hull:
+the largest disturbance wrench, in any direction, that the grasp can resist per unit of
+total normal force. Q1 is 0.0 when the origin is not strictly inside the hull (the grasp is
+not force-closure), and for degenerate inputs (too few contacts, coplanar wrenches), never
+an exception.
+
+Units: points and center in metres, ``torque_scale`` in metres (torques are divided by it so
+that forces and torques are comparable; default: the largest distance from ``center`` to a
+contact point, or pass the object's radius, e.g. its largest centre-to-surface distance).
+"""
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import ConvexHull, QhullError
+
+
+def _tangent_basis(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    a = np.where(np.abs(n[:, :1]) < 0.9, np.array([[1.0, 0, 0]]), np.array([[0, 1.0, 0]]))
+    t1 = np.cross(n, a)
+    t1 /= np.linalg.norm(t1, axis=1, keepdims=True)
+    t2 = np.cross(n, t1)
+    return t1, t2
+
+
+def contact_wrenches(points, normals, mu: float, center, torque_scale: float | None = None,
+                     n_edges: int = 8) -> np.ndarray:
+    """The (N * n_edges, 6) edge wrenches of the linearised friction cones."""
+    p = np.asarray(points, float).reshape(-1, 3)
+    n = np.asarray(normals, float).reshape(-1, 3)
+    c = np.asarray(center, float).reshape(3)
+    if p.shape != n.shape:
+        raise ValueError(f"points {p.shape} and normals {n.shape} must have the same shape (N, 3)")
+    if not (np.all(np.isfinite(p)) and np.all(np.isfinite(n)) and np.all(np.isfinite(c))):
+        raise ValueError("contact points, normals and center must be finite")
+    if not (np.isfinite(mu) and mu >= 0):
+        raise ValueError(f"friction coefficient mu must be >= 0, got {mu}")
+    if n_edges < 3:
+        raise ValueError(f"n_edges must be >= 3, got {n_edges}")
+    if len(p) == 0:
+        return np.zeros((0, 6))
+    norms = np.linalg.norm(n, axis=1, keepdims=True)
+    if np.any(norms < 1e-12):
+        raise ValueError("contact normals must be non-zero")
+    n = n / norms
+    r = p - c
+    if torque_scale is None:
+        torque_scale = float(np.linalg.norm(r, axis=1).max())
+    if not torque_scale > 0:
+        torque_scale = 1.0
+    t1, t2 = _tangent_basis(n)
+    ang = 2 * np.pi * np.arange(n_edges) / n_edges
+    f = (n[:, None, :] + mu * (np.cos(ang)[None, :, None] * t1[:, None, :]
+                               + np.sin(ang)[None, :, None] * t2[:, None, :]))  # (N, E, 3)
+    tau = np.cross(r[:, None, :], f) / torque_scale
+    return np.concatenate([f, tau], axis=2).reshape(-1, 6)
+
+
+def q1(points, normals, mu: float, center, torque_scale: float | None = None, n_edges: int = 8) -> float:
+    """Ferrari-Canny Q1 of a grasp (see the module docstring); normals point into the object."""
+    w = contact_wrenches(points, normals, mu, center, torque_scale, n_edges)
+    if len(w) < 7:
+        return 0.0
+    try:
+        hull = ConvexHull(w)
+    except (QhullError, ValueError):
+        return 0.0  # coplanar or otherwise degenerate wrench set: no 6-D volume
+    offsets = hull.equations[:, -1]  # facet planes: normal . x + offset <= 0 inside
+    if np.any(offsets >= -1e-12):
+        return 0.0  # the origin is on or outside the hull: not force-closure
+    return float(-offsets.max())

@@ -1,0 +1,81 @@
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from dyngrasp.quality import contact_wrenches, q1
+
+# six contacts at the face centres of a cube of half-size 1, normals pointing inward
+CUBE_P = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], float)
+CUBE_N = -CUBE_P
+
+
+def test_frictionless_contacts_on_a_sphere_are_never_force_closure():
+    rng = np.random.default_rng(0)
+    d = rng.normal(size=(12, 3))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    # all normals pass through the centre: no torque can be resisted
+    assert q1(0.05 * d, -d, 0.0, np.zeros(3)) == 0.0
+    assert q1(CUBE_P, CUBE_N, 0.0, np.zeros(3)) == 0.0
+
+
+def test_q1_grows_with_friction():
+    vals = [q1(CUBE_P, CUBE_N, mu, np.zeros(3)) for mu in (0.1, 0.3, 0.6, 1.0)]
+    assert vals[0] > 0 and np.all(np.diff(vals) > 0)
+
+
+def test_two_antipodal_hard_contacts_cannot_resist_torque_about_their_axis():
+    p = np.array([[1, 0, 0], [-1, 0, 0]], float)
+    assert q1(p, -p, 1.0, np.zeros(3)) == 0.0
+
+
+def test_invariance_to_rigid_motion_and_order():
+    rng = np.random.default_rng(1)
+    p = CUBE_P + rng.normal(0, 0.05, CUBE_P.shape)
+    base = q1(p, CUBE_N, 0.5, np.zeros(3), torque_scale=1.0)
+    t = np.array([0.4, -2.0, 3.0])
+    assert q1(p + t, CUBE_N, 0.5, t, torque_scale=1.0) == pytest.approx(base, rel=1e-9)
+    # under rotation the linearised cones turn about their normals differently (the tangent
+    # basis follows the world axes), so Q1 agrees up to the linearisation error
+    R = Rotation.from_rotvec([0.3, -0.7, 1.1]).as_matrix()
+    fine = q1(p, CUBE_N, 0.5, np.zeros(3), torque_scale=1.0, n_edges=24)
+    moved = q1(p @ R.T + t, CUBE_N @ R.T, 0.5, t, torque_scale=1.0, n_edges=24)
+    assert moved == pytest.approx(fine, rel=0.01)
+    perm = rng.permutation(len(p))
+    assert q1(p[perm], CUBE_N[perm], 0.5, np.zeros(3), torque_scale=1.0) == pytest.approx(base, rel=1e-9)
+
+
+def test_symmetric_contact_sets_are_symmetric():
+    # rotating the symmetric cube grasp by 90 degrees about z maps it onto itself
+    R = Rotation.from_rotvec([0, 0, np.pi / 2]).as_matrix()
+    a = q1(CUBE_P, CUBE_N, 0.4, np.zeros(3))
+    b = q1(CUBE_P @ R.T, CUBE_N @ R.T, 0.4, np.zeros(3))
+    assert a == pytest.approx(b, rel=1e-6)
+
+
+def test_known_upper_bound():
+    # wrenches have force part of norm sqrt(1 + mu^2) at most; Q1 cannot exceed that
+    mu = 0.5
+    assert 0 < q1(CUBE_P, CUBE_N, mu, np.zeros(3)) <= np.sqrt(1 + mu**2)
+
+
+def test_degenerate_inputs_give_zero():
+    assert q1(np.zeros((0, 3)), np.zeros((0, 3)), 0.5, np.zeros(3)) == 0.0
+    assert q1(CUBE_P[:1], CUBE_N[:1], 0.5, np.zeros(3)) == 0.0
+    coplanar = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0]], float)
+    assert q1(coplanar, -coplanar, 0.0, np.zeros(3)) == 0.0
+
+
+def test_bad_inputs_raise():
+    with pytest.raises(ValueError, match="same shape"):
+        q1(CUBE_P, CUBE_N[:3], 0.5, np.zeros(3))
+    with pytest.raises(ValueError, match="mu"):
+        q1(CUBE_P, CUBE_N, -0.1, np.zeros(3))
+    with pytest.raises(ValueError, match="non-zero"):
+        q1(CUBE_P, np.zeros_like(CUBE_N), 0.5, np.zeros(3))
+
+
+def test_edges_have_unit_normal_force():
+    w = contact_wrenches(CUBE_P, CUBE_N, 0.7, np.zeros(3), n_edges=8)
+    assert w.shape == (48, 6)
+    f = w[:, :3].reshape(6, 8, 3)
+    np.testing.assert_allclose(np.einsum("cek,ck->ce", f, CUBE_N), 1.0)
