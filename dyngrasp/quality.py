@@ -28,7 +28,7 @@ def _tangent_basis(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return t1, t2
 
 
-def contact_wrenches(points, normals, mu: float, center, torque_scale: float | None = None,
+def contact_wrenches(points, normals, mu, center, torque_scale: float | None = None,
                      n_edges: int = 8) -> np.ndarray:
     """The (N * n_edges, 6) edge wrenches of the linearised friction cones."""
     p = np.asarray(points, float).reshape(-1, 3)
@@ -38,7 +38,10 @@ def contact_wrenches(points, normals, mu: float, center, torque_scale: float | N
         raise ValueError(f"points {p.shape} and normals {n.shape} must have the same shape (N, 3)")
     if not (np.all(np.isfinite(p)) and np.all(np.isfinite(n)) and np.all(np.isfinite(c))):
         raise ValueError("contact points, normals and center must be finite")
-    if not (np.isfinite(mu) and mu >= 0):
+    mu_arr = np.asarray(mu, float)
+    if mu_arr.ndim > 1 or (mu_arr.ndim == 1 and len(mu_arr) != len(p)):
+        raise ValueError(f"mu must be a number or one per contact, got shape {mu_arr.shape}")
+    if not (np.all(np.isfinite(mu_arr)) and np.all(mu_arr >= 0)):
         raise ValueError(f"friction coefficient mu must be >= 0, got {mu}")
     if n_edges < 3:
         raise ValueError(f"n_edges must be >= 3, got {n_edges}")
@@ -55,14 +58,18 @@ def contact_wrenches(points, normals, mu: float, center, torque_scale: float | N
         torque_scale = 1.0
     t1, t2 = _tangent_basis(n)
     ang = 2 * np.pi * np.arange(n_edges) / n_edges
-    f = (n[:, None, :] + mu * (np.cos(ang)[None, :, None] * t1[:, None, :]
-                               + np.sin(ang)[None, :, None] * t2[:, None, :]))  # (N, E, 3)
+    mu_c = np.broadcast_to(mu_arr, (len(p),))[:, None, None]
+    f = (n[:, None, :] + mu_c * (np.cos(ang)[None, :, None] * t1[:, None, :]
+                                 + np.sin(ang)[None, :, None] * t2[:, None, :]))  # (N, E, 3)
     tau = np.cross(r[:, None, :], f) / torque_scale
     return np.concatenate([f, tau], axis=2).reshape(-1, 6)
 
 
-def q1(points, normals, mu: float, center, torque_scale: float | None = None, n_edges: int = 8) -> float:
-    """Ferrari-Canny Q1 of a grasp (see the module docstring); normals point into the object."""
+def q1(points, normals, mu, center, torque_scale: float | None = None, n_edges: int = 8) -> float:
+    """Ferrari-Canny Q1 of a grasp (see the module docstring); normals point into the object.
+
+    ``mu`` is one friction coefficient, or one per contact (as MuJoCo reports them).
+    """
     w = contact_wrenches(points, normals, mu, center, torque_scale, n_edges)
     if len(w) < 7:
         return 0.0
@@ -74,3 +81,33 @@ def q1(points, normals, mu: float, center, torque_scale: float | None = None, n_
     if np.any(offsets >= -1e-12):
         return 0.0  # the origin is on or outside the hull: not force-closure
     return float(-offsets.max())
+
+
+def mujoco_contacts(model, data, object_body: str = "object", exclude_geoms=("table",)):
+    """Object-hand contacts of a simulated state: (points (N, 3), inward normals (N, 3), mu (N,)).
+
+    Contacts with ``exclude_geoms`` (the table) are left out. MuJoCo's contact frame normal
+    points from geom1 to geom2; it is flipped where needed so that it points into the object.
+    """
+    import mujoco
+
+    ob = model.body(object_body).id
+    excl = {model.geom(g).id for g in exclude_geoms}
+    pts, nrm, mus = [], [], []
+    for c in data.contact[:data.ncon]:
+        g1, g2 = int(c.geom1), int(c.geom2)
+        if g1 in excl or g2 in excl:
+            continue
+        b1, b2 = model.geom_bodyid[g1], model.geom_bodyid[g2]
+        if (b1 == ob) == (b2 == ob):
+            continue  # not an object contact, or the object with itself
+        n = np.array(c.frame[:3], float)  # from geom1 to geom2
+        if b1 == ob:
+            n = -n  # geom1 is the object: the normal must point into it
+        pts.append(np.array(c.pos, float))
+        nrm.append(n)
+        mus.append(float(c.friction[0]))
+    del mujoco
+    if not pts:
+        return np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0)
+    return np.array(pts), np.array(nrm), np.array(mus)

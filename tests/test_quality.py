@@ -79,3 +79,36 @@ def test_edges_have_unit_normal_force():
     assert w.shape == (48, 6)
     f = w[:, :3].reshape(6, 8, 3)
     np.testing.assert_allclose(np.einsum("cek,ck->ce", f, CUBE_N), 1.0)
+
+
+def test_per_contact_friction():
+    a = q1(CUBE_P, CUBE_N, np.full(6, 0.5), np.zeros(3))
+    assert a == pytest.approx(q1(CUBE_P, CUBE_N, 0.5, np.zeros(3)))
+    assert q1(CUBE_P, CUBE_N, [0.5, 0.5, 0.5, 0.5, 0.5, 1.0], np.zeros(3)) >= a
+    with pytest.raises(ValueError, match="one per contact"):
+        q1(CUBE_P, CUBE_N, [0.5, 0.5], np.zeros(3))
+
+
+def test_q1_of_a_simulated_held_grasp():
+    """Contacts read from MuJoCo after the lift: normals point into the object, Q1 > 0."""
+    from dyngrasp import config, episode, objects, probes, quality
+
+    cfg = config.gen_config(config.load_params(), "grasp")
+    obj = objects.make_shape("sphere", {"radius": 0.03}, np.random.default_rng(0), density=300)
+    pl = probes.place(obj, (0.0, 0.0), 0.0, cfg)
+    cap = {}
+
+    def rec(phase, m, d):
+        if phase == "hold_lifted":
+            cap["contacts"] = quality.mujoco_contacts(m, d)
+            cap["com"] = d.body("object").xipos.copy()
+
+    r = episode.run_episode(pl.scene, pl.state, pl.centroid, pl.gesture, [0.0, -0.01, 0.0, 0.0, 0.2, 0.0, 0.8],
+                            np.random.default_rng(0), cfg.episode, recorder=rec)
+    assert r.success
+    p, n, mu = cap["contacts"]
+    assert len(p) >= 3 and np.all(mu > 0)
+    to_com = cap["com"] - p
+    to_com /= np.linalg.norm(to_com, axis=1, keepdims=True)
+    assert np.all(np.einsum("ij,ij->i", to_com, n) > 0.95)  # a sphere: normals through its centre
+    assert q1(p, n, mu, cap["com"], torque_scale=0.03) > 0.05
