@@ -187,9 +187,6 @@ def gen_config(params: dict, kind: str, n_objects: int | None = None, seed: int 
 
 
 def train_config(params: dict, net: str):
-    from .training import TrainConfig
+    from .training import schedule_from_params
 
-    t = params["train"][net]
-    return TrainConfig(lr=float(t["lr"]), batch_size=int(t["batch_size"]), epochs=int(t["epochs"]),
-                       momentum=float(t["momentum"]), dropout=float(t["dropout"]),
-                       seed=int(params["train"]["seed"]), threads=int(params["train"]["threads"]))
+    return schedule_from_params(params, net)

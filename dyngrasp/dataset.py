@@ -34,6 +34,7 @@ import pyarrow.parquet as pq
 from tqdm.auto import tqdm
 
 from . import objects, perception
+from .config import check_range
 from .episode import ACTION_NAMES, EpisodeConfig, Randomization, run_episode
 from .scene import SceneConfig, build_scene
 from .world import random_placement, settle
@@ -63,16 +64,7 @@ def gesture_label(extents) -> str:
 # --------------------------------------------------------------------------- configuration
 
 def _check_range(name, r, lo=None, hi=None):
-    a, b = float(r[0]), float(r[1])
-    if not (np.isfinite(a) and np.isfinite(b)):
-        raise ValueError(f"{name} must be finite, got {r}")
-    if a > b:
-        raise ValueError(f"{name} = [{a}, {b}] is inverted (low > high)")
-    if lo is not None and a < lo:
-        raise ValueError(f"{name} = [{a}, {b}] must not go below {lo}")
-    if hi is not None and b > hi:
-        raise ValueError(f"{name} = [{a}, {b}] must not exceed {hi}")
-    return (a, b)
+    return check_range(r, name, lo, hi, src="dataset config")
 
 
 @dataclass
@@ -173,6 +165,22 @@ def _perceive(scene, data, rng, noise_range):
     return pooled, est, sigma
 
 
+def settled_scene(obj, xy, yaw: float, cfg: GenConfig):
+    """The scene of ``obj`` placed at ``xy``, ``yaw``, at the episode timestep, settled."""
+    sc = build_scene(obj, pos_xy=xy, yaw=yaw, config=cfg.scene)
+    sc.model.opt.timestep = cfg.episode.timestep
+    data = sc.new_data()
+    settle(sc, data, cfg.settle_s)
+    return sc, data
+
+
+def physics_state(scene, data) -> np.ndarray:
+    """The full physics state (``mjSTATE_PHYSICS``) an episode starts from."""
+    state = np.zeros(mujoco.mj_stateSize(scene.model, mujoco.mjtState.mjSTATE_PHYSICS))
+    mujoco.mj_getState(scene.model, data, state, mujoco.mjtState.mjSTATE_PHYSICS)
+    return state
+
+
 def _object_rows(cfg: GenConfig, i: int) -> list[dict]:
     """All rows of object ``i``: one per grasp (grasp set) or one image (gesture set)."""
     rng = np.random.default_rng([cfg.seed, i])
@@ -180,10 +188,7 @@ def _object_rows(cfg: GenConfig, i: int) -> list[dict]:
     obj = objects.random_training_object(rng, kind=kind, density=cfg.density, ranges=cfg.size_ranges,
                                          name=f"{kind}_{i}")
     xy, yaw = random_placement(rng, cfg.workspace_half)
-    sc = build_scene(obj, pos_xy=xy, yaw=yaw, config=cfg.scene)
-    sc.model.opt.timestep = cfg.episode.timestep
-    data = sc.new_data()
-    settle(sc, data, cfg.settle_s)
+    sc, data = settled_scene(obj, xy, yaw, cfg)
     pooled, est, sigma = _perceive(sc, data, rng, cfg.depth_noise)
     com = data.body("object").xipos.copy()
     label = gesture_label(obj.extents)
@@ -200,8 +205,7 @@ def _object_rows(cfg: GenConfig, i: int) -> list[dict]:
     }
     if cfg.kind == "gesture":
         return [{"sample": i, **base}]
-    state = np.zeros(mujoco.mj_stateSize(sc.model, mujoco.mjtState.mjSTATE_PHYSICS))
-    mujoco.mj_getState(sc.model, data, state, mujoco.mjtState.mjSTATE_PHYSICS)
+    state = physics_state(sc, data)
     rows = []
     for j in range(cfg.grasps_per_object):
         g_rng = np.random.default_rng([cfg.seed, i, j + 1])

@@ -92,9 +92,6 @@ class EpisodeConfig:
             raise ValueError("episode push_force_max must be >= 0")
 
 
-REFERENCE_CONFIG = None  # set below, after the class
-
-
 @dataclass
 class Randomization:
     """Sim-to-real randomisation of one episode (scales are multiplicative)."""

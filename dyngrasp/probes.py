@@ -13,13 +13,11 @@ import numpy as np
 import pandas as pd
 
 from . import objects
-from .dataset import GenConfig, gesture_label
+from .dataset import GenConfig, gesture_label, physics_state, settled_scene
 from .episode import EpisodeConfig, Randomization, run_episode
 from .parallel import pmap
 from .perception import DepthCamera, estimate_pose
 from .render import ColorRenderer, free_camera
-from .scene import build_scene
-from .world import settle
 
 HEATMAP_PRISM = {"side": 0.05, "length": 0.10}  # the heat map's triangular prism [m]
 
@@ -35,15 +33,10 @@ class Placed:
 
 def place(obj, xy, yaw, cfg: GenConfig) -> Placed:
     """Build, settle and perceive one object placement (no depth noise)."""
-    sc = build_scene(obj, pos_xy=xy, yaw=yaw, config=cfg.scene)
-    sc.model.opt.timestep = cfg.episode.timestep
-    d = sc.new_data()
-    settle(sc, d, cfg.settle_s)
+    sc, d = settled_scene(obj, xy, yaw, cfg)
     with DepthCamera(sc) as cam:
         est = estimate_pose(cam.render(d), sc.config.camera)
-    st = np.zeros(mujoco.mj_stateSize(sc.model, mujoco.mjtState.mjSTATE_PHYSICS))
-    mujoco.mj_getState(sc.model, d, st, mujoco.mjtState.mjSTATE_PHYSICS)
-    return Placed(sc, st, est.centroid, est.phi0, gesture_label(obj.extents))
+    return Placed(sc, physics_state(sc, d), est.centroid, est.phi0, gesture_label(obj.extents))
 
 
 def heatmap_prism(phi0: float = 0.5) -> tuple[objects.ObjectModel, float]:

@@ -89,8 +89,6 @@ def mujoco_contacts(model, data, object_body: str = "object", exclude_geoms=("ta
     Contacts with ``exclude_geoms`` (the table) are left out. MuJoCo's contact frame normal
     points from geom1 to geom2; it is flipped where needed so that it points into the object.
     """
-    import mujoco
-
     ob = model.body(object_body).id
     excl = {model.geom(g).id for g in exclude_geoms}
     pts, nrm, mus = [], [], []
@@ -107,7 +105,6 @@ def mujoco_contacts(model, data, object_body: str = "object", exclude_geoms=("ta
         pts.append(np.array(c.pos, float))
         nrm.append(n)
         mus.append(float(c.friction[0]))
-    del mujoco
     if not pts:
         return np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0)
     return np.array(pts), np.array(nrm), np.array(mus)
