@@ -216,3 +216,146 @@ stages:
           cache: false
           x: mean_predicted
           y: observed
+  evaluate:
+    cmd: >-
+      papermill notebooks/04_evaluate.ipynb reports/04_evaluate.ipynb -k python3 --no-progress-bar
+      -p params_file params.yaml
+      -p trials ${evaluate.trials}
+      -p seed ${evaluate.seed}
+      -p n_workers ${evaluate.n_workers}
+      -p n_candidates ${evaluate.n_candidates}
+      -p cem_iterations ${evaluate.cem_iterations}
+      -p static_samples ${evaluate.static_samples}
+      -p static_anneal ${evaluate.static_anneal}
+      -p gsnn_checkpoint ${evaluate.gsnn_checkpoint}
+      -p dgqnn_checkpoint ${evaluate.dgqnn_checkpoint}
+      -p max_objects ${evaluate.max_objects}
+      -p dgqnn_fast_checkpoint ${evaluate.dgqnn_fast_checkpoint}
+      -p study_top ${evaluate.study_top}
+      -p study_random ${evaluate.study_random}
+      -p study_trials ${evaluate.study_trials}
+    deps:
+      - notebooks/04_evaluate.ipynb
+      - models/gsnn.pt
+      - models/dgqnn.pt
+      - models/dgqnn_fast.pt
+      - assets/ycb
+      - assets/hand
+      - dyngrasp/paths.py
+      - dyngrasp/config.py
+      - dyngrasp/gestures.py
+      - dyngrasp/hand.py
+      - dyngrasp/objects.py
+      - dyngrasp/testsets.py
+      - dyngrasp/scene.py
+      - dyngrasp/perception.py
+      - dyngrasp/world.py
+      - dyngrasp/episode.py
+      - dyngrasp/dataset.py
+      - dyngrasp/probes.py
+      - dyngrasp/parallel.py
+      - dyngrasp/render.py
+      - dyngrasp/nets.py
+      - dyngrasp/training.py
+      - dyngrasp/planner.py
+      - dyngrasp/quality.py
+      - dyngrasp/baselines.py
+      - dyngrasp/evaluation.py
+      - dyngrasp/figures.py
+      - dyngrasp/metrics.py
+    params:
+      - seed
+      - scene
+      - world.settle_s
+      - episode
+      - action_space
+      - evaluate
+    outs:
+      - reports/04_evaluate.ipynb:
+          cache: false
+      - figures/evaluation_success.png:
+          cache: false
+      - figures/evaluation_size.png:
+          cache: false
+      - figures/evaluation_ranking.png:
+          cache: false
+      - figures/fig7_grasps.png:
+          cache: false
+      - figures/table3.md:
+          cache: false
+      - figures/table3.png:
+          cache: false
+    metrics:
+      - metrics/evaluation.json:
+          cache: false
+    plots:
+      - metrics/evaluation_trials.csv:
+          cache: false
+          x: longest_m
+          y: Q
+          template: scatter
+  q1_comparison:
+    cmd: >-
+      papermill notebooks/05_q1_comparison.ipynb reports/05_q1_comparison.ipynb -k python3 --no-progress-bar
+      -p params_file params.yaml
+      -p prism_trials ${q1.prism_trials}
+      -p seed ${q1.seed}
+      -p static_samples ${evaluate.static_samples}
+      -p static_anneal ${evaluate.static_anneal}
+      -p gsnn_checkpoint ${evaluate.gsnn_checkpoint}
+      -p dgqnn_checkpoint ${evaluate.dgqnn_checkpoint}
+    deps:
+      - notebooks/05_q1_comparison.ipynb
+      - metrics/evaluation_trials.csv
+      - models/gsnn.pt
+      - models/dgqnn.pt
+      - assets/hand
+      - dyngrasp/paths.py
+      - dyngrasp/config.py
+      - dyngrasp/gestures.py
+      - dyngrasp/hand.py
+      - dyngrasp/objects.py
+      - dyngrasp/scene.py
+      - dyngrasp/perception.py
+      - dyngrasp/world.py
+      - dyngrasp/episode.py
+      - dyngrasp/dataset.py
+      - dyngrasp/probes.py
+      - dyngrasp/parallel.py
+      - dyngrasp/render.py
+      - dyngrasp/nets.py
+      - dyngrasp/training.py
+      - dyngrasp/planner.py
+      - dyngrasp/quality.py
+      - dyngrasp/baselines.py
+      - dyngrasp/evaluation.py
+      - dyngrasp/comparison.py
+      - dyngrasp/figures.py
+      - dyngrasp/metrics.py
+    params:
+      - seed
+      - scene
+      - world.settle_s
+      - episode
+      - action_space
+      - evaluate.static_samples
+      - evaluate.static_anneal
+      - evaluate.gsnn_checkpoint
+      - evaluate.dgqnn_checkpoint
+      - evaluate.n_candidates
+      - q1
+    outs:
+      - reports/05_q1_comparison.ipynb:
+          cache: false
+      - figures/fig9_q1_comparison.png:
+          cache: false
+      - figures/q1_by_set.png:
+          cache: false
+    metrics:
+      - metrics/q1.json:
+          cache: false
+    plots:
+      - metrics/q1_vs_mu.csv:
+          cache: false
+          x: mu
+          y: q1_static

@@ -68,3 +68,26 @@ train:                       # paper Table 2 (SGD with momentum, cross-entropy)
   dgqnn: {lr: 0.0001, batch_size: 100, epochs: 100, momentum: 0.9, dropout: 0.5}
   # a faster schedule trained and reported beside Table 2's: 100x the learning rate, 5x fewer epochs
   dgqnn_fast: {lr: 0.01, batch_size: 100, epochs: 20, momentum: 0.9, dropout: 0.5}
+
+evaluate:                    # simulated evaluation on unseen objects (paper 4.1, Table 3)
+  sets: [unseen, ycb, thin]
+  trials: 5                  # random placements per object, the same for every method
+  seed: 11
+  methods: [ours, ours_cem, ours_fast, random, centroid, static]
+  n_candidates: 1000         # the paper's 1000 sampled actions
+  cem_iterations: 3          # of ours_cem (beyond the paper: GQ-CNN's cross-entropy refinement)
+  gsnn_checkpoint: models/gsnn.pt
+  dgqnn_checkpoint: models/dgqnn.pt   # the paper's Table 2 schedule
+  dgqnn_fast_checkpoint: models/dgqnn_fast.pt  # of ours_fast: lr 0.01, 20 epochs (train.dgqnn_fast)
+  static_samples: 200        # static baseline: random hand poses, then
+  static_anneal: 200         # simulated-annealing steps (GraspIt!-style)
+  n_workers: 2
+  max_objects: 0             # per test set; 0: all of them (a smoke run uses a few)
+  study_top: 10              # candidate study: execute the DGQNN's 10 best candidates and
+  study_random: 20           # 20 random ones of C, on the first
+  study_trials: 1            # placement of every object
+
+q1:                          # Ferrari-Canny Q1 comparison (paper 4.3, Figure 9)
+  mu: [0.1, 0.2, 0.3, 0.4, 0.5, 0.55, 0.6, 0.7, 0.8, 1.0, 1.2]
+  prism_trials: 8            # placements of the Figure 9 prism for the dynamic grasp
+  seed: 13

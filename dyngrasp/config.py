@@ -135,10 +135,66 @@ def validate(params: dict, src: str = "params") -> None:
             check_count(t.get("epochs"), f"train.{net}.epochs", 1, src=src)
             _num(t.get("momentum"), f"train.{net}.momentum", 0.0, 0.999, src=src)
             _num(t.get("dropout"), f"train.{net}.dropout", 0.0, 0.95, src=src)
+    ev = params.get("evaluate")
+    if ev is not None:
+        _validate_evaluate(ev, src)
+    if params.get("q1") is not None:
+        _validate_q1(params["q1"], src)
     wd = _section(params, "world", src)
     check_count(wd.get("n_perception_objects"), "world.n_perception_objects", 1, src=src)
     check_count(wd.get("perception_seed"), "world.perception_seed", 0, src=src)
     _num(wd.get("settle_s"), "world.settle_s", 0.0, 5.0, src=src)
+
+
+EVAL_METHODS = ("ours", "ours_cem", "ours_fast", "random", "centroid", "static")
+EVAL_SETS = ("unseen", "ycb", "thin")
+
+
+def _validate_evaluate(ev, src: str) -> None:
+    if not isinstance(ev, dict):
+        raise ParamsError(f"{src}: evaluate must be a section")
+    for k in ("trials", "n_candidates", "static_samples", "static_anneal", "study_top", "study_random",
+              "study_trials"):
+        check_count(ev.get(k), f"evaluate.{k}", 1, src=src)
+    for k in ("seed", "cem_iterations", "n_workers", "max_objects"):
+        check_count(ev.get(k), f"evaluate.{k}", 0, src=src)
+    for key, allowed in (("methods", EVAL_METHODS), ("sets", EVAL_SETS)):
+        v = ev.get(key)
+        if not isinstance(v, list) or not v or any(m not in allowed for m in v):
+            raise ParamsError(f"{src}: evaluate.{key} must be a non-empty list of {', '.join(allowed)}, got {v!r}")
+    for k in ("gsnn_checkpoint", "dgqnn_checkpoint", "dgqnn_fast_checkpoint"):
+        if not isinstance(ev.get(k), str) or not ev[k]:
+            raise ParamsError(f"{src}: evaluate.{k} must be a file path")
+
+
+def _validate_q1(q, src: str) -> None:
+    if not isinstance(q, dict):
+        raise ParamsError(f"{src}: q1 must be a section")
+    mus = q.get("mu")
+    if not isinstance(mus, list) or len(mus) < 2 or any(
+            isinstance(m, bool) or not isinstance(m, (int, float)) or not 0 <= m <= 3 for m in mus):
+        raise ParamsError(f"{src}: q1.mu must be a list of at least 2 friction coefficients in [0, 3], got {mus!r}")
+    check_count(q.get("prism_trials"), "q1.prism_trials", 1, src=src)
+    check_count(q.get("seed"), "q1.seed", 0, src=src)
+
+
+def eval_config(params: dict):
+    """The evaluation configuration (:class:`dyngrasp.evaluation.EvalConfig`) from params."""
+    from .evaluation import EvalConfig
+    from .planner import PlannerConfig
+
+    validate(params)
+    ev = params.get("evaluate")
+    if ev is None:
+        raise ParamsError("params: missing section 'evaluate'")
+    gen = gen_config(params, "grasp", n_objects=1)
+    return EvalConfig(trials=int(ev["trials"]), seed=int(ev["seed"]), methods=tuple(ev["methods"]),
+                      gsnn_checkpoint=str(ev["gsnn_checkpoint"]), dgqnn_checkpoint=str(ev["dgqnn_checkpoint"]),
+                      dgqnn_fast_checkpoint=str(ev["dgqnn_fast_checkpoint"]),
+                      planner=PlannerConfig(n_candidates=int(ev["n_candidates"]), action_space=gen.action_space,
+                                            pregrasp_height=gen.episode.pregrasp_height),
+                      cem_iterations=int(ev["cem_iterations"]), static_samples=int(ev["static_samples"]),
+                      static_anneal=int(ev["static_anneal"]), gen=gen)
 
 
 def scene_config(params: dict) -> SceneConfig:

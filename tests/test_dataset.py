@@ -56,7 +56,10 @@ def test_sample_i_does_not_depend_on_set_size(reference, tmp_path):
 
 
 _SCRIPT = """
+import signal
 import sys
+# a background shell starts its jobs with SIGINT ignored; restore Python's Ctrl-C handling
+signal.signal(signal.SIGINT, signal.default_int_handler)
 from dyngrasp import dataset
 cfg = dataset.GenConfig(**{cfg})
 dataset.generate(cfg, sys.argv[1], n_workers=0, progress=False)

@@ -57,6 +57,57 @@ TINY["02_train_gsnn.ipynb"] = lambda tmp: _train_params(tmp, "gsnn")
 TINY["03_train_dgqnn.ipynb"] = lambda tmp: _train_params(tmp, "dgqnn")
 
 
+def _tiny_models(tmp):
+    """Untrained GSNN and DGQNN checkpoints (planning time and plumbing do not need trained weights)."""
+    import torch
+
+    from dyngrasp import nets, training
+
+    root = tmp.parent / "tiny-models"
+    if not (root / "dgqnn.pt").exists():
+        torch.manual_seed(0)
+        cfg = training.TrainConfig(lr=0.01, batch_size=8, epochs=1, momentum=0.0)
+        training.save_checkpoint(root / "gsnn.pt", nets.GSNN(), cfg)
+        training.save_checkpoint(root / "dgqnn.pt", nets.DGQNN(), cfg)
+    return root
+
+
+def _eval_params(tmp):
+    m = _tiny_models(tmp)
+    return {"params_file": str(REPO / "params.yaml"), "trials": 1, "n_workers": 0, "max_objects": 1,
+            "methods": "ours,ours_cem,ours_fast,random,centroid,static", "static_samples": 20, "static_anneal": 10,
+            "gsnn_checkpoint": str(m / "gsnn.pt"), "dgqnn_checkpoint": str(m / "dgqnn.pt"),
+            "dgqnn_fast_checkpoint": str(m / "dgqnn.pt"), "study_top": 2, "study_random": 2,
+            "metrics_file": str(tmp / "metrics" / "evaluation.json"),
+            "trials_file": str(tmp / "metrics" / "evaluation_trials.csv"), "fig_dir": str(tmp / "figures")}
+
+
+def _q1_params(tmp):
+    """The Q1 notebook reads the evaluation's per-trial table: make a tiny one first."""
+    from dataclasses import replace
+
+    from dyngrasp import config, evaluation
+
+    m = _tiny_models(tmp)
+    trials = tmp.parent / "tiny-eval" / "evaluation_trials.csv"
+    if not trials.exists():
+        cfg = config.eval_config(config.load_params())
+        cfg = replace(cfg, trials=1, methods=("ours", "static"), static_samples=20, static_anneal=10,
+                      gsnn_checkpoint=str(m / "gsnn.pt"), dgqnn_checkpoint=str(m / "dgqnn.pt"),
+                      gen=replace(cfg.gen, settle_s=0.2))
+        df, _ = evaluation.evaluate({"thin": evaluation.set_sources("thin")[:1]}, cfg, progress=False)
+        trials.parent.mkdir(parents=True, exist_ok=True)
+        df.to_csv(trials, index=False)
+    return {"params_file": str(REPO / "params.yaml"), "prism_trials": 1, "static_samples": 20, "static_anneal": 10,
+            "gsnn_checkpoint": str(m / "gsnn.pt"), "dgqnn_checkpoint": str(m / "dgqnn.pt"),
+            "trials_file": str(trials), "metrics_file": str(tmp / "metrics" / "q1.json"),
+            "curve_file": str(tmp / "metrics" / "q1_vs_mu.csv"), "fig_dir": str(tmp / "figures")}
+
+
+TINY["04_evaluate.ipynb"] = _eval_params
+TINY["05_q1_comparison.ipynb"] = _q1_params
+
+
 def test_every_notebook_has_tiny_parameters():
     assert NOTEBOOKS, "no notebooks found"
     assert {nb.name for nb in NOTEBOOKS} <= set(TINY)

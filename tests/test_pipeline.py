@@ -33,6 +33,9 @@ def test_dvc_repro_tiny(tmp_path):
     params["world"]["settle_s"] = 0.2
     params["data"].update(n_grasp_objects=6, grasps_per_object=2, n_gesture_images=12, n_workers=2,
                           objects_per_shard=3, heatmap_step_m=0.03, heatmap_trials=1, card_trials=4)
+    params["evaluate"].update(trials=1, max_objects=1, static_samples=20, static_anneal=10, n_workers=2,
+                              methods=["ours", "random", "static"])
+    params["q1"].update(prism_trials=1, mu=[0.3, 0.8])
     (copy / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
     for p in ("dvc.lock",):
         (copy / p).unlink(missing_ok=True)
@@ -46,7 +49,13 @@ def test_dvc_repro_tiny(tmp_path):
                        capture_output=True, text=True, timeout=1200)
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     lock = yaml.safe_load((copy / "dvc.lock").read_text())
-    assert {"world", "generate_data"} <= set(lock["stages"])
+    assert {"world", "generate_data", "train_gsnn", "train_dgqnn", "evaluate", "q1_comparison"} <= set(lock["stages"])
+    ev = json.loads((copy / "metrics" / "evaluation.json").read_text())
+    assert ev["ycb_trials"] == 1 and 0.0 <= ev["ycb_success_rate"] <= 1.0
+    q = json.loads((copy / "metrics" / "q1.json").read_text())
+    assert q["q1_ours_mean"] >= 0.0 and "static_force_closure_rate" in q
+    for f in ("fig7_grasps.png", "table3.png", "table3.md", "fig9_q1_comparison.png"):
+        assert (copy / "figures" / f).is_file(), f
     d = json.loads((copy / "metrics" / "data.json").read_text())
     assert d["n_grasps"] == 12 and d["n_gesture_images"] == 12
     m = json.loads((copy / "metrics" / "world.json").read_text())

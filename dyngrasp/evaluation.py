@@ -1,0 +1,537 @@
+"""Simulated evaluation of the planner and its baselines on objects never seen in training
+(paper 4.1 and Table 3).
+
+Protocol (the same as the dataset labels, :mod:`dyngrasp.episode`): the object is placed at a
+random position and yaw on the table and settles; one overhead depth image is taken; each
+method plans a grasp; the grasp is executed in MuJoCo: approach, close, record the object's
+position relative to the wrist, lift 30 cm with the wrist pose unchanged, push with random
+forces in [0, 5] N, success when the object's position in the wrist frame varies by less than
+1 cm (trace of its covariance < 1 cm^2).
+
+Every method sees the same placements and the same push forces: trial ``t`` of object ``k``
+of test set ``s`` draws its placement from ``default_rng([seed, s, k, t])`` and its pushes from
+``default_rng([seed, s, k, t, 1])``, so results do not depend on the number of workers or on
+which methods are run.
+
+Methods:
+
+* ``ours``: GSNN gesture + DGQNN argmax over 1000 candidates in the constraint set C
+  (:class:`dyngrasp.planner.Planner`);
+* ``ours_cem``: the same plus a cross-entropy refinement of the best candidates;
+* ``ours_fast``: ``ours`` with the DGQNN of the faster training schedule (``dgqnn_fast``);
+* ``random``: the GSNN gesture and a uniformly random action in C;
+* ``centroid``: the GSNN gesture, the reference point at the perceived centroid, the hand
+  aligned with phi0, fully closed (q = 1);
+* ``static``: the GraspIt!-style quasi-static planner of :mod:`dyngrasp.baselines` (it
+  knows the object model and pose; Q1 of kinematic contacts).
+
+For every executed grasp the Ferrari-Canny Q1 of the object-hand contacts after the lift
+(end of the hold, before the pushes) is recorded (0 when the object was not held).
+"""
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from . import objects, quality
+from .dataset import GenConfig, gesture_label, physics_state, settled_scene
+from .episode import EpisodeConfig, run_episode
+from .parallel import pmap
+from .perception import DepthCamera
+from .planner import Planner, PlannerConfig, PlanningError
+from .probes import Placed
+
+METHODS = ("ours", "ours_cem", "ours_fast", "random", "centroid", "static")
+SETS = ("unseen", "ycb", "thin")
+PUBLISHED = (  # paper Table 3: published numbers, not re-run here
+    {"method": "Liu et al. (2019), published", "q1": 0.23, "planning_time_s": 3.0, "ycb_success_rate": 0.66,
+     "thin_success_rate": 0.0},
+    {"method": "Liu et al. (2020), published", "q1": 0.11, "planning_time_s": None, "ycb_success_rate": 0.54,
+     "thin_success_rate": 0.0},
+    {"method": "paper (ours), published", "q1": 0.31, "planning_time_s": 0.41, "ycb_success_rate": 0.92,
+     "thin_success_rate": 1.0},
+)
+
+
+def wilson_interval(successes: int, n: int, z: float = 1.959964) -> tuple[float, float]:
+    """95% Wilson score interval of a binomial proportion (``(nan, nan)`` for n = 0)."""
+    if n == 0:
+        return (math.nan, math.nan)
+    p = successes / n
+    den = 1 + z * z / n
+    centre = (p + z * z / (2 * n)) / den
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
+    return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+# --------------------------------------------------------------------------- objects
+
+@dataclass(frozen=True)
+class ObjectSource:
+    """Where a test object comes from: a named test-set member or a mesh file / YCB-like folder."""
+
+    name: str
+    test_set: str  # "unseen", "ycb", "thin" or "files"
+    path: str = ""  # for files: a mesh file or a folder with mesh.stl (+ hull_*.stl)
+    scale: float = 1.0
+    density: float = 500.0
+    mass: float | None = None
+
+    def build(self, seed: int = 0) -> objects.ObjectModel:
+        if self.test_set == "files":
+            p = Path(self.path)
+            if p.is_dir():
+                return objects.load_object_folder(p, mass=self.mass, density=self.density, scale=self.scale)
+            return objects.load_mesh_object(p, mass=self.mass, density=self.density, scale=self.scale)
+        from . import testsets
+
+        names = testsets.test_set_names(self.test_set)
+        if self.name not in names:
+            raise KeyError(f"{self.name!r} is not in the {self.test_set} test set")
+        return testsets.test_object(self.test_set, names.index(self.name), seed)
+
+
+def set_sources(which: str) -> list[ObjectSource]:
+    from . import testsets
+
+    return [ObjectSource(name, which) for name in testsets.test_set_names(which)]
+
+
+MESH_SUFFIXES = (".obj", ".stl")
+
+
+def folder_sources(folder: str | Path, scale: float = 1.0, density: float = 500.0,
+                   mass: float | None = None) -> list[ObjectSource]:
+    """Every object in ``folder``: mesh files (OBJ/STL) and sub-folders holding a ``mesh.stl``."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise FileNotFoundError(f"objects folder not found: {folder}")
+    out = []
+    for p in sorted(folder.iterdir()):
+        if p.is_file() and p.suffix.lower() in MESH_SUFFIXES:
+            out.append(ObjectSource(p.stem, "files", str(p), scale, density, mass))
+        elif p.is_dir() and (p / "mesh.stl").exists():
+            out.append(ObjectSource(p.name, "files", str(p), scale, density, mass))
+    return out
+
+
+# --------------------------------------------------------------------------- configuration
+
+@dataclass(frozen=True)
+class EvalConfig:
+    trials: int = 3  # placements per object
+    seed: int = 11
+    methods: tuple = ("ours", "random", "centroid", "static")
+    gsnn_checkpoint: str = "models/gsnn.pt"
+    dgqnn_checkpoint: str = "models/dgqnn.pt"
+    dgqnn_fast_checkpoint: str = "models/dgqnn_fast.pt"  # of the ours_fast method
+    planner: PlannerConfig = field(default_factory=PlannerConfig)
+    cem_iterations: int = 3  # of the ours_cem method
+    static_samples: int = 200
+    static_anneal: int = 200
+    gen: GenConfig = field(default_factory=lambda: GenConfig(kind="grasp", n_objects=1))
+
+    def __post_init__(self):
+        if isinstance(self.trials, bool) or not isinstance(self.trials, (int, np.integer)) or self.trials < 1:
+            raise ValueError(f"evaluation trials must be a positive integer, got {self.trials!r}")
+        for m in self.methods:
+            if m not in METHODS:
+                raise ValueError(f"unknown evaluation method {m!r}; expected some of {', '.join(METHODS)}")
+        if not self.methods:
+            raise ValueError("evaluation needs at least one method")
+
+    @property
+    def episode(self) -> EpisodeConfig:
+        return self.gen.episode
+
+
+# --------------------------------------------------------------------------- one trial
+
+_PLANNERS: dict = {}
+
+
+def _planners(cfg: EvalConfig) -> dict[str, Planner]:
+    """The planners of this process (loaded once per worker)."""
+    key = (cfg.gsnn_checkpoint, cfg.dgqnn_checkpoint, cfg.dgqnn_fast_checkpoint, cfg.methods, repr(cfg.planner),
+           cfg.cem_iterations, cfg.gen.scene.camera)
+    if key not in _PLANNERS:
+        from dataclasses import replace
+
+        base = Planner.from_checkpoints(cfg.gsnn_checkpoint, cfg.dgqnn_checkpoint, camera=cfg.gen.scene.camera,
+                                        config=cfg.planner)
+        cem = Planner(base.gsnn, base.dgqnn, camera=cfg.gen.scene.camera,
+                      config=replace(cfg.planner, cem_iterations=cfg.cem_iterations))
+        out = {"ours": base, "ours_cem": cem}
+        if "ours_fast" in cfg.methods:
+            from .training import load_checkpoint
+
+            fast, _ = load_checkpoint(cfg.dgqnn_fast_checkpoint, "DGQNN")
+            out["ours_fast"] = Planner(base.gsnn, fast, camera=cfg.gen.scene.camera, config=cfg.planner)
+        _PLANNERS.clear()
+        _PLANNERS[key] = out
+    return _PLANNERS[key]
+
+
+class Q1AfterLift:
+    """Episode recorder: the object-hand contacts at the end of the hold after the lift."""
+
+    def __init__(self, torque_scale: float):
+        self.torque_scale = torque_scale
+        self.contacts = (np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0))
+        self.center = np.zeros(3)
+        self.object_rotation = np.eye(3)  # object body frame (= its resting frame, yawed) in world
+
+    def __call__(self, phase, m, d):
+        if phase == "hold_lifted":
+            self.contacts = quality.mujoco_contacts(m, d)
+            self.center = d.body("object").xipos.copy()
+            self.object_rotation = d.body("object").xmat.reshape(3, 3).copy()
+
+    def resting_face_fraction(self, cos_min: float = 0.9) -> float:
+        """Fraction of the contacts on the face the object rested on the table with: their
+        inward normal, in the object's frame, points up (the dynamic grasp's scoop)."""
+        n = self.contacts[1]
+        if not len(n):
+            return 0.0
+        up = (n @ self.object_rotation)[:, 2]  # R^T n, z component
+        return float(np.mean(up > cos_min))
+
+    def q1(self) -> float:
+        p, n, mu = self.contacts
+        return quality.q1(p, n, mu, self.center, torque_scale=self.torque_scale) if len(p) else 0.0
+
+
+class _LastOnly:
+    """Wraps a recorder so that it only sees the last step of each phase it asks for."""
+
+    def __init__(self, rec, phase="hold_lifted", every=10):
+        self.rec, self.phase, self.every, self.k = rec, phase, every, 0
+
+    def __call__(self, phase, m, d):
+        if phase == self.phase:
+            self.k += 1
+            if self.k % self.every == 0:
+                self.rec(phase, m, d)
+
+
+def object_radius(obj: objects.ObjectModel) -> float:
+    """The object's largest distance from its centre of mass to its surface [m] (Q1's torque scale)."""
+    return float(np.linalg.norm(obj.mesh.vertices - obj.com, axis=1).max())
+
+
+def place_trial(obj, cfg: EvalConfig, set_index: int, k: int, t: int):
+    """Placement of trial ``t`` of object ``k``: settled scene, its state, the depth image."""
+    rng = np.random.default_rng([cfg.seed, set_index, k, t])
+    half = cfg.gen.workspace_half
+    xy = rng.uniform(-half, half, 2)
+    yaw = float(rng.uniform(-np.pi, np.pi))
+    sc, d = settled_scene(obj, xy, yaw, cfg.gen)
+    with DepthCamera(sc) as cam:
+        depth = cam.render(d)
+    return sc, d, depth, xy, yaw
+
+
+def _plan(method, cfg, planners, sc, d, state, obj, depth, rng):
+    """(gesture, action, centroid, predicted, plan_time, timings, extra) of one method."""
+    extra = {}
+    if method in ("ours", "ours_cem", "ours_fast"):
+        p = planners[method].plan(depth, rng)
+        return p.gesture, p.action, p.centroid, p.predicted_quality, p.timings["total"], p.timings, extra
+    if method == "random":
+        p = planners["ours"].random_feasible(depth, rng)
+        return p.gesture, p.action, p.centroid, math.nan, p.timings["total"], {}, extra
+    if method == "centroid":
+        p = planners["ours"].centroid_heuristic(depth)
+        return p.gesture, p.action, p.centroid, math.nan, p.timings["total"], {}, extra
+    from .baselines import StaticGraspPlanner, StaticPlannerConfig
+
+    sp = StaticGraspPlanner(sc, state, obj, StaticPlannerConfig(n_samples=cfg.static_samples,
+                                                                 n_anneal=cfg.static_anneal,
+                                                                 action_space=cfg.planner.action_space))
+    plan = sp.plan(rng)
+    extra = {"static_q1": plan.q1, "static_force_closure": bool(plan.force_closure)}
+    return plan.gesture, plan.action, plan.centroid, math.nan, plan.plan_time_s, {}, extra
+
+
+def run_trial(args) -> list[dict]:
+    """All methods on trial ``t`` of object ``k`` of set ``set_index`` (module level: picklable)."""
+    source, cfg, set_index, k, t = args
+    obj = source.build(cfg.seed)
+    sc, d, depth, xy, yaw = place_trial(obj, cfg, set_index, k, t)
+    state = physics_state(sc, d)
+    planners = _planners(cfg)
+    radius = object_radius(obj)
+    base = {"test_set": source.test_set, "object": source.name, "object_index": k, "trial": t,
+            "x0": float(xy[0]), "y0": float(xy[1]), "yaw0": yaw, "mass_kg": obj.mass,
+            "longest_m": float(obj.extents.max()), "label_gesture": gesture_label(obj.extents)}
+    rows = []
+    for method in cfg.methods:
+        plan_rng = np.random.default_rng([cfg.seed, set_index, k, t, 2, METHODS.index(method)])
+        push_rng = np.random.default_rng([cfg.seed, set_index, k, t, 1])
+        row = {**base, "method": method}
+        try:
+            g, u, centroid, pred, ptime, timings, extra = _plan(method, cfg, planners, sc, d, state, obj,
+                                                                 depth, plan_rng)
+        except PlanningError as exc:
+            rows.append({**row, "success": False, "failure": "planning_failed", "detail": str(exc), "Q": -1.0,
+                         "q1_after_lift": 0.0})
+            continue
+        rec = Q1AfterLift(radius)
+        r = run_episode(sc, state, centroid, g, u, push_rng, cfg.episode, recorder=_LastOnly(rec))
+        held = bool(r.lifted)  # it came up with the hand and was still held after the hold
+        row.update({"gesture": g, **{f"u_{n}": float(v) for n, v in zip("x y z psi theta phi q".split(), u)},
+                    "predicted_quality": pred, "plan_time_s": ptime,
+                    **{f"time_{kk}_s": vv for kk, vv in timings.items()},
+                    "success": bool(r.success), "failure": r.failure, "detail": r.detail, "Q": r.Q,
+                    "x_cm2": r.x_cm2, "lifted": bool(r.lifted),
+                    "q1_after_lift": rec.q1() if held else 0.0,
+                    "n_contacts_after_lift": len(rec.contacts[0]) if held else 0,
+                    "resting_face_contacts": rec.resting_face_fraction() if held else 0.0,
+                    **extra})
+        rows.append(row)
+    return rows
+
+
+# --------------------------------------------------------------------------- runs
+
+def evaluate(sources_by_set: dict[str, list[ObjectSource]], cfg: EvalConfig, n_workers: int = 0,
+             progress: bool = True) -> tuple[pd.DataFrame, list[dict]]:
+    """Run every trial; returns (one row per trial and method, skipped objects with their error).
+
+    An object that cannot be built (a broken mesh) is reported in the skipped list, never
+    stops the run.
+    """
+    jobs, skipped = [], []
+    for s, (which, sources) in enumerate(sources_by_set.items()):
+        set_index = SETS.index(which) if which in SETS else len(SETS) + s
+        for k, src in enumerate(sources):
+            try:
+                src.build(cfg.seed)  # fail early (and cheaply) on a broken mesh
+            except (objects.MeshError, FileNotFoundError, ValueError) as exc:
+                skipped.append({"test_set": which, "object": src.name, "error": f"{type(exc).__name__}: {exc}"})
+                continue
+            jobs.extend((src, cfg, set_index, k, t) for t in range(cfg.trials))
+    rows = [r for trial in pmap(run_trial, jobs, n_workers, desc="evaluation", progress=progress) for r in trial]
+    return pd.DataFrame(rows), skipped
+
+
+def _rate(df: pd.DataFrame) -> dict:
+    n, s = int(len(df)), int(df["success"].sum()) if len(df) else 0
+    lo, hi = wilson_interval(s, n)
+    return {"success_rate": s / n if n else math.nan, "n_trials": n, "n_successes": s, "ci95": [lo, hi]}
+
+
+def summarize(df: pd.DataFrame, skipped: list[dict] | None = None) -> dict:
+    """Metrics per method: success per set with Wilson intervals, planning time, Q1, per object."""
+    out = {"methods": {}, "skipped_objects": skipped or []}
+    for method, dm in df.groupby("method", sort=False):
+        m = {"overall": _rate(dm)}
+        for which, ds in dm.groupby("test_set", sort=False):
+            r = _rate(ds)
+            m[f"{which}_success_rate"] = r["success_rate"]
+            m[f"{which}"] = r
+        pt = dm["plan_time_s"].dropna()
+        m["planning_time_s"] = {"median": float(pt.median()) if len(pt) else math.nan,
+                                "p95": float(pt.quantile(0.95)) if len(pt) else math.nan}
+        for part in ("image_processing", "gesture_selection", "action_selection"):
+            col = f"time_{part}_s"
+            if col in dm and dm[col].notna().any():
+                m["planning_time_s"][part] = float(dm[col].median())
+        m["q1_after_lift_mean"] = float(dm["q1_after_lift"].mean())
+        ok = dm[dm["success"]]
+        m["q1_after_lift_mean_successful"] = float(ok["q1_after_lift"].mean()) if len(ok) else math.nan
+        if "static_q1" in dm:
+            m["static_q1_mean"] = float(dm["static_q1"].mean())
+            m["static_force_closure_rate"] = float(dm["static_force_closure"].astype(float).mean())
+        m["failures"] = {k: int(v) for k, v in dm.loc[~dm["success"], "failure"].value_counts().items()}
+        per_obj = []
+        for (which, name), do in dm.groupby(["test_set", "object"], sort=False):
+            fails = do.loc[~do["success"], "failure"].value_counts()
+            per_obj.append({"test_set": which, "object": name, "trials": int(len(do)),
+                            "successes": int(do["success"].sum()),
+                            "failures": {k: int(v) for k, v in fails.items()},
+                            "longest_m": float(do["longest_m"].iloc[0])})
+        m["per_object"] = per_obj
+        out["methods"][method] = m
+    return out
+
+
+def headline(summary: dict, method: str = "ours") -> dict:
+    """The top-level keys of metrics/evaluation.json for one method."""
+    m = summary["methods"][method]
+    out = {}
+    for which in SETS:
+        if which in m:
+            out[f"{which}_success_rate"] = m[which]["success_rate"]
+            out[f"{which}_trials"] = m[which]["n_trials"]
+            out[f"{which}_ci95"] = m[which]["ci95"]
+    out["planning_time_s"] = m["planning_time_s"]
+    return out
+
+
+def table3(summary: dict, labels: dict | None = None) -> pd.DataFrame:
+    """Table 3 analogue: Q1, planning time, YCB and thin success per method, plus the
+    published rows of the paper and of Liu et al. (marked as published, not re-run).
+
+    ``q1`` is the Q1 a method reports: for the static planner its own quasi-static Q1 of the
+    planned contacts (as GraspIt! reports it), for the others the Q1 of the executed grasp's
+    contacts after the lift; ``q1_after_lift`` is the latter for every re-run method.
+    """
+    labels = labels or {}
+    rows = []
+    for method, m in summary["methods"].items():
+        after = m["q1_after_lift_mean"]
+        rows.append({"method": labels.get(method, method),
+                     "q1": m.get("static_q1_mean", after) if method == "static" else after,
+                     "q1_after_lift": after, "planning_time_s": m["planning_time_s"]["median"],
+                     "ycb_success_rate": m.get("ycb_success_rate", math.nan),
+                     "thin_success_rate": m.get("thin_success_rate", math.nan)})
+    rows.extend({**r, "q1_after_lift": None} for r in PUBLISHED)
+    return pd.DataFrame(rows)
+
+
+def _missing(v) -> bool:
+    return v is None or (isinstance(v, float) and math.isnan(v))
+
+
+def table3_cells(t: pd.DataFrame) -> list[list[str]]:
+    """The rows of :func:`table3` as formatted strings (for Markdown and the PNG)."""
+    def num(v, fmt):
+        return "/" if _missing(v) else format(v, fmt)
+
+    def pct(v):
+        return "n/a" if _missing(v) else f"{100 * v:.1f} %"
+
+    return [[r.method, num(r.q1, ".3f"), num(r.q1_after_lift, ".3f"), num(r.planning_time_s, ".4f"),
+             pct(r.ycb_success_rate), pct(r.thin_success_rate)] for r in t.itertuples()]
+
+
+TABLE3_COLUMNS = ("method", "Q1 (as reported)", "Q1 after the lift", "planning time (s)", "YCB success",
+                  "thin-object success")
+
+
+def table3_markdown(t: pd.DataFrame) -> str:
+    lines = ["| " + " | ".join(TABLE3_COLUMNS) + " |", "|" + "---|" * len(TABLE3_COLUMNS)]
+    lines += ["| " + " | ".join(c) + " |" for c in table3_cells(t)]
+    return "\n".join(lines) + "\n"
+
+
+def save_results(path: str | Path, df: pd.DataFrame, summary: dict, extra: dict | None = None) -> Path:
+    """Write the metrics and per-trial rows as one JSON file (for the CLI)."""
+    from .metrics import write_metrics
+
+    payload = {**(extra or {}), **summary, "trials": json.loads(df.to_json(orient="records"))}
+    return write_metrics(path, payload)
+
+
+def replay(source: ObjectSource, cfg: EvalConfig, set_index: int, k: int, t: int, method: str):
+    """Re-run one evaluated trial of ``method`` exactly, returning (Placed, gesture, action,
+    push rng) for recording frames (the figures)."""
+    obj = source.build(cfg.seed)
+    sc, d, depth, _, _ = place_trial(obj, cfg, set_index, k, t)
+    state = physics_state(sc, d)
+    plan_rng = np.random.default_rng([cfg.seed, set_index, k, t, 2, METHODS.index(method)])
+    g, u, centroid, *_ = _plan(method, cfg, _planners(cfg), sc, d, state, obj, depth, plan_rng)
+    placed = Placed(sc, state, np.asarray(centroid), 0.0, g)
+    return placed, g, u, np.random.default_rng([cfg.seed, set_index, k, t, 1])
+
+
+def config_dict(cfg: EvalConfig) -> dict:
+    d = asdict(cfg)
+    d.pop("gen", None)
+    return json.loads(json.dumps(d, default=str))
+
+
+
+def trial_frames(row: dict, sources: dict[str, list[ObjectSource]], cfg: EvalConfig,
+                 phases=("close_thumb", "hold_lifted"), **frame_kw):
+    """Re-run the evaluated trial ``row`` (a row of :func:`evaluate`'s frame) and render one
+    frame at the end of each of ``phases``. Returns (episode result, {phase: image})."""
+    from .probes import record_frames
+
+    which = row["test_set"]
+    set_index = SETS.index(which) if which in SETS else len(SETS) + list(sources).index(which)
+    src = sources[which][int(row["object_index"])]
+    placed, g, u, push_rng = replay(src, cfg, set_index, int(row["object_index"]), int(row["trial"]),
+                                    row["method"])
+    return record_frames(placed, u, push_rng, cfg.episode, phases=phases, **frame_kw)
+
+
+# --------------------------------------------------------------------------- where the shortfall comes from
+
+def _study_trial(args) -> list[dict]:
+    """Execute the DGQNN's ``n_top`` best and ``n_random`` random candidates of C on one placement."""
+    source, cfg, set_index, k, t, n_top, n_random = args
+    obj = source.build(cfg.seed)
+    sc, d, depth, _, _ = place_trial(obj, cfg, set_index, k, t)
+    state = physics_state(sc, d)
+    pl = _planners(cfg)["ours"]
+    rng = np.random.default_rng([cfg.seed, set_index, k, t, 3])
+    try:
+        pooled, est = pl.perceive(depth)
+    except PlanningError:
+        return []
+    gesture, _ = pl.select_gesture(pooled)
+    from .planner import Occupancy
+
+    cand = pl.sample(rng, est.phi0, gesture, cfg.planner.n_candidates)
+    cand = cand[pl.feasible(cand, est.centroid, gesture, Occupancy(depth, pl.camera))]
+    if not len(cand):
+        return []
+    scores = pl.score(pooled, cand, est.phi0, gesture)
+    order = np.argsort(-scores, kind="stable")
+    picks = [("top", int(i), r) for r, i in enumerate(order[:n_top])]
+    picks += [("random", int(i), r) for r, i in enumerate(rng.choice(len(cand), min(n_random, len(cand)),
+                                                                       replace=False))]
+    rows = []
+    for kind, i, r in picks:
+        res = run_episode(sc, state, est.centroid, gesture, cand[i], np.random.default_rng([cfg.seed, set_index, k, t, 1]),
+                          cfg.episode)
+        rows.append({"test_set": source.test_set, "object": source.name, "trial": t, "gesture": gesture, "pick": kind,
+                     "rank": r, "score": float(scores[i]), "success": bool(res.success), "failure": res.failure})
+    return rows
+
+
+def candidate_study(sources_by_set: dict[str, list[ObjectSource]], cfg: EvalConfig, n_top: int = 10,
+                    n_random: int = 20, trials: int = 1, n_workers: int = 0, progress: bool = True) -> pd.DataFrame:
+    """Execute many candidates of the same placements: the DGQNN's top ``n_top`` and ``n_random``
+    uniform draws from C (first ``trials`` placements of every object, the same as the evaluation's).
+
+    It separates the two possible causes of a low success rate: the random rows estimate how many
+    grasps in C succeed at all (and, best of ``n_random``, whether any does: an oracle bound), and
+    the scores of all executed rows give the DGQNN's ranking quality (ROC AUC) on unseen objects.
+    """
+    jobs = []
+    for s, (which, sources) in enumerate(sources_by_set.items()):
+        set_index = SETS.index(which) if which in SETS else len(SETS) + s
+        jobs += [(src, cfg, set_index, k, t, n_top, n_random) for k, src in enumerate(sources) for t in range(trials)]
+    rows = [r for trial in pmap(_study_trial, jobs, n_workers, desc="candidate study", progress=progress) for r in trial]
+    return pd.DataFrame(rows)
+
+
+def study_summary(df: pd.DataFrame) -> dict:
+    """Success of random and top-ranked candidates, the oracle bound and the DGQNN's AUC."""
+    from .training import roc_auc
+
+    if not len(df):
+        return {}
+    out = {}
+    for which, d in list(df.groupby("test_set")) + [("all", df)]:
+        rnd, top = d[d["pick"] == "random"], d[d["pick"] == "top"]
+        per = d.groupby(["object", "trial"])
+        y = d["success"].to_numpy(int)
+        out[which] = {
+            "placements": int(per.ngroups),
+            "random_candidate_success": float(rnd["success"].mean()) if len(rnd) else math.nan,
+            "top_candidate_success": float(top["success"].mean()) if len(top) else math.nan,
+            "top1_success": float(top[top["rank"] == 0]["success"].mean()) if len(top) else math.nan,
+            "oracle_any_random": float(rnd.groupby(["object", "trial"])["success"].any().mean()) if len(rnd) else math.nan,
+            "oracle_any_executed": float(per["success"].any().mean()),
+            "dgqnn_auc_executed": roc_auc(d["score"].to_numpy(), y) if 0 < y.sum() < len(y) else math.nan,
+        }
+    return out

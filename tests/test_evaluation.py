@@ -1,0 +1,133 @@
+"""Evaluation: Wilson intervals, deterministic trials, the same placements for all methods, the CLI."""
+import json
+from dataclasses import replace
+
+import numpy as np
+import pytest
+import torch
+import trimesh
+
+from dyngrasp import config, evaluation, training
+from dyngrasp.__main__ import main
+from dyngrasp.nets import DGQNN, GSNN
+
+
+def test_wilson_interval_known_values():
+    lo, hi = evaluation.wilson_interval(5, 10)
+    assert lo == pytest.approx(0.2366, abs=1e-4) and hi == pytest.approx(0.7634, abs=1e-4)
+    lo, hi = evaluation.wilson_interval(0, 10)
+    assert lo == 0.0 and hi == pytest.approx(0.2775, abs=1e-4)
+    lo, hi = evaluation.wilson_interval(20, 20)
+    assert hi == 1.0 and lo == pytest.approx(0.8389, abs=1e-4)
+    assert all(np.isnan(evaluation.wilson_interval(0, 0)))
+
+
+@pytest.fixture(scope="module")
+def checkpoints(tmp_path_factory):
+    d = tmp_path_factory.mktemp("ckpt")
+    torch.manual_seed(0)
+    cfg = training.TrainConfig(lr=0.01, batch_size=8, epochs=1, momentum=0.0, dropout=0.5)
+    training.save_checkpoint(d / "gsnn.pt", GSNN(), cfg)
+    training.save_checkpoint(d / "dgqnn.pt", DGQNN(), cfg)
+    return d
+
+
+@pytest.fixture(scope="module")
+def cfg(checkpoints):
+    c = config.eval_config(config.load_params())
+    gen = replace(c.gen, settle_s=0.2)
+    return replace(c, trials=1, methods=("ours", "random", "centroid"), gen=gen,
+                   gsnn_checkpoint=str(checkpoints / "gsnn.pt"), dgqnn_checkpoint=str(checkpoints / "dgqnn.pt"))
+
+
+def _strip_times(rows):
+    return [{k: v for k, v in r.items() if "time" not in k} for r in rows]
+
+
+def test_a_trial_is_deterministic_and_methods_share_the_placement(cfg):
+    src = evaluation.set_sources("unseen")[0]
+    a = evaluation.run_trial((src, cfg, 0, 0, 0))
+    b = evaluation.run_trial((src, cfg, 0, 0, 0))
+    assert _strip_times(a) == _strip_times(b)
+    assert [r["method"] for r in a] == list(cfg.methods)
+    assert len({(r["x0"], r["y0"], r["yaw0"]) for r in a}) == 1
+    other = evaluation.run_trial((src, cfg, 0, 0, 1))
+    assert other[0]["x0"] != a[0]["x0"]
+    for r in a:
+        assert isinstance(r["success"], bool) and r["q1_after_lift"] >= 0.0
+
+
+def test_summary_has_rates_intervals_and_per_object_results(cfg):
+    srcs = {"thin": evaluation.set_sources("thin")[:2]}
+    df, skipped = evaluation.evaluate(srcs, replace(cfg, methods=("centroid",)), progress=False)
+    s = evaluation.summarize(df, skipped)
+    m = s["methods"]["centroid"]
+    assert m["thin"]["n_trials"] == 2 and len(m["per_object"]) == 2
+    lo, hi = m["thin"]["ci95"]
+    assert 0.0 <= lo <= m["thin_success_rate"] <= hi <= 1.0
+    t3 = evaluation.table3(s)
+    assert "Liu et al. (2019), published" in set(t3["method"])
+    assert "| centroid |" in evaluation.table3_markdown(t3)
+
+
+def test_cli_evaluates_a_folder_and_skips_a_broken_mesh(tmp_path, checkpoints, capsys):
+    objs = tmp_path / "objs"
+    objs.mkdir()
+    trimesh.creation.box((0.05, 0.04, 0.03)).export(objs / "box.stl")
+    trimesh.creation.cylinder(radius=0.02, height=0.08, sections=24).export(objs / "rod.obj")
+    (objs / "broken.stl").write_text("this is not a mesh")
+    out = tmp_path / "results.json"
+    rc = main(["evaluate", "--objects", str(objs), "--trials", "1", "--out", str(out), "--checkpoints",
+               str(checkpoints), "--quiet", "--methods", "ours,centroid"])
+    assert rc == 0
+    captured = capsys.readouterr()
+    assert "skipped broken" in captured.err
+    res = json.loads(out.read_text())
+    assert 0.0 <= res["success_rate"] <= 1.0
+    assert {o["object"] for o in res["methods"]["ours"]["per_object"]} == {"box", "rod"}
+    assert res["skipped_objects"][0]["object"] == "broken"
+    assert len(res["trials"]) == 4  # 2 objects x 1 trial x 2 methods
+    assert "box" in captured.out and "rod" in captured.out
+
+
+def test_cli_rejects_bad_arguments(tmp_path, checkpoints, capsys):
+    out = tmp_path / "r.json"
+    assert main(["evaluate", "--objects", str(tmp_path / "nowhere"), "--out", str(out),
+                 "--checkpoints", str(checkpoints)]) == 2
+    assert "not found" in capsys.readouterr().err
+    assert main(["evaluate", "--objects", str(tmp_path), "--out", str(out), "--checkpoints", str(checkpoints),
+                 "--scale", "-1"]) == 2
+    assert main(["evaluate", "--objects", str(tmp_path), "--out", str(out), "--checkpoints",
+                 str(tmp_path / "no-ckpt")]) == 2
+    assert "checkpoint" in capsys.readouterr().err
+    assert main(["evaluate", "--objects", str(tmp_path), "--out", str(out), "--checkpoints", str(checkpoints),
+                 "--trials", "0"]) == 2
+    assert not out.exists()
+
+
+def test_eval_params_are_validated():
+    p = config.load_params()
+    p["evaluate"]["methods"] = ["ours", "magic"]
+    with pytest.raises(config.ParamsError, match="evaluate.methods"):
+        config.validate(p)
+    p = config.load_params()
+    p["evaluate"]["trials"] = 0
+    with pytest.raises(config.ParamsError, match="evaluate.trials"):
+        config.validate(p)
+    p = config.load_params()
+    p["q1"]["mu"] = [0.5]
+    with pytest.raises(config.ParamsError, match="q1.mu"):
+        config.validate(p)
+
+
+def test_candidate_study_executes_the_top_and_random_candidates(cfg):
+    srcs = {"unseen": evaluation.set_sources("unseen")[:1]}
+    df = evaluation.candidate_study(srcs, cfg, n_top=2, n_random=3, progress=False)
+    assert sorted(df["pick"].value_counts().to_dict().items()) == [("random", 3), ("top", 2)]
+    top = df[df["pick"] == "top"].sort_values("rank")
+    assert top["score"].iloc[0] >= top["score"].iloc[1]  # rank 0 is the best score
+    s = evaluation.study_summary(df)
+    assert s["all"]["placements"] == 1
+    assert 0.0 <= s["all"]["random_candidate_success"] <= 1.0
+    again = evaluation.candidate_study(srcs, cfg, n_top=2, n_random=3, progress=False)
+    assert df.equals(again)  # deterministic

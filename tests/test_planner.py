@@ -1,0 +1,138 @@
+"""The planner pi(y): argmax of its own scores, the constraint set C, batched geometry."""
+import mujoco
+import numpy as np
+import pytest
+import torch
+
+from dyngrasp import dataset, episode, objects, perception, planner, probes
+from dyngrasp.nets import DGQNN, GSNN
+
+CFG = dataset.GenConfig(kind="grasp", n_objects=1, settle_s=0.2)
+
+
+@pytest.fixture(scope="module")
+def nets():
+    torch.manual_seed(0)
+    return GSNN(), DGQNN()
+
+
+@pytest.fixture(scope="module")
+def pl(nets):
+    return planner.Planner(*nets, seed=0)
+
+
+@pytest.fixture(scope="module")
+def box_scene():
+    obj = objects.make_shape("box", {"x": 0.06, "y": 0.04, "z": 0.05}, np.random.default_rng(0))
+    p = probes.place(obj, (0.01, -0.01), 0.4, CFG)
+    d = mujoco.MjData(p.scene.model)
+    mujoco.mj_setState(p.scene.model, d, p.state, mujoco.mjtState.mjSTATE_PHYSICS)
+    mujoco.mj_forward(p.scene.model, d)
+    with perception.DepthCamera(p.scene) as cam:
+        depth = cam.render(d)
+    return p, depth
+
+
+def test_batched_orientation_and_wrist_match_the_episode():
+    rng = np.random.default_rng(1)
+    a = dataset.ActionSpace().sample(rng, 0.3, 20)
+    R = planner.orientations(a[:, 3], a[:, 4], a[:, 5])
+    c = np.array([0.01, -0.02, 0.03])
+    P = planner.wrist_positions(c, a, R)
+    for k in range(20):
+        np.testing.assert_allclose(R[k], episode.hand_orientation(a[k, 3], a[k, 4], a[k, 5]), atol=1e-12)
+        pos, _ = episode.wrist_pose(c, a[k])
+        np.testing.assert_allclose(P[k], pos, atol=1e-12)
+
+
+def test_hand_spheres_cover_every_collision_geom(pl):
+    for g, c in pl.spheres.centers.items():
+        assert c.shape == (len(pl.spheres.radii[g]), 3) and len(c) > 30
+        assert np.all(pl.spheres.radii[g] >= planner.MIN_SPHERE_RADIUS)
+
+
+def test_plan_picks_the_argmax_of_its_own_scores(pl, box_scene):
+    _, depth = box_scene
+    plan = pl.plan(depth, np.random.default_rng(5))
+    gesture, action, quality, timings = plan  # unpacks as the documented 4-tuple
+    pooled, est = pl.perceive(depth)
+    cand = pl.sample(np.random.default_rng(5), est.phi0, gesture, pl.config.n_candidates)
+    ok = pl.feasible(cand, est.centroid, gesture, planner.Occupancy(depth, pl.camera))
+    scores = pl.score(pooled, cand[ok], est.phi0, gesture)
+    k = int(np.argmax(scores))
+    np.testing.assert_allclose(action, cand[ok][k])
+    assert quality == pytest.approx(float(scores.max()), rel=1e-6)
+    assert plan.n_feasible == int(ok.sum()) and plan.n_candidates == 1000
+    assert set(timings) == {"image_processing", "gesture_selection", "action_selection", "total"}
+    assert timings["total"] >= timings["action_selection"] > 0
+    # re-planning with the same rng gives the same grasp
+    np.testing.assert_allclose(pl.plan(depth, np.random.default_rng(5)).action, action)
+
+
+def test_aligned_gestures_keep_phi0(pl):
+    u = pl.sample(np.random.default_rng(0), 0.7, "precision", 50)
+    assert np.all(u[:, 5] == 0.7)
+    u = pl.sample(np.random.default_rng(0), 0.7, "power", 50)
+    assert np.ptp(u[:, 5]) > 2.0
+
+
+def test_constraint_set_removes_colliding_candidates(pl, box_scene):
+    """Every candidate whose pre-shaped hand MuJoCo finds in collision at the pre-grasp is removed."""
+    p, depth = box_scene
+    m = p.scene.model
+    rng = np.random.default_rng(3)
+    occ = planner.Occupancy(depth, pl.camera)
+    n_col = n_removed = n_free_kept = 0
+    for g in ("power", "precision", "medium_wrap"):
+        u = pl.sample(rng, p.phi0, g, 60)
+        u[:, 2] -= rng.uniform(0.0, 0.09, len(u))  # push many pre-grasps into the box or the table
+        ok = pl.feasible(u, p.centroid, g, occ)
+        for k in range(len(u)):
+            pos, quat = episode.wrist_pose(p.centroid, u[k])
+            d = mujoco.MjData(m)
+            mujoco.mj_setState(m, d, p.state, mujoco.mjtState.mjSTATE_PHYSICS)
+            col = episode.pregrasp_collides(p.scene, d, pos + np.array([0, 0, 0.1]), quat, g)
+            n_col += col
+            n_removed += col and not ok[k]
+            n_free_kept += (not col) and ok[k]
+    assert n_col > 20, "the test should produce colliding candidates"
+    assert n_removed == n_col
+    assert n_free_kept > 20, "the constraint set must not reject everything"
+
+
+def test_unreachable_and_upside_down_candidates_are_removed(pl, box_scene):
+    p, depth = box_scene
+    occ = planner.Occupancy(depth, pl.camera)
+    u = np.array([[0, 0, 0.02, 0, 0.3, p.phi0, 0.5]] * 3, float)
+    u[1, 0] = 2.0  # 2 m away: out of reach
+    u[2, 3] = np.pi  # rolled over: palm up
+    ok = pl.feasible(u, p.centroid, "power", occ)
+    assert ok.tolist() == [True, False, False]
+
+
+def test_bad_images_raise_clear_errors(pl):
+    with pytest.raises(ValueError, match="shape"):
+        pl.plan(np.ones((24, 32)))
+    with pytest.raises(ValueError, match="non-finite"):
+        pl.plan(np.full((240, 320), np.nan))
+    with pytest.raises(planner.PlanningError, match="object pixels"):
+        pl.plan(np.full((240, 320), 0.5, np.float32))  # an empty table
+
+
+def test_cem_refinement_never_lowers_the_predicted_quality(nets, box_scene):
+    _, depth = box_scene
+    base = planner.Planner(*nets, seed=0).plan(depth, np.random.default_rng(2))
+    cem = planner.Planner(*nets, config=planner.PlannerConfig(cem_iterations=3), seed=0).plan(
+        depth, np.random.default_rng(2))
+    assert cem.predicted_quality >= base.predicted_quality - 1e-7
+
+
+def test_config_rejects_bad_values():
+    with pytest.raises(ValueError, match="n_candidates"):
+        planner.PlannerConfig(n_candidates=0)
+    with pytest.raises(ValueError, match="cem_elite"):
+        planner.PlannerConfig(cem_samples=10, cem_elite=20)
+    with pytest.raises(ValueError, match="gesture"):
+        planner.PlannerConfig(aligned_gestures=("fist",))
+    with pytest.raises(ValueError, match="reach"):
+        planner.ArmReach(reach=0.1, min_reach=0.2)
