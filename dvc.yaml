@@ -197,12 +197,15 @@ stages:
       - train.threads
       - train.dgqnn
       - train.dgqnn_fast
+      - train.learning_curve
     outs:
       - models/dgqnn.pt
       - models/dgqnn_fast.pt
       - reports/03_train_dgqnn.ipynb:
           cache: false
       - figures/fig6_training_curves.png:
+          cache: false
+      - figures/dgqnn_learning_curve.png:
           cache: false
     metrics:
       - metrics/dgqnn.json:

@@ -68,6 +68,8 @@ train:                       # paper Table 2 (SGD with momentum, cross-entropy)
   dgqnn: {lr: 0.0001, batch_size: 100, epochs: 100, momentum: 0.9, dropout: 0.5}
   # a faster schedule trained and reported beside Table 2's: 100x the learning rate, 5x fewer epochs
   dgqnn_fast: {lr: 0.01, batch_size: 100, epochs: 20, momentum: 0.9, dropout: 0.5}
+  # the fast schedule re-trained on nested subsets of the training objects (would more data help?)
+  learning_curve: {fractions: [0.125, 0.25, 0.5, 1.0], seed: 3}
 
 evaluate:                    # simulated evaluation on unseen objects (paper 4.1, Table 3)
   sets: [unseen, ycb, thin]

@@ -129,6 +129,42 @@ def train(model: nn.Module, inputs: dict[str, tuple], targets: dict[str, np.ndar
     return pd.DataFrame(hist)
 
 
+def learning_curve(arch: str, inputs: dict[str, tuple], targets: dict[str, np.ndarray], groups, cfg: TrainConfig,
+                   fractions=(0.25, 0.5, 1.0), seed: int = 0, progress: bool = True) -> pd.DataFrame:
+    """Test ROC AUC and average precision of ``arch`` trained on growing subsets of the training split.
+
+    The subsets are nested and drawn by object (``groups``: the object id of every training
+    row), so a fraction f trains on the rows of the first f of the training objects in a seeded
+    random order. Each model is initialised from ``cfg.seed`` and normalised on its own subset;
+    validation and test splits are the full ones. Answers "would more data help?".
+    """
+    groups = np.asarray(groups)
+    if len(groups) != len(targets["train"]):
+        raise ValueError("learning_curve needs one group (object id) per training row")
+    fr = [float(f) for f in fractions]
+    if not fr or any(not 0 < f <= 1 for f in fr):
+        raise ValueError(f"learning-curve fractions must be in (0, 1], got {fractions!r}")
+    objs = np.random.default_rng(seed).permutation(np.unique(groups))
+    rows = []
+    for f in sorted(fr):
+        keep = np.isin(groups, objs[:max(1, int(round(f * len(objs))))])
+        sub = {**inputs, "train": tuple(np.asarray(a)[keep] for a in inputs["train"])}
+        sub_y = {**targets, "train": np.asarray(targets["train"])[keep]}
+        model = new_model(arch, cfg)
+        if hasattr(model, "set_normalisation"):
+            a = sub["train"]
+            model.set_normalisation(a[0], a[1] if len(a) > 2 else None)
+        t0 = time.perf_counter()
+        train(model, sub, sub_y, cfg, progress=progress, desc=f"learning curve {f:.0%}")
+        probs = torch.softmax(logits(model, tuple(torch.as_tensor(np.asarray(x)) for x in inputs["test"])), 1)[:, 1]
+        y = np.asarray(targets["test"])
+        p = probs.numpy()
+        rows.append({"fraction": f, "n_train": int(keep.sum()), "n_train_success": int(sub_y["train"].sum()),
+                     "roc_auc": roc_auc(p, y), "average_precision": average_precision(p, y),
+                     "wall_s": time.perf_counter() - t0})
+    return pd.DataFrame(rows)
+
+
 @torch.no_grad()
 def logits(model: nn.Module, X: tuple, batch: int = 4096) -> torch.Tensor:
     model.eval()

@@ -158,3 +158,24 @@ def test_schedule_from_params():
         training.schedule_from_params(p, "dgqnn_fast")
     with pytest.raises(ValueError, match="train.nope"):
         training.schedule_from_params(p, "nope")
+
+
+def test_learning_curve_uses_nested_object_subsets_and_more_data_helps():
+    rng = np.random.default_rng(0)
+    n = 1600
+    x = np.full((n, 24, 32), 0.5, np.float32) + rng.normal(0, 1e-3, (n, 24, 32)).astype(np.float32)
+    a = rng.uniform(-1, 1, (n, 7)).astype(np.float32)
+    g = rng.integers(0, 3, n)
+    y = (a[:, 0] + 0.5 * a[:, 6] + rng.normal(0, 0.3, n) > 0).astype(int)
+    groups = np.arange(1200) // 4  # 4 grasps per object
+    cfg = training.TrainConfig(lr=0.02, batch_size=50, epochs=4, momentum=0.9, seed=1)
+    inputs = {"train": (x[:1200], a[:1200], g[:1200]), "val": (x[1200:1400], a[1200:1400], g[1200:1400]),
+              "test": (x[1400:], a[1400:], g[1400:])}
+    targets = {"train": y[:1200], "val": y[1200:1400], "test": y[1400:]}
+    lc = training.learning_curve("DGQNN", inputs, targets, groups, cfg, (0.05, 1.0), seed=2, progress=False)
+    assert lc["n_train"].tolist() == [60, 1200]  # 15 of 300 objects x 4 grasps, then all
+    assert lc["roc_auc"].iloc[1] > lc["roc_auc"].iloc[0] and lc["roc_auc"].iloc[1] > 0.85
+    with pytest.raises(ValueError, match="fractions"):
+        training.learning_curve("DGQNN", inputs, targets, groups, cfg, (0.0,), progress=False)
+    with pytest.raises(ValueError, match="group"):
+        training.learning_curve("DGQNN", inputs, targets, groups[:10], cfg, (1.0,), progress=False)
