@@ -16,7 +16,7 @@ venv: $(STAMP)
 
 # Rebuilt whenever the lock or the package metadata changes (stale venv).
 $(STAMP): environment.lock pyproject.toml
-	@$(PYTHON) -c 'import sys; assert sys.version_info[:2] == (3, 11), "dyngrasp needs CPython 3.11, found " + sys.version' 
+	@$(PYTHON) -c 'import sys; assert sys.version_info[:2] == (3, 11) and sys.version_info >= (3, 11, 5), "dyngrasp needs CPython 3.11.5 or newer 3.11 (the lock has packages requiring it), found " + sys.version + "; pass make PY=/path/to/python3.11"' 
 	rm -rf $(VENV)
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --require-hashes --no-deps -r environment.lock
