@@ -20,11 +20,9 @@ import numpy as np
 import pandas as pd
 
 from . import quality
-from .baselines import StaticGraspPlanner, StaticPlannerConfig
-from .dataset import physics_state, settled_scene
+from .dataset import physics_state
 from .episode import run_episode
-from .evaluation import EvalConfig, Q1AfterLift, _LastOnly, _planners, object_radius
-from .perception import DepthCamera
+from .evaluation import EvalConfig, Q1AfterLift, _LastOnly, _planners, observed_scene, static_planner
 from .planner import PlanningError
 from .probes import heatmap_prism
 
@@ -60,10 +58,7 @@ def _prism_scene(cfg: EvalConfig, seed: int, t: int):
     rng = np.random.default_rng([seed, t])
     xy = rng.uniform(-cfg.gen.workspace_half, cfg.gen.workspace_half, 2)
     yaw = yaw0 + float(rng.uniform(-np.pi, np.pi))
-    sc, d = settled_scene(obj, xy, yaw, cfg.gen)
-    with DepthCamera(sc) as cam:
-        depth = cam.render(d)
-    return obj, sc, d, depth
+    return (obj, *observed_scene(obj, xy, yaw, cfg))
 
 
 def prism_trials(cfg: EvalConfig, n: int, seed: int, static: bool = True, progress: bool = True) -> pd.DataFrame:
@@ -75,7 +70,7 @@ def prism_trials(cfg: EvalConfig, n: int, seed: int, static: bool = True, progre
     for t in tqdm(range(n), desc="prism trials", disable=not progress):
         obj, sc, d, depth = _prism_scene(cfg, seed, t)
         state = physics_state(sc, d)
-        radius = object_radius(obj)
+        radius = quality.object_radius(obj)
         methods = ("ours", "static") if static else ("ours",)
         for method in methods:
             rng = np.random.default_rng([seed, t, 2, methods.index(method)])
@@ -85,9 +80,7 @@ def prism_trials(cfg: EvalConfig, n: int, seed: int, static: bool = True, progre
                     p = _planners(cfg)["ours"].plan(depth, rng)
                     g, u, c, static_q1 = p.gesture, p.action, p.centroid, math.nan
                 else:
-                    sp = StaticGraspPlanner(sc, state, obj, StaticPlannerConfig(
-                        n_samples=cfg.static_samples, n_anneal=cfg.static_anneal,
-                        action_space=cfg.planner.action_space)).plan(rng)
+                    sp = static_planner(sc, state, obj, cfg).plan(rng)
                     g, u, c, static_q1 = sp.gesture, sp.action, sp.centroid, sp.q1
             except PlanningError as exc:
                 rows.append({**row, "success": False, "failure": "planning_failed", "detail": str(exc)})
@@ -163,37 +156,28 @@ def render_prism_trial(cfg: EvalConfig, seed: int, t: int, method: str, size=(30
     rr = ColorRenderer(sc.model, *size)
     try:
         if method == "static":
-            plan = StaticGraspPlanner(sc, state, obj, StaticPlannerConfig(
-                n_samples=cfg.static_samples, n_anneal=cfg.static_anneal,
-                action_space=cfg.planner.action_space)).plan(rng)
+            plan = static_planner(sc, state, obj, cfg).plan(rng)
             dk = kinematic_state(sc, state, plan)
             p, n, _ = plan.contacts
             cam = free_camera(dk.body("object").xipos, distance, azimuth, elevation)
             return rr.render(dk, cam, arrows=(*_contact_arrows(p, n), ARROW_RGBA, ARROW_WIDTH)), plan.q1, len(p)
         p = _planners(cfg)["ours"].plan(depth, rng)
-        n_hold = max(1, int(round(cfg.episode.hold_after_lift_s / sc.model.opt.timestep)))
+        rec = Q1AfterLift(quality.object_radius(obj))
         shot = {}
-        count = [0]
 
-        def recorder(phase, m, dd):
-            if phase == "hold_lifted":
-                count[0] += 1
-                if count[0] == n_hold:
-                    pts, nrm, mu = quality.mujoco_contacts(m, dd)
-                    cam = free_camera(dd.body("object").xipos, distance, azimuth, elevation)
-                    shot["img"] = rr.render(dd, cam, arrows=(*_contact_arrows(pts, nrm), ARROW_RGBA, ARROW_WIDTH))
-                    shot["q1"] = quality.q1(pts, nrm, mu, dd.body("object").xipos.copy(),
-                                            torque_scale=object_radius(obj)) if len(pts) else 0.0
-                    shot["n"] = len(pts)
+        def recorder(phase, m, dd):  # the contacts after the lift, and the picture of them
+            rec(phase, m, dd)
+            cam = free_camera(dd.body("object").xipos, distance, azimuth, elevation)
+            shot["img"] = rr.render(dd, cam, arrows=(*_contact_arrows(*rec.contacts[:2]), ARROW_RGBA, ARROW_WIDTH))
 
         run_episode(sc, state, p.centroid, p.gesture, p.action, np.random.default_rng([seed, t, 1]), cfg.episode,
-                    recorder=recorder)
+                    recorder=_LastOnly(recorder))
         if "img" not in shot:  # never lifted: show the end of the closing instead
             d2 = mujoco.MjData(sc.model)
             mujoco.mj_setState(sc.model, d2, state, mujoco.mjtState.mjSTATE_PHYSICS)
             mujoco.mj_forward(sc.model, d2)
             cam = free_camera(d2.body("object").xipos, distance, azimuth, elevation)
             return rr.render(d2, cam), 0.0, 0
-        return shot["img"], shot["q1"], shot["n"]
+        return shot["img"], rec.q1(), len(rec.contacts[0])
     finally:
         rr.close()

@@ -219,9 +219,12 @@ class _LastOnly:
                 self.rec(phase, m, d)
 
 
-def object_radius(obj: objects.ObjectModel) -> float:
-    """The object's largest distance from its centre of mass to its surface [m] (Q1's torque scale)."""
-    return float(np.linalg.norm(obj.mesh.vertices - obj.com, axis=1).max())
+def observed_scene(obj, xy, yaw: float, cfg: EvalConfig):
+    """``obj`` placed at ``xy``, ``yaw``, settled, and its overhead depth image: (scene, data, depth)."""
+    sc, d = settled_scene(obj, xy, yaw, cfg.gen)
+    with DepthCamera(sc) as cam:
+        depth = cam.render(d)
+    return sc, d, depth
 
 
 def place_trial(obj, cfg: EvalConfig, set_index: int, k: int, t: int):
@@ -230,10 +233,16 @@ def place_trial(obj, cfg: EvalConfig, set_index: int, k: int, t: int):
     half = cfg.gen.workspace_half
     xy = rng.uniform(-half, half, 2)
     yaw = float(rng.uniform(-np.pi, np.pi))
-    sc, d = settled_scene(obj, xy, yaw, cfg.gen)
-    with DepthCamera(sc) as cam:
-        depth = cam.render(d)
+    sc, d, depth = observed_scene(obj, xy, yaw, cfg)
     return sc, d, depth, xy, yaw
+
+
+def static_planner(sc, state, obj, cfg: EvalConfig):
+    """The static baseline for one placement, with the evaluation's search budget and action space."""
+    from .baselines import StaticGraspPlanner, StaticPlannerConfig
+
+    return StaticGraspPlanner(sc, state, obj, StaticPlannerConfig(
+        n_samples=cfg.static_samples, n_anneal=cfg.static_anneal, action_space=cfg.planner.action_space))
 
 
 def _plan(method, cfg, planners, sc, d, state, obj, depth, rng):
@@ -248,12 +257,7 @@ def _plan(method, cfg, planners, sc, d, state, obj, depth, rng):
     if method == "centroid":
         p = planners["ours"].centroid_heuristic(depth)
         return p.gesture, p.action, p.centroid, math.nan, p.timings["total"], {}, extra
-    from .baselines import StaticGraspPlanner, StaticPlannerConfig
-
-    sp = StaticGraspPlanner(sc, state, obj, StaticPlannerConfig(n_samples=cfg.static_samples,
-                                                                 n_anneal=cfg.static_anneal,
-                                                                 action_space=cfg.planner.action_space))
-    plan = sp.plan(rng)
+    plan = static_planner(sc, state, obj, cfg).plan(rng)
     extra = {"static_q1": plan.q1, "static_force_closure": bool(plan.force_closure)}
     return plan.gesture, plan.action, plan.centroid, math.nan, plan.plan_time_s, {}, extra
 
@@ -265,7 +269,7 @@ def run_trial(args) -> list[dict]:
     sc, d, depth, xy, yaw = place_trial(obj, cfg, set_index, k, t)
     state = physics_state(sc, d)
     planners = _planners(cfg)
-    radius = object_radius(obj)
+    radius = quality.object_radius(obj)
     base = {"test_set": source.test_set, "object": source.name, "object_index": k, "trial": t,
             "x0": float(xy[0]), "y0": float(xy[1]), "yaw0": yaw, "mass_kg": obj.mass,
             "longest_m": float(obj.extents.max()), "label_gesture": gesture_label(obj.extents)}
@@ -473,15 +477,9 @@ def _study_trial(args) -> list[dict]:
     pl = _planners(cfg)["ours"]
     rng = np.random.default_rng([cfg.seed, set_index, k, t, 3])
     try:
-        pooled, est = pl.perceive(depth)
+        pooled, est, gesture, _, occ, _ = pl.observe(depth)
+        cand, _ = pl.candidates(rng, est, gesture, occ)
     except PlanningError:
-        return []
-    gesture, _ = pl.select_gesture(pooled)
-    from .planner import Occupancy
-
-    cand = pl.sample(rng, est.phi0, gesture, cfg.planner.n_candidates)
-    cand = cand[pl.feasible(cand, est.centroid, gesture, Occupancy(depth, pl.camera))]
-    if not len(cand):
         return []
     scores = pl.score(pooled, cand, est.phi0, gesture)
     order = np.argsort(-scores, kind="stable")

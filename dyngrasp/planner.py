@@ -362,7 +362,8 @@ class Planner:
         lo[5] += est.phi0
         hi[5] += est.phi0
         aligned = gesture in cfg.aligned_gestures
-        elite = cand[np.argsort(-scores)[:cfg.cem_elite]]
+        order = np.argsort(-scores)[:cfg.cem_elite]
+        elite, elite_s = cand[order], scores[order]
         for _ in range(cfg.cem_iterations):
             mu, sd = elite.mean(0), elite.std(0) + 1e-3 * (hi - lo)
             u = np.clip(mu + sd * rng.standard_normal((cfg.cem_samples, 7)), lo, hi)
@@ -376,27 +377,34 @@ class Planner:
             k = int(np.argmax(s))
             if s[k] > best_s:
                 best_u, best_s = u[k], float(s[k])
-            pool = np.concatenate([elite, u])
-            pool_s = np.concatenate([self.score(pooled, elite, est.phi0, gesture), s])
-            elite = pool[np.argsort(-pool_s)[:cfg.cem_elite]]
+            pool, pool_s = np.concatenate([elite, u]), np.concatenate([elite_s, s])
+            order = np.argsort(-pool_s)[:cfg.cem_elite]
+            elite, elite_s = pool[order], pool_s[order]
         return best_u, best_s
 
-    def plan(self, depth: np.ndarray, rng: np.random.Generator | None = None) -> Plan:
-        """Plan a grasp from a native depth image (H, W) [m] of the overhead camera."""
-        rng = rng if rng is not None else self.rng
-        torch.set_num_threads(self.config.threads)
+    def observe(self, depth: np.ndarray):
+        """Image processing and gesture selection: (pooled, estimate, gesture, probs, occupancy, times)."""
         t0 = time.perf_counter()
         pooled, est = self.perceive(depth)
         t1 = time.perf_counter()
         gesture, probs = self.select_gesture(pooled)
         t2 = time.perf_counter()
-        occ = Occupancy(np.asarray(depth, np.float32), self.camera)
+        return pooled, est, gesture, probs, Occupancy(np.asarray(depth, np.float32), self.camera), (t0, t1, t2)
+
+    def candidates(self, rng, est, gesture, occ) -> tuple[np.ndarray, int]:
+        """Feasible candidates (in C) and how many were drawn; PlanningError if none is."""
         cand = self.sample(rng, est.phi0, gesture, self.config.n_candidates)
         ok = self.feasible(cand, est.centroid, gesture, occ)
-        n_ok = int(ok.sum())
-        if n_ok == 0:
+        if not ok.any():
             raise PlanningError(f"none of the {len(cand)} candidate grasps is in the constraint set")
-        cand = cand[ok]
+        return cand[ok], len(cand)
+
+    def plan(self, depth: np.ndarray, rng: np.random.Generator | None = None) -> Plan:
+        """Plan a grasp from a native depth image (H, W) [m] of the overhead camera."""
+        rng = rng if rng is not None else self.rng
+        torch.set_num_threads(self.config.threads)
+        pooled, est, gesture, probs, occ, (t0, t1, t2) = self.observe(depth)
+        cand, n_drawn = self.candidates(rng, est, gesture, occ)
         scores = self.score(pooled, cand, est.phi0, gesture)
         k = int(np.argmax(scores))
         best_u, best_s = cand[k], float(scores[k])
@@ -407,30 +415,21 @@ class Planner:
                    "total": t3 - t0}
         return Plan(gesture=gesture, action=np.asarray(best_u, float), predicted_quality=best_s,
                     timings=timings, centroid=est.centroid, phi0=est.phi0, gesture_probs=probs,
-                    n_feasible=n_ok, n_candidates=len(ok))
+                    n_feasible=len(cand), n_candidates=n_drawn)
 
     def random_feasible(self, depth: np.ndarray, rng: np.random.Generator) -> Plan:
         """The 'random' baseline: the GSNN gesture and a uniformly random action in C."""
-        t0 = time.perf_counter()
-        pooled, est = self.perceive(depth)
-        gesture, probs = self.select_gesture(pooled)
-        occ = Occupancy(np.asarray(depth, np.float32), self.camera)
-        cand = self.sample(rng, est.phi0, gesture, self.config.n_candidates)
-        ok = self.feasible(cand, est.centroid, gesture, occ)
-        if not ok.any():
-            raise PlanningError(f"none of the {len(cand)} candidate grasps is in the constraint set")
-        u = cand[ok][0]  # the candidates are i.i.d.: the first feasible one is a uniform draw from C
+        pooled, est, gesture, probs, occ, (t0, _, _) = self.observe(depth)
+        cand, n_drawn = self.candidates(rng, est, gesture, occ)
+        u = cand[0]  # the candidates are i.i.d.: the first feasible one is a uniform draw from C
         dt = time.perf_counter() - t0
-        return Plan(gesture, u, float("nan"), {"total": dt}, est.centroid, est.phi0, probs, int(ok.sum()), len(ok))
+        return Plan(gesture, u, float("nan"), {"total": dt}, est.centroid, est.phi0, probs, len(cand), n_drawn)
 
     def centroid_heuristic(self, depth: np.ndarray, theta: float = 0.25, q: float = 1.0) -> Plan:
         """The 'centroid' baseline: the reference point at the perceived centroid, the hand
         aligned with phi0 (no roll, pitch ``theta``), fully closed (q = 1), GSNN gesture."""
-        t0 = time.perf_counter()
-        pooled, est = self.perceive(depth)
-        gesture, probs = self.select_gesture(pooled)
+        pooled, est, gesture, probs, occ, (t0, _, _) = self.observe(depth)
         u = np.array([0.0, 0.0, 0.0, 0.0, theta, est.phi0, q])
-        occ = Occupancy(np.asarray(depth, np.float32), self.camera)
         n_ok = int(self.feasible(u[None], est.centroid, gesture, occ)[0])
         dt = time.perf_counter() - t0
         return Plan(gesture, u, float("nan"), {"total": dt}, est.centroid, est.phi0, probs, n_ok, 1)

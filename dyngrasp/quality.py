@@ -83,6 +83,13 @@ def q1(points, normals, mu, center, torque_scale: float | None = None, n_edges: 
     return float(-offsets.max())
 
 
+def object_radius(obj) -> float:
+    """An object's largest distance from its centre of mass to its surface [m]: the torque
+    scale of Q1 (``obj``: a :class:`dyngrasp.objects.ObjectModel`; the distance is the same in
+    any pose)."""
+    return float(np.linalg.norm(np.asarray(obj.mesh.vertices) - np.asarray(obj.com), axis=1).max())
+
+
 def mujoco_contacts(model, data, object_body: str = "object", exclude_geoms=("table",)):
     """Object-hand contacts of a simulated state: (points (N, 3), inward normals (N, 3), mu (N,)).
 

@@ -54,13 +54,19 @@ def test_gsnn_learns_separable_toy_problem():
     assert (m.predict(xt).argmax(1) == yt).mean() > 0.9
 
 
-def test_dgqnn_learns_separable_toy_problem():
-    rng = np.random.default_rng(0)
-    n = 1500
+def _toy_grasps(n, rng, label_noise=0.0):
+    """Flat images, random actions and gestures; success depends on the action (plus noise)."""
     x = np.full((n, 24, 32), 0.5, np.float32) + rng.normal(0, 1e-3, (n, 24, 32)).astype(np.float32)
     a = rng.uniform(-1, 1, (n, 7)).astype(np.float32)
     g = rng.integers(0, 3, n)
-    y = (a[:, 0] + 0.5 * a[:, 6] > 0).astype(int)  # success depends on the action
+    score = a[:, 0] + 0.5 * a[:, 6]
+    if label_noise:
+        score = score + rng.normal(0, label_noise, n)
+    return x, a, g, (score > 0).astype(int)
+
+
+def test_dgqnn_learns_separable_toy_problem():
+    x, a, g, y = _toy_grasps(1500, np.random.default_rng(0))
     cfg = training.TrainConfig(lr=0.02, batch_size=50, epochs=8, momentum=0.9, seed=1)
     m = training.new_model("DGQNN", cfg)
     m.set_normalisation(x[:1200], a[:1200])
@@ -161,12 +167,7 @@ def test_schedule_from_params():
 
 
 def test_learning_curve_uses_nested_object_subsets_and_more_data_helps():
-    rng = np.random.default_rng(0)
-    n = 1600
-    x = np.full((n, 24, 32), 0.5, np.float32) + rng.normal(0, 1e-3, (n, 24, 32)).astype(np.float32)
-    a = rng.uniform(-1, 1, (n, 7)).astype(np.float32)
-    g = rng.integers(0, 3, n)
-    y = (a[:, 0] + 0.5 * a[:, 6] + rng.normal(0, 0.3, n) > 0).astype(int)
+    x, a, g, y = _toy_grasps(1600, np.random.default_rng(0), label_noise=0.3)
     groups = np.arange(1200) // 4  # 4 grasps per object
     cfg = training.TrainConfig(lr=0.02, batch_size=50, epochs=4, momentum=0.9, seed=1)
     inputs = {"train": (x[:1200], a[:1200], g[:1200]), "val": (x[1200:1400], a[1200:1400], g[1200:1400]),
