@@ -23,6 +23,7 @@ stages:
       - dyngrasp/gestures.py
       - dyngrasp/hand.py
       - dyngrasp/objects.py
+      - dyngrasp/arm.py
       - dyngrasp/scene.py
       - dyngrasp/perception.py
       - dyngrasp/world.py
@@ -72,6 +73,7 @@ stages:
       - dyngrasp/gestures.py
       - dyngrasp/hand.py
       - dyngrasp/objects.py
+      - dyngrasp/arm.py
       - dyngrasp/scene.py
       - dyngrasp/perception.py
       - dyngrasp/world.py
@@ -133,6 +135,7 @@ stages:
       - dyngrasp/hand.py
       - dyngrasp/objects.py
       - dyngrasp/perception.py
+      - dyngrasp/arm.py
       - dyngrasp/scene.py
       - dyngrasp/world.py
       - dyngrasp/nets.py
@@ -183,6 +186,7 @@ stages:
       - dyngrasp/hand.py
       - dyngrasp/objects.py
       - dyngrasp/perception.py
+      - dyngrasp/arm.py
       - dyngrasp/scene.py
       - dyngrasp/world.py
       - dyngrasp/nets.py
@@ -250,6 +254,7 @@ stages:
       - dyngrasp/hand.py
       - dyngrasp/objects.py
       - dyngrasp/testsets.py
+      - dyngrasp/arm.py
       - dyngrasp/scene.py
       - dyngrasp/perception.py
       - dyngrasp/world.py
@@ -318,6 +323,7 @@ stages:
       - dyngrasp/gestures.py
       - dyngrasp/hand.py
       - dyngrasp/objects.py
+      - dyngrasp/arm.py
       - dyngrasp/scene.py
       - dyngrasp/perception.py
       - dyngrasp/world.py

@@ -72,7 +72,7 @@ import mujoco
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
-from . import gestures, hand, quality
+from . import arm, gestures, hand, quality
 from .dataset import ActionSpace
 from .episode import wrist_pose
 from .scene import Scene, set_wrist_pose
@@ -138,8 +138,7 @@ class KinematicCloser:
         self.n_steps, self.n_bisect = int(n_steps), int(n_bisect)
         self.open_tol, self.min_z = float(open_penetration_tol), float(min_contact_z)
         self.data = mujoco.MjData(m)
-        wrist = m.joint("wrist")
-        self.wrist_adr = int(m.jnt_qposadr[wrist.id])
+        self.arm = arm.Arm(m)
         self.aa_adr = int(m.jnt_qposadr[m.joint("thumb_aa").id])
         self.joint_names = [j for d in hand.DIGITS for j in hand.FINGER_JOINTS[d]]
         self.digit_adr = np.array([[m.jnt_qposadr[m.joint(j).id] for j in hand.FINGER_JOINTS[d]]
@@ -206,8 +205,7 @@ class KinematicCloser:
 
     def _set_hand(self, pos, quat, gesture):
         d = self.data
-        d.qpos[self.wrist_adr:self.wrist_adr + 3] = pos
-        d.qpos[self.wrist_adr + 3:self.wrist_adr + 7] = quat
+        d.qpos[self.arm.qadr] = arm.joint_values(pos, quat)
         d.qpos[self.aa_adr] = self._paths[gesture][2]
 
     def _run(self, angles) -> None:

@@ -2,11 +2,16 @@
 
 Conventions (SI units; the paper's cm are converted here)
 ---------------------------------------------------------
-* **Hand reference point**: the site ``grasp_center`` of the hand, fixed in the hand frame at
-  (0.05, 0.015, -0.035) m from the palm centre: 5 cm toward the fingers, 1.5 cm toward the
-  thumb, 3.5 cm below the palm surface, between the thumb and the finger pads (the tips meet
-  about 6 cm below the palm at mid closure; 3.5 cm leaves the paper's z range of +-3 cm
-  reaching from fingertips on the table to a palm resting on a 6 cm object).
+* **Hand reference point**: the site ``grasp_center`` of the hand (:func:`dyngrasp.hand.grasp_center_local`),
+  fixed in the hand frame at (0.049, 0.019, -0.035) m from the palm centre: between the opposed
+  thumb (which stands about 4.4 cm behind it, toward the wrist, at q = 0) and the index and
+  middle pads as they close, 3.5 cm below the palm surface (the depth chosen on training
+  shapes; see ``assets/hand/README.md``, "Pre-shape and grasp reference point").
+* **Arm**: the wrist moves along straight minimum-jerk segments within the Kinova Gen3's
+  speed and acceleration limits (:mod:`dyngrasp.arm`). The approach is a guarded move: when
+  the wrist force exceeds the arm's ``guard_force`` the descent stops and the arm then only
+  presses with that force while the hand closes, so fingertips and nails can slide along the
+  table; the lift starts from where the hand is.
 * **Action** ``u = (x, y, z, psi, theta, phi, q)``: the reference point is placed at
   ``centroid + (x, y, z)`` (world axes, m; ``centroid`` is the *perceived* centroid), and the
   hand orientation is ``R = Rz(phi - pi/2) @ Ry(theta) @ Rx(psi)`` (hand frame: x along the
@@ -29,14 +34,16 @@ from dataclasses import asdict, dataclass, field
 import mujoco
 import numpy as np
 
+from . import arm as arm_mod
 from . import gestures, hand
 from .scene import Scene, set_wrist_pose
 
-GRASP_CENTER_LOCAL = np.array([0.05, 0.015, -0.035])  # the site grasp_center of hand.xml
+GRASP_CENTER_LOCAL = hand.grasp_center_local()  # the site grasp_center of hand.xml
 SUCCESS_VARIANCE_CM2 = 1.0
 Q_SUCCESS_THRESHOLD = 2.0 * (np.exp(-SUCCESS_VARIANCE_CM2) - 0.5)
 
 ACTION_NAMES = ("x", "y", "z", "psi", "theta", "phi", "q")
+ARM_Z = arm_mod.ARM_JOINTS.index("arm_z")
 CHECK_EVERY = 5  # steps between honesty checks (warnings are counted, so none is missed)
 
 FAILURE_REASONS = (
@@ -62,6 +69,8 @@ class EpisodeConfig:
 
     timestep: float = 0.002
     pregrasp_height: float = 0.10  # start of the approach above the grasp pose
+    # approach_s and lift_s are the shortest durations; the arm's speed and acceleration
+    # limits (dyngrasp.arm.ArmConfig) may make a segment longer
     approach_s: float = 0.25
     settle_after_approach_s: float = 0.05
     close_fingers_s: float = 0.25
@@ -78,6 +87,7 @@ class EpisodeConfig:
     drop_distance: float = 0.05  # object further than this from its grasp pose in the wrist frame
     penetration_tol: float = 0.004  # deepest allowed hand-object penetration
     max_speed: float = 20.0  # object speed above which the simulation is deemed exploded
+    guarded: bool = True  # the approach stops when the wrist force exceeds the arm's guard_force
     early_exit: bool = True  # stop as soon as the outcome is certain
 
     def __post_init__(self):
@@ -313,7 +323,8 @@ def _apply_randomization(m, rnd: Randomization):
     ob = m.body("object").id
     m.body_mass[ob] *= rnd.mass_scale
     m.body_inertia[ob] *= rnd.mass_scale
-    m.actuator_forcerange[:] *= rnd.actuator_scale
+    for name in hand.ACTUATORS:  # the hand's motors; the arm's limits are the arm's
+        m.actuator_forcerange[m.actuator(name).id] *= rnd.actuator_scale
     return saved
 
 
@@ -360,6 +371,8 @@ def _run(scene, m, initial_state, centroid, gesture, a, rng, cfg, dt, recorder, 
         for k in range(n):
             if each is not None:
                 each(k / max(n - 1, 1))
+            if guard["stopped"]:
+                press()
             mujoco.mj_step(m, d)
             steps += 1
             if recorder is not None:
@@ -370,19 +383,51 @@ def _run(scene, m, initial_state, centroid, gesture, a, rng, cfg, dt, recorder, 
                     return bad
         return ""
 
-    mocap = int(m.body("wrist_target").mocapid[0])
+    arm = arm_mod.Arm(m)
+    arm_cfg = scene.config.arm
     hand_id, obj_id = m.body("hand").id, m.body("object").id
+    q_pre, q_grasp = arm_mod.joint_values(pre, quat), arm_mod.joint_values(pos, quat)
 
     def rel_pos():
         R = d.xmat[hand_id].reshape(3, 3)
         return R.T @ (d.xipos[obj_id] - d.xpos[hand_id])
 
-    def approach(s):
-        d.mocap_pos[mocap] = pre + _smooth(s) * (pos - pre)
+    def segment(q0, q1, seconds):
+        """Servo targets along the straight segment q0 -> q1 (minimum jerk, ``seconds`` long)."""
+        dq = q1 - q0
+
+        def each(s):
+            p, dp = arm_mod.min_jerk(s)
+            arm.command(d, q0 + p * dq, dp / seconds * dq)
+        return each
+
+    guard = {"stopped": False, "q": None}
+    z_slide = ARM_Z
+
+    def press():
+        """After the guard has tripped: hold the pose, but push down with the guard force only
+        (the z servo's target rides ``guard_force / kp`` below the hand), so that fingers and
+        nails may press on the table and the hand yields upward when they push harder."""
+        q = guard["q"].copy()
+        q[z_slide] = d.qpos[arm.qadr[z_slide]] - arm_cfg.guard_force / arm.kp[z_slide]
+        arm.command(d, q)
+
+    def approach_guarded(s):
+        if guard["stopped"]:
+            return
+        if cfg.guarded and s > 0 and np.linalg.norm(arm.wrist_force(d)) > arm_cfg.guard_force:
+            guard["stopped"] = True  # a guarded move: stop where the hand is, then press lightly
+            guard["q"] = arm.q(d)
+            press()
+            return
+        approach(s)
+
+    approach_s = max(cfg.approach_s, arm_mod.segment_duration(cfg.pregrasp_height, arm_cfg))
+    approach = segment(q_pre, q_grasp, approach_s)
 
     n = lambda seconds: max(1, int(round(seconds / dt)))  # noqa: E731
     for phase, seconds, fn in (
-        ("approach", cfg.approach_s, approach),
+        ("approach", approach_s, approach_guarded),
         ("settle", cfg.settle_after_approach_s, None),
         ("close_fingers", cfg.close_fingers_s,
          lambda s: hand.apply_controls(m, d, {f: open_ctrl[f] + _smooth(s) * (close_ctrl[f] - open_ctrl[f]) for f in fingers})),
@@ -398,15 +443,20 @@ def _run(scene, m, initial_state, centroid, gesture, a, rng, cfg, dt, recorder, 
     if cfg.early_exit and mon.hand_object_contacts(d) == 0:
         return result("not_lifted")
 
-    lift_top = pos + np.array([0.0, 0.0, cfg.lift_height])
-
-    def lift(s):
-        d.mocap_pos[mocap] = pos + _smooth(s) * (lift_top - pos)
+    # lift straight up from where the arm is holding the hand now
+    guard["stopped"] = False
+    q_low = d.ctrl[arm.act].copy()
+    if guard["q"] is not None:  # after a guarded stop, from where the hand is
+        q_low = guard["q"].copy()
+        q_low[z_slide] = d.qpos[arm.qadr[z_slide]]
+    q_top = q_low + np.array([0.0, 0.0, cfg.lift_height, 0.0, 0.0, 0.0])
+    lift_s = max(cfg.lift_s, arm_mod.segment_duration(cfg.lift_height, arm_cfg))
+    lift = segment(q_low, q_top, lift_s)
 
     def dropped():
         return np.linalg.norm(rel_pos() - rel0) > cfg.drop_distance
 
-    nl = n(cfg.lift_s)
+    nl = n(lift_s)
     for k in range(nl):
         lift(k / max(nl - 1, 1))
         mujoco.mj_step(m, d)

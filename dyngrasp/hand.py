@@ -8,6 +8,7 @@ and reads the finger flexion angles back from a simulation, always by name.
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 import mujoco
 import numpy as np
@@ -32,6 +33,23 @@ def hand_spec() -> mujoco.MjSpec:
     if not HAND_XML.is_file():
         raise FileNotFoundError(f"hand model not found: {HAND_XML}")
     return mujoco.MjSpec.from_file(str(HAND_XML))
+
+
+@functools.cache
+def _hand_model() -> mujoco.MjModel:
+    return hand_spec().compile()
+
+
+def grasp_center_local() -> np.ndarray:
+    """The hand reference point (site ``grasp_center``) in the hand frame [m]."""
+    m = _hand_model()
+    return m.site("grasp_center").pos.copy()
+
+
+def hand_mass() -> float:
+    """Mass of the whole hand [kg] (what the arm carries)."""
+    m = _hand_model()
+    return float(m.body_subtreemass[m.body("hand").id])
 
 
 @dataclass(frozen=True)

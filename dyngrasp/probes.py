@@ -111,7 +111,7 @@ def card_trials(cfg: GenConfig, n: int, seed: int, n_workers: int = 0, progress:
 
 
 def record_frames(placed: Placed, action, rng, ep_cfg: EpisodeConfig, rnd=None, phases=None,
-                  size=(240, 320), distance=0.35, azimuth=135.0, elevation=-15.0):
+                  size=(240, 320), distance=0.25, azimuth=100.0, elevation=-5.0):
     """Run an episode and render one frame at the end of each phase. Returns (result, frames)."""
     phases = phases or ("approach", "close_fingers", "close_thumb", "lift", "hold_lifted", "push")
     frames = {}

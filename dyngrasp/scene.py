@@ -1,10 +1,9 @@
 """Scene assembly with ``mujoco.MjSpec``: table, overhead depth camera, hand, object.
 
 World frame: the table top is the plane z = 0, its centre at the origin; +z up.
-The overhead camera looks straight down at the table centre. The hand is
-free-floating and welded to a mocap body ``wrist_target`` that stands in for the
-Kinova arm's end effector: moving the mocap body moves the wrist through a stiff
-weld (a pose-controlled 6-DoF base; see ``assets/hand/README.md``).
+The overhead camera looks straight down at the table centre. The hand is carried
+by the arm of :mod:`dyngrasp.arm`: six force-limited, compliant servo joints that stand
+in for the Kinova Gen3 at the wrist (see ``assets/hand/README.md``, section "Arm").
 """
 from __future__ import annotations
 
@@ -13,6 +12,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
+from . import arm as arm_mod
 from . import hand as hand_mod
 from .objects import ObjectModel
 
@@ -52,6 +52,7 @@ class SceneConfig:
     object_friction: float = 0.7
     camera: CameraConfig = field(default_factory=CameraConfig)
     timestep: float | None = None  # None: the hand model's
+    arm: arm_mod.ArmConfig = field(default_factory=arm_mod.ArmConfig)
 
 
 @dataclass
@@ -64,7 +65,9 @@ class Scene:
     obj: ObjectModel | None
 
     def new_data(self) -> mujoco.MjData:
+        """Fresh data with the hand parked and the arm holding it there."""
         data = mujoco.MjData(self.model)
+        arm_mod.Arm(self.model).hold(data)
         mujoco.mj_forward(self.model, data)
         return data
 
@@ -103,7 +106,7 @@ def _add_object(spec: mujoco.MjSpec, obj: ObjectModel, pos_xy, yaw: float, frict
 
 def build_scene(obj: ObjectModel | None = None, pos_xy=(0.0, 0.0), yaw: float = 0.0,
                 config: SceneConfig | None = None) -> Scene:
-    """Assemble table, camera, light, hand (welded to a mocap target) and optionally an object.
+    """Assemble table, camera, light, the hand on its arm and optionally an object.
 
     The object is placed in its resting pose with its footprint centre at
     ``pos_xy`` (m, world) and rotated by ``yaw`` (rad) about the vertical.
@@ -136,14 +139,8 @@ def build_scene(obj: ObjectModel | None = None, pos_xy=(0.0, 0.0), yaw: float = 
     wb.add_camera(name="overhead", pos=[0, 0, cam.height], quat=[1, 0, 0, 0], fovy=cam.fovy_deg)
     wb.add_camera(name="side", pos=[0.45, -0.45, 0.35], xyaxes=[1, 1, 0, -0.35, 0.35, 0.87], fovy=45)
 
-    # the arm's end effector: a mocap body the hand is welded to
-    hand_body = spec.body("hand")
-    hand_body.pos = HAND_PARK_POS.copy()
-    target = wb.add_body(name="wrist_target", mocap=True, pos=HAND_PARK_POS.copy())
-    target.add_site(name="wrist_target", size=[0.005, 0.005, 0.005], group=4)
-    spec.add_equality(name="wrist", type=mujoco.mjtEq.mjEQ_WELD, objtype=mujoco.mjtObj.mjOBJ_BODY,
-                      name1="wrist_target", name2="hand", solref=[0.004, 1.0],
-                      solimp=[0.999, 0.9999, 0.001, 0.5, 2])  # stiff: ~1 mm under 10 N
+    # the arm carries the hand: six compliant, force-limited servo joints at the wrist
+    arm_mod.add_arm(spec, HAND_PARK_POS, config.arm)
 
     if obj is not None:
         _add_object(spec, obj, pos_xy, yaw, config.object_friction)
@@ -153,17 +150,15 @@ def build_scene(obj: ObjectModel | None = None, pos_xy=(0.0, 0.0), yaw: float = 
 
 def set_wrist_pose(model: mujoco.MjModel, data: mujoco.MjData, pos, quat=(1.0, 0, 0, 0),
                    teleport: bool = False) -> None:
-    """Command the wrist (the mocap target) to ``pos`` (m) and ``quat`` (w, x, y, z).
+    """Command the wrist (the arm's servo targets) to ``pos`` (m) and ``quat`` (w, x, y, z).
 
-    With ``teleport`` the hand itself is moved there at once (no dynamics), e.g. to
+    With ``teleport`` the hand itself is put there at once, at rest (no dynamics), e.g. to
     start an episode with the hand already in place.
     """
-    mocap_id = model.body("wrist_target").mocapid[0]
-    data.mocap_pos[mocap_id] = pos
-    data.mocap_quat[mocap_id] = quat
+    arm = arm_mod.Arm(model)
+    q = arm_mod.joint_values(pos, quat)
     if teleport:
-        j = data.joint("wrist")
-        j.qpos[:3] = pos
-        j.qpos[3:7] = quat
-        j.qvel[:] = 0
+        arm.teleport(data, q)
         mujoco.mj_forward(model, data)
+    else:
+        arm.command(data, q)

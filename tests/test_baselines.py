@@ -3,7 +3,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from dyngrasp import baselines, dataset, episode, objects, quality
+from dyngrasp import arm, baselines, dataset, episode, objects, quality
 from dyngrasp.probes import place
 
 GEN = dataset.GenConfig(kind="grasp", n_objects=1, settle_s=0.2)
@@ -73,7 +73,7 @@ def test_autograsp_on_a_centred_cube_stops_several_digits_on_it(cube):
     # contacts, penetrating by a fraction of a millimetre only
     kd = mujoco.MjData(cube[1].scene.model)
     mujoco.mj_setState(cube[1].scene.model, kd, cube[1].state, mujoco.mjtState.mjSTATE_PHYSICS)
-    kd.joint("wrist").qpos[:3], kd.joint("wrist").qpos[3:7] = g.pos, g.quat
+    kd.qpos[arm.Arm(cube[1].scene.model).qadr] = arm.joint_values(g.pos, g.quat)
     for j, a in g.joint_angles.items():
         kd.joint(j).qpos[0] = a
     mujoco.mj_forward(cube[1].scene.model, kd)
@@ -115,10 +115,11 @@ def test_open_hand_in_the_table_or_object_is_invalid(sphere, cube):
     g = baselines.close_kinematically(p.scene, d, "power", pos, quat)
     assert not g.valid and g.reason == "open_hand_penetrates_table"
     assert g.max_open_penetration > 0.001 and len(g.points) == 0
-    # above the cube, shifted so that the hanging open thumb goes 2 cm into its side
+    # above the cube, shifted so that the open thumb (4.4 cm behind the grasp centre, toward
+    # world +y at phi = 0) goes into its side
     _, pc = cube
     dc = _data(pc)
-    pos, quat = episode.wrist_pose(dc.body("object").xipos, [-0.02, 0, 0.025, 0, 0, 0, 1.0])
+    pos, quat = episode.wrist_pose(dc.body("object").xipos, [0, -0.03, 0.025, 0, 0, 0, 1.0])
     g = baselines.close_kinematically(pc.scene, dc, "power", pos, quat)
     assert not g.valid and g.reason == "open_hand_penetrates_object"
 
@@ -180,7 +181,7 @@ def test_sphere_plan_is_force_closure_and_its_q1_is_quality_q1(sphere, sphere_pl
 def test_kinematic_state_shows_the_planned_grasp(sphere, sphere_plan):
     _, p = sphere
     d = baselines.kinematic_state(p.scene, p.state, sphere_plan)
-    np.testing.assert_allclose(d.joint("wrist").qpos[:3], sphere_plan.pos)
+    np.testing.assert_allclose(d.body("hand").xpos, sphere_plan.pos, atol=1e-12)
     P, _, _ = quality.mujoco_contacts(p.scene.model, d)
     P = P[P[:, 2] >= 0.001]
     np.testing.assert_allclose(np.sort(P, axis=0), np.sort(sphere_plan.contacts[0], axis=0), atol=1e-9)

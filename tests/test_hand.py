@@ -2,7 +2,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from dyngrasp import gestures, hand, scene
+from dyngrasp import arm, gestures, hand, scene
 from dyngrasp.paths import HAND_SCENE_XML
 
 
@@ -13,8 +13,8 @@ def sc():
 
 def test_model_structure(sc):
     m = sc.model
-    assert m.nu == 6
-    assert tuple(m.actuator(i).name for i in range(m.nu)) == hand.ACTUATORS
+    assert m.nu == 12  # the hand's six, then the arm's six
+    assert tuple(m.actuator(i).name for i in range(m.nu)) == hand.ACTUATORS + arm.ARM_JOINTS
     assert m.ntendon == 5
     for digit, joints in hand.FINGER_JOINTS.items():
         p = hand.tendon_params(m)[digit]

@@ -85,7 +85,7 @@ def test_constraint_set_removes_colliding_candidates(pl, box_scene):
     n_col = n_removed = n_free_kept = 0
     for g in ("power", "precision", "medium_wrap"):
         u = pl.sample(rng, p.phi0, g, 60)
-        u[:, 2] -= rng.uniform(0.0, 0.09, len(u))  # push many pre-grasps into the box or the table
+        u[:, 2] -= rng.uniform(0.0, 0.11, len(u))  # push many pre-grasps into the box or the table
         ok = pl.feasible(u, p.centroid, g, occ)
         for k in range(len(u)):
             pos, quat = episode.wrist_pose(p.centroid, u[k])

@@ -2,7 +2,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from dyngrasp import objects, scene
+from dyngrasp import arm, objects, scene
 
 
 def test_scene_contents(rng):
@@ -13,7 +13,8 @@ def test_scene_contents(rng):
         assert mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, name) >= 0
     for name in ("overhead", "side"):
         assert mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, name) >= 0
-    assert m.body("wrist_target").mocapid[0] >= 0
+    for j in arm.ARM_JOINTS:  # the arm carries the hand: one servo per arm joint
+        assert m.actuator(j).trnid[0] == m.joint(j).id
     d = sc.new_data()
     # the overhead camera looks straight down
     np.testing.assert_allclose(d.cam("overhead").xmat.reshape(3, 3)[:, 2], [0, 0, 1], atol=1e-12)
@@ -25,7 +26,7 @@ def test_scene_contents(rng):
             assert m.geom_group[i] in (0, 3)
 
 
-def test_wrist_follows_mocap():
+def test_wrist_follows_command():
     sc = scene.build_scene(None)
     m, d = sc.model, sc.new_data()
     scene.set_wrist_pose(m, d, [0.0, 0.0, 0.2], teleport=True)

@@ -34,10 +34,9 @@
     <!-- hand frame: origin at the palm surface centre; +x toward the middle finger, +y toward the thumb,
          +z out of the back of the hand. The identity orientation is a palm-down top grasp. -->
     <body name="hand" childclass="hand" gravcomp="1" pos="0 0 0.25">
-      <freejoint name="wrist"/>
       <site name="palm_center" pos="0 0 0" size="0.003"/>
       <!-- grasp reference point: where fingertips and thumb meet at mid closure -->
-      <site name="grasp_center" pos="0.05 0.015 -0.035" size="0.004" rgba="0 1 0 1" group="3"/>
+      <site name="grasp_center" pos="0.049 0.019 -0.035" size="0.004" rgba="0 1 0 1" group="3"/>
       <geom class="visual" type="box" size="0.048 0.038 0.0125" pos="0 0 0.0125" material="palm"/>
       <geom name="palm_collision" class="collision" type="box" size="0.048 0.038 0.0125" pos="0 0 0.0125"/>
       <geom class="visual" type="cylinder" size="0.026 0.02" pos="-0.068 0 0.0125" euler="0 1.5708 0" material="palm"/>
@@ -122,16 +121,21 @@
           </body>
         </body>
       </body>
-      <body name="thumb_base" pos="-0.028 0.034 0.006" gravcomp="1">
+      <!-- thumb: the CMC sits under the proximal radial palm; the metacarpal runs forward under the
+           palm (the thenar eminence), the phalanges leave it at a fixed right angle. thumb_aa rolls them
+           about the metacarpal's axis from the palm plane (aa = 0, thumb out sideways) down to opposition
+           (1.4 rad: pointing down beside the index; 1.8 rad: down and under the palm); flexion swings them
+           forward, toward the flexed fingers. -->
+      <body name="thumb_base" pos="-0.040 0.018 -0.002" gravcomp="1">
         <joint name="thumb_aa" class="thumb_aa"/>
         <geom class="visual" type="sphere" size="0.011"/>
         <geom name="thumb_base_collision" class="collision" type="sphere" size="0.011"/>
-        <body name="thumb_root" euler="0 0 0.65">
+        <body name="thumb_root" xyaxes="1 0 0 0 0 -1">
           <body name="thumb_metacarpal" pos="0 0 0" gravcomp="1">
             <joint name="thumb_cmc_fe" class="thumb_cmc"/>
             <geom class="visual" type="capsule" fromto="0 0 0 0.04518 0 0" size="0.0095"/>
             <geom name="thumb_metacarpal_collision" class="phalanx" type="capsule" fromto="0 0 0 0.04518 0 0" size="0.0095"/>
-            <body name="thumb_proximal" pos="0.04518 0 0" gravcomp="1">
+            <body name="thumb_proximal" pos="0.04518 0 0" euler="0 -1.5708 0" gravcomp="1">
               <joint name="thumb_mcp" class="thumb_mcp"/>
               <geom class="visual" type="capsule" fromto="0 0 0 0.03528 0 0" size="0.00893"/>
               <geom name="thumb_proximal_collision" class="phalanx" type="capsule" fromto="0 0 0 0.03528 0 0" size="0.00893"/>

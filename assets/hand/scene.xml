@@ -1,5 +1,5 @@
 <mujoco model="dyngrasp_hand scene">
-  <!-- For viewing the hand alone (python -m mujoco.viewer --mjcf assets/hand/scene.xml).
+  <!-- For viewing the hand alone, fixed in space (python -m mujoco.viewer --mjcf assets/hand/scene.xml).
        The pipeline builds its scenes with mujoco.MjSpec (dyngrasp.scene), not from this file. -->
   <include file="hand.xml"/>
   <statistic center="0 0 0.1" extent="0.5"/>
@@ -17,9 +17,5 @@
     <light pos="0 0 1.5" dir="0 0 -1" directional="true"/>
     <geom name="floor" size="0 0 0.05" type="plane" material="groundplane" contype="1" conaffinity="3"/>
     <camera name="overhead" pos="0 0 0.5" fovy="27"/>
-    <body name="wrist_target" mocap="true" pos="0 0 0.25"/>
   </worldbody>
-  <equality>
-    <weld name="wrist" body1="wrist_target" body2="hand" solref="0.004 1" solimp="0.999 0.9999 0.001"/>
-  </equality>
 </mujoco>
