@@ -55,6 +55,63 @@ stages:
           x: sample
           y: err_xy_mm
           template: scatter
+  hand:
+    cmd: >-
+      papermill notebooks/00b_hand.ipynb reports/00b_hand.ipynb -k python3 --no-progress-bar
+      -p params_file params.yaml
+      -p n_shapes ${hand_study.n_shapes}
+      -p n_ycb ${hand_study.n_ycb}
+      -p per_object ${hand_study.per_object}
+      -p agreement_episodes ${hand_study.agreement_episodes}
+      -p card_placements ${hand_study.card_placements}
+      -p card_actions ${hand_study.card_actions}
+      -p prism_actions ${hand_study.prism_actions}
+      -p seed ${hand_study.seed}
+      -p n_workers ${hand_study.n_workers}
+    deps:
+      - notebooks/00b_hand.ipynb
+      - dyngrasp/paths.py
+      - dyngrasp/config.py
+      - dyngrasp/arm.py
+      - dyngrasp/gestures.py
+      - dyngrasp/hand.py
+      - dyngrasp/hand_study.py
+      - dyngrasp/objects.py
+      - dyngrasp/scene.py
+      - dyngrasp/perception.py
+      - dyngrasp/world.py
+      - dyngrasp/episode.py
+      - dyngrasp/dataset.py
+      - dyngrasp/probes.py
+      - dyngrasp/parallel.py
+      - dyngrasp/render.py
+      - dyngrasp/figures.py
+      - dyngrasp/metrics.py
+      - dyngrasp/evaluation.py
+      - dyngrasp/quality.py
+      - assets/hand
+      - assets/ycb
+    params:
+      - seed
+      - scene
+      - objects
+      - world.settle_s
+      - episode
+      - randomization
+      - action_space
+      - hand_study
+    outs:
+      - reports/00b_hand.ipynb:
+          cache: false
+      - figures/hand_preshape.png:
+          cache: false
+      - figures/arm_guarded_descent.png:
+          cache: false
+      - figures/hand_card_pickup.png:
+          cache: false
+    metrics:
+      - metrics/hand.json:
+          cache: false
   generate_data:
     cmd: >-
       papermill notebooks/01_generate_data.ipynb reports/01_generate_data.ipynb -k python3 --no-progress-bar

@@ -24,6 +24,17 @@ world:
   perception_seed: 7
   settle_s: 0.5              # objects settle on the table before the depth image is taken
 
+hand_study:                  # the hand stage's measurements (dyngrasp.hand_study)
+  n_shapes: 60               # plausible actions on medium training shapes ...
+  n_ycb: 28                  # ... and on the YCB development objects (outside test50)
+  per_object: 3
+  agreement_episodes: 200    # fast dataset settings vs slow reference labels
+  card_placements: 20        # cards, each tried with card_actions sampled actions
+  card_actions: 40
+  prism_actions: 60          # sampled actions on the Figure 9 prism
+  seed: 17
+  n_workers: 2
+
 episode:                     # one dynamic grasp (dyngrasp.episode); SI units
   timestep_s: 0.002          # larger steps soften contacts into >4 mm penetrations (benchmark)
   lift_height_m: 0.30        # the paper's 30 cm
@@ -91,5 +102,5 @@ evaluate:                    # simulated evaluation on unseen objects (paper 4.1
 
 q1:                          # Ferrari-Canny Q1 comparison (paper 4.3, Figure 9)
   mu: [0.1, 0.2, 0.3, 0.4, 0.5, 0.55, 0.6, 0.7, 0.8, 1.0, 1.2]
-  prism_trials: 8            # placements of the Figure 9 prism for the dynamic grasp
+  prism_trials: 20           # placements of the Figure 9 prism for the dynamic grasp
   seed: 13

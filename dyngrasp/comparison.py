@@ -22,7 +22,7 @@ import pandas as pd
 from . import quality
 from .dataset import physics_state
 from .episode import run_episode
-from .evaluation import EvalConfig, Q1AfterLift, _LastOnly, _planners, observed_scene, static_planner
+from .evaluation import EvalConfig, Q1AfterLift, LastOnly, _planners, observed_scene, static_planner
 from .planner import PlanningError
 from .probes import heatmap_prism
 
@@ -87,7 +87,7 @@ def prism_trials(cfg: EvalConfig, n: int, seed: int, static: bool = True, progre
                 continue
             rec = Q1AfterLift(radius)
             r = run_episode(sc, state, c, g, u, np.random.default_rng([seed, t, 1]), cfg.episode,
-                            recorder=_LastOnly(rec))
+                            recorder=LastOnly(rec))
             rows.append({**row, "gesture": g, "success": bool(r.success), "failure": r.failure,
                          "q1_after_lift": rec.q1() if r.lifted else 0.0, "static_q1": static_q1,
                          "n_contacts_after_lift": len(rec.contacts[0]) if r.lifted else 0,
@@ -171,7 +171,7 @@ def render_prism_trial(cfg: EvalConfig, seed: int, t: int, method: str, size=(30
             shot["img"] = rr.render(dd, cam, arrows=(*_contact_arrows(*rec.contacts[:2]), ARROW_RGBA, ARROW_WIDTH))
 
         run_episode(sc, state, p.centroid, p.gesture, p.action, np.random.default_rng([seed, t, 1]), cfg.episode,
-                    recorder=_LastOnly(recorder))
+                    recorder=LastOnly(recorder))
         if "img" not in shot:  # never lifted: show the end of the closing instead
             d2 = mujoco.MjData(sc.model)
             mujoco.mj_setState(sc.model, d2, state, mujoco.mjtState.mjSTATE_PHYSICS)

@@ -135,6 +135,14 @@ def validate(params: dict, src: str = "params") -> None:
             check_count(t.get("epochs"), f"train.{net}.epochs", 1, src=src)
             _num(t.get("momentum"), f"train.{net}.momentum", 0.0, 0.999, src=src)
             _num(t.get("dropout"), f"train.{net}.dropout", 0.0, 0.95, src=src)
+    hs = params.get("hand_study")
+    if hs is not None:
+        for k in ("n_shapes", "per_object", "agreement_episodes", "card_placements", "card_actions",
+                  "prism_actions"):
+            check_count(hs.get(k), f"hand_study.{k}", 1, src=src)
+        check_count(hs.get("n_ycb"), "hand_study.n_ycb", 0, src=src)
+        check_count(hs.get("seed"), "hand_study.seed", 0, src=src)
+        check_count(hs.get("n_workers"), "hand_study.n_workers", 0, src=src)
     ev = params.get("evaluate")
     if ev is not None:
         _validate_evaluate(ev, src)

@@ -203,7 +203,7 @@ class _Monitor:
     def __init__(self, model, cfg):
         self.model, self.cfg = model, cfg
         self.obj_body = model.body("object").id
-        hand_body = np.array([_is_hand(model, b) for b in range(model.nbody)])
+        hand_body = np.array([is_hand_body(model, b) for b in range(model.nbody)])
         self.hand_geom = hand_body[model.geom_bodyid]
         self.obj_geom = model.geom_bodyid == self.obj_body
         self.obj_dof = model.jnt_dofadr[model.joint("object").id]
@@ -246,7 +246,7 @@ class _Monitor:
         return int(ho.sum())
 
 
-def _is_hand(model, b) -> bool:
+def is_hand_body(model, b) -> bool:
     root = model.body("hand").id
     while b > 0:
         if b == root:
@@ -259,17 +259,17 @@ def pregrasp_collides(scene: Scene, data: mujoco.MjData, pos, quat, gesture: str
     """True if the hand, pre-shaped for ``gesture`` at the pose (pos, quat), touches table or object."""
     m = scene.model
     set_wrist_pose(m, data, pos, quat, teleport=True)
-    _preshape(m, data, gesture)
+    preshape(m, data, gesture)
     mujoco.mj_forward(m, data)
     for c in data.contact[:data.ncon]:
         b1, b2 = m.geom_bodyid[c.geom1], m.geom_bodyid[c.geom2]
-        if _is_hand(m, b1) or _is_hand(m, b2):
+        if is_hand_body(m, b1) or is_hand_body(m, b2):
             if c.dist < 0:
                 return True
     return False
 
 
-def _preshape(model, data, gesture):
+def preshape(model, data, gesture):
     """Fingers open (q = 0), thumb ab/adduction at the gesture's value: set joints directly."""
     ctrl = hand.gesture_controls(model, gesture, 0.0)
     hand.apply_controls(model, data, ctrl)
@@ -360,7 +360,7 @@ def _run(scene, m, initial_state, centroid, gesture, a, rng, cfg, dt, recorder, 
     # restore the object state (pregrasp_collides only moved the hand)
     mujoco.mj_setState(m, d, initial_state, mujoco.mjtState.mjSTATE_PHYSICS)
     set_wrist_pose(m, d, pre, quat, teleport=True)
-    _preshape(m, d, gesture)
+    preshape(m, d, gesture)
     mujoco.mj_forward(m, d)
     open_ctrl = hand.gesture_controls(m, gesture, 0.0)
     close_ctrl = hand.gesture_controls(m, gesture, float(a[6]))

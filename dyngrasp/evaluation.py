@@ -206,7 +206,7 @@ class Q1AfterLift:
         return quality.q1(p, n, mu, self.center, torque_scale=self.torque_scale) if len(p) else 0.0
 
 
-class _LastOnly:
+class LastOnly:
     """Wraps a recorder so that it only sees the last step of each phase it asks for."""
 
     def __init__(self, rec, phase="hold_lifted", every=10):
@@ -286,7 +286,7 @@ def run_trial(args) -> list[dict]:
                          "q1_after_lift": 0.0})
             continue
         rec = Q1AfterLift(radius)
-        r = run_episode(sc, state, centroid, g, u, push_rng, cfg.episode, recorder=_LastOnly(rec))
+        r = run_episode(sc, state, centroid, g, u, push_rng, cfg.episode, recorder=LastOnly(rec))
         held = bool(r.lifted)  # it came up with the hand and was still held after the hold
         row.update({"gesture": g, **{f"u_{n}": float(v) for n, v in zip("x y z psi theta phi q".split(), u)},
                     "predicted_quality": pred, "plan_time_s": ptime,

@@ -45,7 +45,7 @@ from scipy.ndimage import minimum_filter
 
 from . import gestures, perception
 from .dataset import ActionSpace
-from .episode import GRASP_CENTER_LOCAL, _is_hand, _preshape
+from .episode import GRASP_CENTER_LOCAL, is_hand_body, preshape
 from .nets import DGQNN, GSNN
 from .scene import CameraConfig, build_scene, set_wrist_pose
 from .training import load_checkpoint
@@ -153,13 +153,13 @@ def hand_spheres() -> HandSpheres:
     for g in gestures.GESTURES:
         mujoco.mj_resetData(m, d)
         set_wrist_pose(m, d, np.zeros(3), np.array([1.0, 0, 0, 0]), teleport=True)
-        _preshape(m, d, g)
+        preshape(m, d, g)
         mujoco.mj_forward(m, d)
         hid = m.body("hand").id
         H, Rh = d.xpos[hid].copy(), d.xmat[hid].reshape(3, 3).copy()
         cs, rs = [], []
         for gid in range(m.ngeom):
-            if m.geom_group[gid] != 3 or not _is_hand(m, m.geom_bodyid[gid]):
+            if m.geom_group[gid] != 3 or not is_hand_body(m, m.geom_bodyid[gid]):
                 continue
             c, r = _geom_spheres(m.geom_type[gid], m.geom_size[gid], d.geom_xpos[gid],
                                  d.geom_xmat[gid].reshape(3, 3))

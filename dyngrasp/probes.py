@@ -111,7 +111,7 @@ def card_trials(cfg: GenConfig, n: int, seed: int, n_workers: int = 0, progress:
 
 
 def record_frames(placed: Placed, action, rng, ep_cfg: EpisodeConfig, rnd=None, phases=None,
-                  size=(240, 320), distance=0.25, azimuth=100.0, elevation=-5.0):
+                  size=(240, 320), distance=0.35, azimuth=135.0, elevation=-15.0):
     """Run an episode and render one frame at the end of each phase. Returns (result, frames)."""
     phases = phases or ("approach", "close_fingers", "close_thumb", "lift", "hold_lifted", "push")
     frames = {}
@@ -151,7 +151,7 @@ def render_action(placed: Placed, action, size=(360, 480), distance=0.32, azimut
                   elevation=-25.0) -> np.ndarray:
     """The hand pre-shaped at the grasp pose of ``action`` (before closing), with the
     reference point ``grasp_center`` and the hand frame drawn."""
-    from .episode import _preshape, wrist_pose
+    from .episode import preshape, wrist_pose
     from .scene import set_wrist_pose
 
     m = placed.scene.model
@@ -159,7 +159,7 @@ def render_action(placed: Placed, action, size=(360, 480), distance=0.32, azimut
     mujoco.mj_setState(m, d, placed.state, mujoco.mjtState.mjSTATE_PHYSICS)
     pos, quat = wrist_pose(placed.centroid, action)
     set_wrist_pose(m, d, pos, quat, teleport=True)
-    _preshape(m, d, placed.gesture)
+    preshape(m, d, placed.gesture)
     mujoco.mj_forward(m, d)
     with ColorRenderer(m, *size) as rr:
         rr.option.sitegroup[:] = 0

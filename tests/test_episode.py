@@ -130,3 +130,17 @@ def test_pregrasp_collision_is_infeasible(sphere, cfg):
     r = episode.run_episode(sphere.scene, sphere.state, sphere.centroid, sphere.gesture, u,
                             np.random.default_rng(0), cfg.episode)
     assert r.failure == "infeasible_pregrasp" and r.n_steps == 0
+
+
+@pytest.mark.parametrize("card,action", [(0, 38), (1, 5), (2, 11)])
+def test_card_grasp_does_not_depend_on_the_timestep(card, action):
+    """Card grasps of the hand stage's study (params.yaml hand_study.seed + 2) that lift and hold a
+    1 mm card at the dataset timestep do the same at half of it."""
+    from dyngrasp import config, hand_study
+
+    params = config.load_params()
+    cfg = config.gen_config(params, "grasp")
+    seed = params["hand_study"]["seed"] + 2
+    fast = hand_study.card_grasp(cfg, card, action, seed)
+    half = hand_study.card_grasp(cfg, card, action, seed, timestep=cfg.episode.timestep / 2)
+    assert fast.success and half.success, (fast.failure, half.failure)

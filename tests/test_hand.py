@@ -129,3 +129,25 @@ def test_shape_adaptation():
     assert blocked[0] == pytest.approx(0.4, abs=0.05)  # soft joint limit
     assert blocked[1] > free[1] + 0.2 and blocked[2] > free[2] + 0.2  # PIP and DIP close further
     assert t_blocked > 1.5 * t_free  # ... because the tendon tension rises
+
+
+def test_preshape_thumb_opposes_the_fingers():
+    """At q = 0 the thumb stands on the wrist side of the grasp point and the index/middle tips
+    beyond it, in every gesture; the open aperture admits a 10 cm object (power)."""
+    from dyngrasp import hand_study
+
+    geo = hand_study.preshape_geometry(qs=(0.0, 0.5))
+    q0 = geo[geo.q == 0.0].set_index("gesture")
+    assert set(q0.index) == set(gestures.GESTURES)
+    assert q0.opposed.all()
+    assert (q0.thumb_behind_center_m > 0.02).all()
+    assert q0.loc["power", "aperture_m"] > 0.10
+    # the thumb hangs no lower below the grasp point than the half height of a 7 cm object
+    assert (q0.thumb_below_center_m < 0.035).all()
+    # closing brings the thumb toward the fingers (its tip moves forward, toward +x)
+    half = geo[geo.q == 0.5].set_index("gesture")
+    assert (half.thumb_tip_x_m > q0.thumb_tip_x_m + 0.01).all()
+    assert (half.aperture_m < q0.aperture_m - 0.05).all()
+    # the reference point lies between the pads at mid closure along the hand's x axis
+    mid = hand_study.mid_closure_center(geo)
+    assert abs(mid[0] - hand.grasp_center_local()[0]) < 0.01

@@ -16,6 +16,11 @@ TINY = {
         "fig_dir": str(tmp / "figures"), "metrics_file": str(tmp / "metrics" / "world.json"),
         "errors_file": str(tmp / "metrics" / "perception_errors.csv"),
     },
+    "00b_hand.ipynb": lambda tmp: {
+        "params_file": str(REPO / "params.yaml"), "n_shapes": 2, "n_ycb": 1, "per_object": 1,
+        "agreement_episodes": 2, "card_placements": 1, "card_actions": 2, "prism_actions": 2, "n_workers": 0,
+        "fig_dir": str(tmp / "figures"), "metrics_file": str(tmp / "metrics" / "hand.json"),
+    },
     "01_generate_data.ipynb": lambda tmp: {
         "params_file": str(REPO / "params.yaml"), "n_grasp_objects": 6, "grasps_per_object": 2,
         "n_gesture_images": 10, "n_workers": 0, "heatmap_step_m": 0.03, "heatmap_trials": 1,
@@ -134,6 +139,14 @@ def test_notebook_executes(nb, tmp_path):
         assert m["n_actuators"] == 6
         assert m["perception"]["n_objects"] == 7
         for f in ("fig2_gestures.png", "world_depth.png", "perception_errors.png"):
+            assert (tmp_path / "figures" / f).stat().st_size > 10_000
+    if nb.name == "00b_hand.ipynb":
+        m = json.loads((tmp_path / "metrics" / "hand.json").read_text())
+        for k in ("plausible_success_fraction", "label_agreement_slow", "card_best_action_placement_fraction",
+                  "thumb_tip_below_fingertips_m", "aperture_m"):
+            assert k in m
+        assert set(m["aperture_m"]) == {"medium_wrap", "power", "precision"}
+        for f in ("hand_preshape.png", "arm_guarded_descent.png"):
             assert (tmp_path / "figures" / f).stat().st_size > 10_000
     if nb.name == "01_generate_data.ipynb":
         m = json.loads((tmp_path / "metrics" / "data.json").read_text())

@@ -54,8 +54,8 @@
               <joint name="index_dip" class="dip"/>
               <geom class="visual" type="capsule" fromto="0 0 0 0.012972 0 0" size="0.00748"/>
               <geom name="index_distal_collision" class="pad" type="capsule" fromto="0 0 0 0.012972 0 0" size="0.00748"/>
-              <geom name="index_nail" class="nail" type="box" size="0.0045 0.00561 0.0005" pos="0.017452 0 0.0046376" euler="0 0.35 0"/>
-              <geom class="nail_visual" type="box" size="0.0045 0.00561 0.0005" pos="0.017452 0 0.0046376" euler="0 0.35 0"/>
+              <geom name="index_nail" class="nail" type="box" size="0.0045 0.00561 0.0005" pos="0.021452 0 0.0046376" euler="0 0.5 0"/>
+              <geom class="nail_visual" type="box" size="0.0045 0.00561 0.0005" pos="0.021452 0 0.0046376" euler="0 0.5 0"/>
               <site name="index_tip" pos="0.020452 0 0" size="0.002"/>
             </body>
           </body>
@@ -74,8 +74,8 @@
               <joint name="middle_dip" class="dip"/>
               <geom class="visual" type="capsule" fromto="0 0 0 0.014794 0 0" size="0.007744"/>
               <geom name="middle_distal_collision" class="pad" type="capsule" fromto="0 0 0 0.014794 0 0" size="0.007744"/>
-              <geom name="middle_nail" class="nail" type="box" size="0.0045 0.005808 0.0005" pos="0.019538 0 0.0048013" euler="0 0.35 0"/>
-              <geom class="nail_visual" type="box" size="0.0045 0.005808 0.0005" pos="0.019538 0 0.0048013" euler="0 0.35 0"/>
+              <geom name="middle_nail" class="nail" type="box" size="0.0045 0.005808 0.0005" pos="0.023538 0 0.0048013" euler="0 0.5 0"/>
+              <geom class="nail_visual" type="box" size="0.0045 0.005808 0.0005" pos="0.023538 0 0.0048013" euler="0 0.5 0"/>
               <site name="middle_tip" pos="0.022538 0 0" size="0.002"/>
             </body>
           </body>
@@ -94,8 +94,8 @@
               <joint name="ring_dip" class="dip"/>
               <geom class="visual" type="capsule" fromto="0 0 0 0.01493 0 0" size="0.007216"/>
               <geom name="ring_distal_collision" class="pad" type="capsule" fromto="0 0 0 0.01493 0 0" size="0.007216"/>
-              <geom name="ring_nail" class="nail" type="box" size="0.0045 0.005412 0.0005" pos="0.019146 0 0.0044739" euler="0 0.35 0"/>
-              <geom class="nail_visual" type="box" size="0.0045 0.005412 0.0005" pos="0.019146 0 0.0044739" euler="0 0.35 0"/>
+              <geom name="ring_nail" class="nail" type="box" size="0.0045 0.005412 0.0005" pos="0.023146 0 0.0044739" euler="0 0.5 0"/>
+              <geom class="nail_visual" type="box" size="0.0045 0.005412 0.0005" pos="0.023146 0 0.0044739" euler="0 0.5 0"/>
               <site name="ring_tip" pos="0.022146 0 0" size="0.002"/>
             </body>
           </body>
@@ -114,8 +114,8 @@
               <joint name="little_dip" class="dip"/>
               <geom class="visual" type="capsule" fromto="0 0 0 0.012938 0 0" size="0.006336"/>
               <geom name="little_distal_collision" class="pad" type="capsule" fromto="0 0 0 0.012938 0 0" size="0.006336"/>
-              <geom name="little_nail" class="nail" type="box" size="0.0045 0.004752 0.0005" pos="0.016274 0 0.0039283" euler="0 0.35 0"/>
-              <geom class="nail_visual" type="box" size="0.0045 0.004752 0.0005" pos="0.016274 0 0.0039283" euler="0 0.35 0"/>
+              <geom name="little_nail" class="nail" type="box" size="0.0045 0.004752 0.0005" pos="0.020274 0 0.0039283" euler="0 0.5 0"/>
+              <geom class="nail_visual" type="box" size="0.0045 0.004752 0.0005" pos="0.020274 0 0.0039283" euler="0 0.5 0"/>
               <site name="little_tip" pos="0.019274 0 0" size="0.002"/>
             </body>
           </body>
@@ -143,8 +143,8 @@
                 <joint name="thumb_ip" class="thumb_ip"/>
                 <geom class="visual" type="capsule" fromto="0 0 0 0.023424 0 0" size="0.00836"/>
                 <geom name="thumb_distal_collision" class="pad" type="capsule" fromto="0 0 0 0.023424 0 0" size="0.00836"/>
-                <geom name="thumb_nail" class="nail" type="box" size="0.0045 0.00627 0.0005" pos="0.028784 0 0.0051832" euler="0 0.35 0"/>
-                <geom class="nail_visual" type="box" size="0.0045 0.00627 0.0005" pos="0.028784 0 0.0051832" euler="0 0.35 0"/>
+                <geom name="thumb_nail" class="nail" type="box" size="0.0045 0.00627 0.0005" pos="0.032784 0 0.0051832" euler="0 0.5 0"/>
+                <geom class="nail_visual" type="box" size="0.0045 0.00627 0.0005" pos="0.032784 0 0.0051832" euler="0 0.5 0"/>
                 <site name="thumb_tip" pos="0.031784 0 0" size="0.002"/>
               </body>
             </body>
