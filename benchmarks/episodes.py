@@ -8,7 +8,8 @@ Measured in one run on the same workload (objects and actions drawn as in the gr
   of steps per episode (what the episodes would reach if nothing but stepping cost time);
 * the speed-up of two worker processes over one (this machine has 2 cores);
 * label agreement between the dataset's fast settings (shorter phases, 6 pushes, early exit)
-  and the slow paper-like reference settings (10 pushes, no early exit) on the same grasps.
+  and the slow paper-like reference settings (half the timestep, 10 pushes, no early exit) on the
+  same grasps (the hand stage measures it on 200 grasps: metrics/hand.json).
 Ends with one line: ``episodes_per_s_per_core=... mj_step_limit_episodes_per_s=... two_process_speedup=...``.
 """
 from __future__ import annotations
@@ -22,7 +23,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
-from dyngrasp import config, dataset, episode  # noqa: E402
+from dyngrasp import config, dataset, episode, hand_study  # noqa: E402
 from dyngrasp.parallel import pmap  # noqa: E402
 
 
@@ -67,7 +68,7 @@ def step_rate(cfg, n_objects=3, n_steps=3000):
 
 def agreement(cfg, n, seed=11):
     fast_cfg = cfg.episode
-    slow_cfg = episode.REFERENCE_CONFIG
+    slow_cfg = hand_study.reference_config(fast_cfg)  # half the timestep, slower phases, 10 pushes
     from dyngrasp.probes import place
     from dyngrasp.objects import random_training_object
     from dyngrasp.world import random_placement

@@ -36,6 +36,8 @@ def test_dvc_repro_tiny(tmp_path):
     params["evaluate"].update(trials=1, max_objects=1, static_samples=20, static_anneal=10, n_workers=2,
                               methods=["ours", "random", "static"])
     params["q1"].update(prism_trials=1, mu=[0.3, 0.8])
+    params["hand_study"].update(n_shapes=1, n_ycb=1, per_object=1, agreement_episodes=2, card_placements=1,
+                                card_actions=2, prism_actions=2, n_workers=0)
     (copy / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
     for p in ("dvc.lock",):
         (copy / p).unlink(missing_ok=True)
@@ -49,7 +51,9 @@ def test_dvc_repro_tiny(tmp_path):
                        capture_output=True, text=True, timeout=1200)
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     lock = yaml.safe_load((copy / "dvc.lock").read_text())
-    assert {"world", "generate_data", "train_gsnn", "train_dgqnn", "evaluate", "q1_comparison"} <= set(lock["stages"])
+    assert {"world", "hand", "generate_data", "train_gsnn", "train_dgqnn", "evaluate", "q1_comparison"} <= set(lock["stages"])
+    h = json.loads((copy / "metrics" / "hand.json").read_text())
+    assert h["label_agreement_n"] == 2 and 0.0 <= h["plausible_success_fraction"] <= 1.0
     ev = json.loads((copy / "metrics" / "evaluation.json").read_text())
     assert ev["ycb_trials"] == 1 and 0.0 <= ev["ycb_success_rate"] <= 1.0
     q = json.loads((copy / "metrics" / "q1.json").read_text())
