@@ -109,6 +109,8 @@ stages:
           cache: false
       - figures/hand_card_pickup.png:
           cache: false
+      - figures/hand_prism_grasp.png:
+          cache: false
     metrics:
       - metrics/hand.json:
           cache: false

@@ -31,7 +31,7 @@ hand_study:                  # the hand stage's measurements (dyngrasp.hand_stud
   agreement_episodes: 200    # fast dataset settings vs slow reference labels
   card_placements: 20        # cards, each tried with card_actions sampled actions
   card_actions: 40
-  prism_actions: 60          # sampled actions on the Figure 9 prism
+  prism_actions: 150         # sampled actions on the Figure 9 prism
   seed: 17
   n_workers: 2
 

@@ -115,6 +115,49 @@ def _run(p, action, rng, cfg: GenConfig, ep=None, rnd=None):
                                rnd or episode.Randomization())
 
 
+def hand_force_on_object(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+    """Net contact force (N, world frame) the hand exerts on the object."""
+    ob = model.body("object").id
+    total = np.zeros(3)
+    f6 = np.zeros(6)
+    for i in range(data.ncon):
+        c = data.contact[i]
+        b1, b2 = model.geom_bodyid[c.geom1], model.geom_bodyid[c.geom2]
+        if ob not in (b1, b2):
+            continue
+        other = b2 if b1 == ob else b1
+        if not episode.is_hand_body(model, other):
+            continue
+        mujoco.mj_contactForce(model, data, i, f6)
+        f = c.frame.reshape(3, 3).T @ f6[:3]  # contact frame -> world: force on geom2 from geom1
+        total += f if b2 == ob else -f
+    return total
+
+
+class ClosingForce:
+    """Episode recorder: the hand's net vertical force on the object at the end of the grasp
+    (phase ``hold``, before the lift), in units of the object's weight (negative: pressing it
+    down onto the table), and which hand body touched the object first, in which phase."""
+
+    def __init__(self):
+        self.value = float("nan")
+        self.first_touch = ("", "")  # (phase, body name)
+
+    def __call__(self, phase, m, d):
+        if phase == "hold":
+            w = float(m.body_subtreemass[m.body("object").id]) * 9.81
+            self.value = float(hand_force_on_object(m, d)[2]) / w
+        if not self.first_touch[0]:
+            ob = m.body("object").id
+            for i in range(d.ncon):
+                b1, b2 = m.geom_bodyid[d.contact[i].geom1], m.geom_bodyid[d.contact[i].geom2]
+                if ob in (b1, b2):
+                    other = b2 if b1 == ob else b1
+                    if episode.is_hand_body(m, other):
+                        self.first_touch = (phase, m.body(other).name)
+                        break
+
+
 def _plausible_object(args):
     cfg, source, i, per_object, seed = args
     rng = np.random.default_rng([seed, i])
@@ -131,9 +174,13 @@ def _plausible_object(args):
     for j in range(per_object):
         g = np.random.default_rng([seed, i, j + 1])
         u = plausible_action(g, p.phi0)
-        r = _run(p, u, g, cfg, rnd=episode.Randomization.draw(g, cfg.randomization))
+        rec = ClosingForce()
+        r = episode.run_episode(p.scene, p.state, p.centroid, p.gesture, u, g, cfg.episode,
+                                episode.Randomization.draw(g, cfg.randomization), recorder=rec)
         out.append({"set": "training" if source == "shape" else "ycb_dev", "object": name, "i": i, "grasp": j,
                     "gesture": p.gesture, "success": r.success, "failure": r.failure,
+                    "closing_force_z_over_weight": rec.value, "first_touch_phase": rec.first_touch[0],
+                    "first_touch_body": rec.first_touch[1],
                     **dict(zip(episode.ACTION_NAMES, u))})
     return out
 
@@ -272,6 +319,13 @@ def summarize(geometry: pd.DataFrame, plausible: pd.DataFrame, agreement: pd.Dat
         "plausible_success_fraction": float(plausible.success.mean()),
         "plausible_success_by_set": {k: float(v) for k, v in plausible.groupby("set").success.mean().items()},
         "plausible_n": int(len(plausible)),
+        # the hand's net vertical force on the object after closing, in object weights (median;
+        # negative presses it onto the table: the previous hand pressed at a median 28 weights)
+        "closing_force_z_over_weight_median": float(np.nanmedian(plausible.closing_force_z_over_weight)),
+        "closing_presses_down_fraction": float((plausible.closing_force_z_over_weight < -1.0).mean()),
+        # the previous hand's thumb landed on the object during the approach (35 of 35 failures)
+        "thumb_touches_first_in_approach_fraction": float(
+            ((plausible.first_touch_phase == "approach") & plausible.first_touch_body.str.startswith("thumb")).mean()),
         "label_agreement_slow": float((agreement.fast_success == agreement.slow_success).mean()),
         "label_agreement_n": int(len(agreement)),
         "label_agreement_successes_fast_slow": [int(agreement.fast_success.sum()), int(agreement.slow_success.sum())],
@@ -331,16 +385,32 @@ def guarded_descent_trace(target_below_table: float = 0.03, guard: bool = True) 
     return pd.DataFrame(rows)
 
 
-def _prism_item(args):
-    from .evaluation import LastOnly, Q1AfterLift
+def _prism(cfg: GenConfig, k: int, seed: int):
+    """Placement and action ``k`` of :func:`prism_sampled`."""
     from .probes import heatmap_prism
-    from .quality import object_radius
 
-    cfg, k, seed = args
     rng = np.random.default_rng([seed, k])
     obj, yaw = heatmap_prism(float(rng.uniform(-np.pi, np.pi)))
     p = place(obj, rng.uniform(-cfg.workspace_half, cfg.workspace_half, 2), yaw, cfg)
-    u = cfg.action_space.sample(rng, p.phi0)
+    return obj, p, cfg.action_space.sample(rng, p.phi0)
+
+
+def prism_frames(cfg: GenConfig, k: int, seed: int, **frame_kw) -> dict:
+    """Re-run prism grasp ``k`` of :func:`prism_sampled` exactly, one frame per phase."""
+    from .probes import record_frames
+
+    _, p, u = _prism(cfg, k, seed)
+    frame_kw.setdefault("phases", ("approach", "close_fingers", "close_thumb", "hold_lifted"))
+    _, frames = record_frames(p, u, np.random.default_rng([seed, k, 1]), cfg.episode, **frame_kw)
+    return frames
+
+
+def _prism_item(args):
+    from .evaluation import LastOnly, Q1AfterLift
+    from .quality import object_radius
+
+    cfg, k, seed = args
+    obj, p, u = _prism(cfg, k, seed)
     rec = Q1AfterLift(object_radius(obj))
     r = episode.run_episode(p.scene, p.state, p.centroid, p.gesture, u, np.random.default_rng([seed, k, 1]),
                             cfg.episode, recorder=LastOnly(rec))
