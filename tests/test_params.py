@@ -31,6 +31,8 @@ def test_default_params_are_valid(good):
     (lambda p: p["scene"].update(camera_height_m="high"), "scene.camera_height_m must be a number"),
     (lambda p: p["scene"].update(camera_fovy_deg=float("nan")), "must be finite"),
     (lambda p: p.pop("world"), "missing section 'world'"),
+    (lambda p: p["hand_study"].update(card_actions=0), "hand_study.card_actions = 0 must be >= 1"),
+    (lambda p: p["hand_study"].update(n_ycb=-1), "hand_study.n_ycb = -1 must be >= 0"),
 ])
 def test_bad_params(tmp_path, good, edit, message):
     bad = copy.deepcopy(good)
