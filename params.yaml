@@ -30,7 +30,7 @@ hand_study:                  # the hand stage's measurements (dyngrasp.hand_stud
   per_object: 3
   agreement_episodes: 200    # fast dataset settings vs slow reference labels
   card_placements: 20        # cards, each tried with card_actions sampled actions
-  card_actions: 40
+  card_actions: 150          # (the planner samples 1000; the best of these is the card oracle)
   prism_actions: 150         # sampled actions on the Figure 9 prism
   seed: 17
   n_workers: 2
