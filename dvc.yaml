@@ -20,6 +20,7 @@ stages:
       - dyngrasp/dataset.py
       - dyngrasp/episode.py
       - dyngrasp/parallel.py
+      - dyngrasp/progress.py
       - dyngrasp/gestures.py
       - dyngrasp/hand.py
       - dyngrasp/objects.py
@@ -84,6 +85,7 @@ stages:
       - dyngrasp/dataset.py
       - dyngrasp/probes.py
       - dyngrasp/parallel.py
+      - dyngrasp/progress.py
       - dyngrasp/render.py
       - dyngrasp/figures.py
       - dyngrasp/metrics.py
@@ -140,6 +142,7 @@ stages:
       - dyngrasp/dataset.py
       - dyngrasp/probes.py
       - dyngrasp/parallel.py
+      - dyngrasp/progress.py
       - dyngrasp/render.py
       - dyngrasp/figures.py
       - dyngrasp/metrics.py
@@ -199,6 +202,7 @@ stages:
       - dyngrasp/world.py
       - dyngrasp/nets.py
       - dyngrasp/training.py
+      - dyngrasp/progress.py
       - dyngrasp/gestures.py
       - dyngrasp/figures.py
       - dyngrasp/metrics.py
@@ -250,6 +254,7 @@ stages:
       - dyngrasp/world.py
       - dyngrasp/nets.py
       - dyngrasp/training.py
+      - dyngrasp/progress.py
       - dyngrasp/gestures.py
       - dyngrasp/figures.py
       - dyngrasp/metrics.py
@@ -321,6 +326,7 @@ stages:
       - dyngrasp/dataset.py
       - dyngrasp/probes.py
       - dyngrasp/parallel.py
+      - dyngrasp/progress.py
       - dyngrasp/render.py
       - dyngrasp/nets.py
       - dyngrasp/training.py
@@ -390,6 +396,7 @@ stages:
       - dyngrasp/dataset.py
       - dyngrasp/probes.py
       - dyngrasp/parallel.py
+      - dyngrasp/progress.py
       - dyngrasp/render.py
       - dyngrasp/nets.py
       - dyngrasp/training.py

@@ -160,6 +160,15 @@ class Arm:
         """Force (N) the three slide servos exert on the hand, world axes."""
         return data.actuator_force[self.act[:3]].copy()
 
+    def press(self, data: mujoco.MjData, q_hold, force: float) -> None:
+        """Hold the pose ``q_hold`` but push down with ``force`` (N) only: the z servo's target
+        rides ``force / kp`` below the hand, so the hand yields upward to anything pushing harder
+        (the guarded descent's contact phase)."""
+        q = np.array(q_hold, float)
+        z = SLIDES.index("arm_z")
+        q[z] = data.qpos[self.qadr[z]] - force / self.kp[z]
+        self.command(data, q)
+
     def hold(self, data: mujoco.MjData) -> None:
         """Stop where the hand is now: command the current pose at zero velocity."""
         self.command(data, self.q(data))

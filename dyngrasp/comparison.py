@@ -20,6 +20,7 @@ import numpy as np
 import pandas as pd
 
 from . import quality
+from .progress import bar as progress_bar
 from .dataset import physics_state
 from .episode import run_episode
 from .evaluation import EvalConfig, Q1AfterLift, LastOnly, _planners, observed_scene, static_planner
@@ -63,11 +64,9 @@ def _prism_scene(cfg: EvalConfig, seed: int, t: int):
 
 def prism_trials(cfg: EvalConfig, n: int, seed: int, static: bool = True, progress: bool = True) -> pd.DataFrame:
     """Ours (and the static baseline) on ``n`` random placements of the Figure 9 prism."""
-    from tqdm.auto import tqdm
-
     cfg = replace(cfg, methods=("ours", "static"))  # the planners needed here, no others
     rows = []
-    for t in tqdm(range(n), desc="prism trials", disable=not progress):
+    for t in progress_bar(range(n), desc="prism trials", progress=progress):
         obj, sc, d, depth = _prism_scene(cfg, seed, t)
         state = physics_state(sc, d)
         radius = quality.object_radius(obj)

@@ -31,9 +31,9 @@ import numpy as np
 import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
-from tqdm.auto import tqdm
 
 from . import objects, perception
+from .progress import bar as progress_bar
 from .config import check_range
 from .episode import ACTION_NAMES, EpisodeConfig, Randomization, run_episode
 from .scene import SceneConfig, build_scene
@@ -322,8 +322,8 @@ def generate(cfg: GenConfig, out: str | Path, n_workers: int = 0, progress: bool
     todo = [s for s in range(cfg.n_shards) if not _shard_path(out, s).exists()]
     per_shard = lambda s: (min((s + 1) * cfg.objects_per_shard, cfg.n_objects) - s * cfg.objects_per_shard)  # noqa: E731
     done_objects = cfg.n_objects - sum(per_shard(s) for s in todo)
-    bar = tqdm(total=cfg.n_objects, initial=done_objects, desc=f"{cfg.kind} dataset", unit="obj",
-               disable=not progress, smoothing=0.1)
+    bar = progress_bar(total=cfg.n_objects, initial=done_objects, desc=f"{cfg.kind} dataset", unit="obj",
+                       progress=progress, smoothing=0.1)
     try:
         if n_workers <= 1:
             for s in todo:

@@ -285,12 +285,6 @@ def preshape(model, data, gesture):
             data.joint(j).qvel[0] = 0.0
 
 
-def _smooth(s: float) -> float:
-    """Minimum-jerk profile from 0 to 1 for s in [0, 1]."""
-    s = min(max(s, 0.0), 1.0)
-    return s * s * s * (10 - 15 * s + 6 * s * s)
-
-
 def run_episode(scene: Scene, initial_state: np.ndarray, centroid, gesture: str, action,
                 rng: np.random.Generator, cfg: EpisodeConfig = EpisodeConfig(),
                 randomization: Randomization | None = None, recorder=None) -> EpisodeResult:
@@ -405,12 +399,9 @@ def _run(scene, m, initial_state, centroid, gesture, a, rng, cfg, dt, recorder, 
     z_slide = ARM_Z
 
     def press():
-        """After the guard has tripped: hold the pose, but push down with the guard force only
-        (the z servo's target rides ``guard_force / kp`` below the hand), so that fingers and
-        nails may press on the table and the hand yields upward when they push harder."""
-        q = guard["q"].copy()
-        q[z_slide] = d.qpos[arm.qadr[z_slide]] - arm_cfg.guard_force / arm.kp[z_slide]
-        arm.command(d, q)
+        """After the guard has tripped: fingers and nails may press on the table, the arm only
+        with the guard force."""
+        arm.press(d, guard["q"], arm_cfg.guard_force)
 
     def approach_guarded(s):
         if guard["stopped"]:
@@ -430,9 +421,9 @@ def _run(scene, m, initial_state, centroid, gesture, a, rng, cfg, dt, recorder, 
         ("approach", approach_s, approach_guarded),
         ("settle", cfg.settle_after_approach_s, None),
         ("close_fingers", cfg.close_fingers_s,
-         lambda s: hand.apply_controls(m, d, {f: open_ctrl[f] + _smooth(s) * (close_ctrl[f] - open_ctrl[f]) for f in fingers})),
+         lambda s: hand.apply_controls(m, d, {f: open_ctrl[f] + arm_mod.min_jerk(s)[0] * (close_ctrl[f] - open_ctrl[f]) for f in fingers})),
         ("close_thumb", cfg.close_thumb_s,
-         lambda s: hand.apply_controls(m, d, {"thumb_fe": open_ctrl["thumb_fe"] + _smooth(s) * (close_ctrl["thumb_fe"] - open_ctrl["thumb_fe"])})),
+         lambda s: hand.apply_controls(m, d, {"thumb_fe": open_ctrl["thumb_fe"] + arm_mod.min_jerk(s)[0] * (close_ctrl["thumb_fe"] - open_ctrl["thumb_fe"])})),
         ("hold", cfg.hold_s, None),
     ):
         bad = step(phase, n(seconds), fn)

@@ -371,9 +371,7 @@ def guarded_descent_trace(target_below_table: float = 0.03, guard: bool = True) 
             stopped = True
             q_stop = arm.q(d)
         if stopped:
-            q = q_stop.copy()
-            q[2] = d.qpos[arm.qadr[2]] - cfg.guard_force / arm.kp[2]
-            arm.command(d, q)
+            arm.press(d, q_stop, cfg.guard_force)
         else:
             p, dp = arm_mod.min_jerk(t / T)
             arm.command(d, q0 + p * (q1 - q0), dp / T * (q1 - q0))

@@ -5,7 +5,7 @@ import os
 from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
 
-from tqdm.auto import tqdm
+from .progress import bar
 
 
 def _init():
@@ -19,7 +19,7 @@ def pmap(fn, items, n_workers: int = 0, desc: str | None = None, progress: bool 
     """
     items = list(items)
     if n_workers <= 1:
-        return [fn(x) for x in tqdm(items, desc=desc, disable=not progress)]
+        return [fn(x) for x in bar(items, desc=desc, progress=progress)]
     with ProcessPoolExecutor(max_workers=n_workers, mp_context=get_context("spawn"), initializer=_init) as ex:
-        return list(tqdm(ex.map(fn, items, chunksize=chunksize), total=len(items), desc=desc,
-                         disable=not progress))
+        return list(bar(ex.map(fn, items, chunksize=chunksize), total=len(items), desc=desc,
+                         progress=progress))

@@ -17,9 +17,9 @@ import numpy as np
 import pandas as pd
 import torch
 from torch import nn
-from tqdm.auto import tqdm
 
 from . import nets
+from .progress import bar as progress_bar
 from .gestures import GESTURES
 
 CHECKPOINT_VERSION = 1
@@ -102,8 +102,8 @@ def train(model: nn.Module, inputs: dict[str, tuple], targets: dict[str, np.ndar
     n = len(Y["train"])
     hist = []
     t_train = 0.0
-    bar = tqdm(range(cfg.epochs), desc=desc or f"training {type(model).__name__}", unit="epoch",
-               disable=not progress)
+    bar = progress_bar(range(cfg.epochs), desc=desc or f"training {type(model).__name__}", unit="epoch",
+                       progress=progress)
     for epoch in bar:
         model.train()
         t0 = time.perf_counter()

@@ -11,9 +11,9 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 import pandas as pd
-from tqdm.auto import tqdm
 
 from . import gestures, hand, objects, perception
+from .progress import bar as progress_bar
 from .scene import Scene, SceneConfig, build_scene, set_wrist_pose
 
 
@@ -119,7 +119,7 @@ def perception_accuracy(n: int, seed: int, config: SceneConfig, size_ranges, den
                         workspace_half: float, settle_s: float, progress: bool = True) -> pd.DataFrame:
     """Perception errors on ``n`` random training objects (types cycled so all are covered)."""
     rows = []
-    for i in tqdm(range(n), desc="perception", disable=not progress):
+    for i in progress_bar(range(n), desc="perception", progress=progress):
         rng = sample_rng(seed, i)
         kind = objects.TRAINING_TYPES[i % len(objects.TRAINING_TYPES)]
         obj = objects.random_training_object(rng, kind=kind, density=density, ranges=size_ranges,
