@@ -123,6 +123,7 @@ stages:
       -p n_grasp_objects ${data.n_grasp_objects}
       -p grasps_per_object ${data.grasps_per_object}
       -p n_gesture_images ${data.n_gesture_images}
+      -y "gesture_balance: ${data.gesture_balance}"
       -p n_workers ${data.n_workers}
       -p heatmap_step_m ${data.heatmap_step_m}
       -p heatmap_trials ${data.heatmap_trials}
@@ -187,6 +188,9 @@ stages:
       -p epochs ${train.gsnn.epochs}
       -p momentum ${train.gsnn.momentum}
       -p dropout ${train.gsnn.dropout}
+      -p view_cell_m ${train.gsnn.view_cell_m}
+      -p class_weight ${train.gsnn.class_weight}
+      -y "flip_augment: ${train.gsnn.flip_augment}"
     deps:
       - notebooks/02_train_gsnn.ipynb
       - data/gestures
@@ -235,13 +239,26 @@ stages:
       -p epochs ${train.dgqnn.epochs}
       -p momentum ${train.dgqnn.momentum}
       -p dropout ${train.dgqnn.dropout}
-      -p fast_lr ${train.dgqnn_fast.lr}
-      -p fast_epochs ${train.dgqnn_fast.epochs}
-      -p fast_momentum ${train.dgqnn_fast.momentum}
+      -p view_cell_m ${train.dgqnn.view_cell_m}
+      -p class_weight ${train.dgqnn.class_weight}
+      -p members ${train.dgqnn.members}
+      -p kappa ${train.dgqnn.kappa}
+      -p table2_lr ${train.dgqnn_table2.lr}
+      -p table2_epochs ${train.dgqnn_table2.epochs}
+      -p onpolicy_rounds ${train.onpolicy.rounds}
+      -p onpolicy_objects ${train.onpolicy.n_objects}
+      -p onpolicy_n_top ${train.onpolicy.n_top}
+      -p n_workers ${data.n_workers}
     deps:
       - notebooks/03_train_dgqnn.ipynb
       - data/grasps
       - metrics/gsnn_history.csv
+      - assets/hand
+      - dyngrasp/onpolicy.py
+      - dyngrasp/planner.py
+      - dyngrasp/probes.py
+      - dyngrasp/parallel.py
+      - dyngrasp/render.py
       - dyngrasp/paths.py
       - dyngrasp/config.py
       - dyngrasp/dataset.py
@@ -264,11 +281,25 @@ stages:
       - train.seed
       - train.threads
       - train.dgqnn
-      - train.dgqnn_fast
+      - train.dgqnn_table2
       - train.learning_curve
+      - train.onpolicy
+      - seed
+      - scene
+      - objects
+      - world.settle_s
+      - episode
+      - randomization
+      - action_space
+      - data.n_workers
+      - data.objects_per_shard
     outs:
+      # persist: an interrupted round resumes from its finished shards (config hash guarded)
+      - data/onpolicy:
+          persist: true
       - models/dgqnn.pt
-      - models/dgqnn_fast.pt
+      - models/dgqnn_round0.pt
+      - models/ablation
       - reports/03_train_dgqnn.ipynb:
           cache: false
       - figures/fig6_training_curves.png:
@@ -287,6 +318,40 @@ stages:
           cache: false
           x: mean_predicted
           y: observed
+  planner_benchmark:
+    # planning time per plan on this CPU (1000 candidates; the static planner in the same run)
+    cmd: python benchmarks/planner.py --plans ${planner_benchmark.plans} --objects ${planner_benchmark.objects} --static-plans ${planner_benchmark.static_plans} --out metrics/planner_benchmark.json
+    deps:
+      - benchmarks/planner.py
+      - models/gsnn.pt
+      - models/dgqnn.pt
+      - assets/hand
+      - dyngrasp/planner.py
+      - dyngrasp/nets.py
+      - dyngrasp/perception.py
+      - dyngrasp/training.py
+      - dyngrasp/baselines.py
+      - dyngrasp/quality.py
+      - dyngrasp/probes.py
+      - dyngrasp/dataset.py
+      - dyngrasp/episode.py
+      - dyngrasp/scene.py
+      - dyngrasp/arm.py
+      - dyngrasp/hand.py
+      - dyngrasp/objects.py
+      - dyngrasp/config.py
+      - dyngrasp/gestures.py
+      - dyngrasp/metrics.py
+      - dyngrasp/parallel.py
+      - dyngrasp/paths.py
+      - dyngrasp/progress.py
+      - dyngrasp/render.py
+      - dyngrasp/world.py
+    params:
+      - planner_benchmark
+    metrics:
+      - metrics/planner_benchmark.json:
+          cache: false
   evaluate:
     cmd: >-
       papermill notebooks/04_evaluate.ipynb reports/04_evaluate.ipynb -k python3 --no-progress-bar
@@ -301,7 +366,7 @@ stages:
       -p gsnn_checkpoint ${evaluate.gsnn_checkpoint}
       -p dgqnn_checkpoint ${evaluate.dgqnn_checkpoint}
       -p max_objects ${evaluate.max_objects}
-      -p dgqnn_fast_checkpoint ${evaluate.dgqnn_fast_checkpoint}
+      -p dgqnn_round0_checkpoint ${evaluate.dgqnn_round0_checkpoint}
       -p study_top ${evaluate.study_top}
       -p study_random ${evaluate.study_random}
       -p study_trials ${evaluate.study_trials}
@@ -309,7 +374,9 @@ stages:
       - notebooks/04_evaluate.ipynb
       - models/gsnn.pt
       - models/dgqnn.pt
-      - models/dgqnn_fast.pt
+      - models/dgqnn_round0.pt
+      - models/ablation
+      - metrics/planner_benchmark.json
       - assets/ycb
       - assets/hand
       - dyngrasp/paths.py
@@ -351,6 +418,8 @@ stages:
       - figures/evaluation_size.png:
           cache: false
       - figures/evaluation_ranking.png:
+          cache: false
+      - figures/evaluation_levers.png:
           cache: false
       - figures/fig7_grasps.png:
           cache: false

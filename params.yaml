@@ -61,7 +61,8 @@ data:
   n_grasp_objects: 2000      # grasp dataset: objects x grasps_per_object rows (paper: ~300,000)
   grasps_per_object: 10
   grasp_seed: 1
-  n_gesture_images: 6000     # gesture dataset for the GSNN (paper: ~60,000)
+  n_gesture_images: 15000    # gesture dataset for the GSNN (paper: ~60,000; 60k cost ~27 min on 2 cores)
+  gesture_balance: true      # draw objects until the three gesture classes are equally frequent
   gesture_seed: 2
   objects_per_shard: 25
   n_workers: 2               # processes; the data do not depend on it
@@ -75,23 +76,35 @@ train:                       # paper Table 2 (SGD with momentum, cross-entropy)
   split_seed: 5
   seed: 7                    # weight initialisation and batch order
   threads: 2
-  gsnn: {lr: 0.01, batch_size: 64, epochs: 30, momentum: 0.5, dropout: 0.5}
-  dgqnn: {lr: 0.0001, batch_size: 100, epochs: 100, momentum: 0.9, dropout: 0.5}
-  # a faster schedule trained and reported beside Table 2's: 100x the learning rate, 5x fewer epochs
-  dgqnn_fast: {lr: 0.01, batch_size: 100, epochs: 20, momentum: 0.9, dropout: 0.5}
-  # the fast schedule re-trained on nested subsets of the training objects (would more data help?)
+  # view_cell_m: the input image, 0 = the paper's pooled depth image (1 cm, world frame), else the
+  # canonical view (centred on the perceived centroid, turned by phi0) at 2, 4 or 6 mm per pixel
+  # the GSNN: Table 2's lr, batch and dropout; momentum 0.9, 60 epochs and random flips of the
+  # images (the gesture rule depends on the extents only) chosen on the validation split
+  gsnn: {lr: 0.01, batch_size: 64, epochs: 60, momentum: 0.9, dropout: 0.5, view_cell_m: 0.006, class_weight: none,
+         flip_augment: true}
+  # the planner's DGQNN (models/dgqnn.pt), chosen on the validation split and the YCB development
+  # objects: Table 2's optimiser with a 100x learning rate for 5x fewer epochs, class-balanced
+  # loss, an ensemble of `members` scored by mean - kappa * std
+  dgqnn: {lr: 0.01, batch_size: 100, epochs: 20, momentum: 0.9, dropout: 0.5, view_cell_m: 0.004,
+          class_weight: balanced, members: 3, kappa: 0.5}
+  # Table 2's schedule itself, trained on the same input as an ablation row
+  dgqnn_table2: {lr: 0.0001, batch_size: 100, epochs: 100, momentum: 0.9, dropout: 0.5}
+  # the planner's DGQNN (one member) re-trained on nested subsets of the training objects
   learning_curve: {fractions: [0.125, 0.25, 0.5, 1.0], seed: 3}
+  # on-policy rounds (dyngrasp.onpolicy): new training objects, the model's n_top best candidates
+  # and (grasps_per_object - n_top) random ones of C executed and added to the training data
+  onpolicy: {rounds: 1, n_objects: 600, grasps_per_object: 10, n_top: 6, seed: 101}
 
 evaluate:                    # simulated evaluation on unseen objects (paper 4.1, Table 3)
   sets: [unseen, ycb, thin]
-  trials: 5                  # random placements per object, the same for every method
+  trials: 8                  # random placements per object, the same for every method (YCB: 400, CI <= +-5 points)
   seed: 11
-  methods: [ours, ours_cem, ours_fast, random, centroid, static]
+  methods: [ours, ours_cem, random, centroid, static]  # (ours_round0: the same before on-policy data)
   n_candidates: 1000         # the paper's 1000 sampled actions
   cem_iterations: 3          # of ours_cem (beyond the paper: GQ-CNN's cross-entropy refinement)
   gsnn_checkpoint: models/gsnn.pt
   dgqnn_checkpoint: models/dgqnn.pt   # the paper's Table 2 schedule
-  dgqnn_fast_checkpoint: models/dgqnn_fast.pt  # of ours_fast: lr 0.01, 20 epochs (train.dgqnn_fast)
+  dgqnn_round0_checkpoint: models/dgqnn_round0.pt  # of ours_round0: before the on-policy rounds
   static_samples: 200        # static baseline: random hand poses, then
   static_anneal: 200         # simulated-annealing steps (GraspIt!-style)
   n_workers: 2
@@ -99,6 +112,11 @@ evaluate:                    # simulated evaluation on unseen objects (paper 4.1
   study_top: 10              # candidate study: execute the DGQNN's 10 best candidates and
   study_random: 20           # 20 random ones of C, on the first
   study_trials: 1            # placement of every object
+
+planner_benchmark:           # benchmarks/planner.py: time per plan on this CPU (metrics/planner_benchmark.json)
+  plans: 30                  # plans per object for our planner (and for its CEM variant)
+  objects: 6
+  static_plans: 1            # plans per object for the static planner (about a second each)
 
 q1:                          # Ferrari-Canny Q1 comparison (paper 4.3, Figure 9)
   mu: [0.1, 0.2, 0.3, 0.4, 0.5, 0.55, 0.6, 0.7, 0.8, 1.0, 1.2]

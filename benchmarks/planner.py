@@ -1,12 +1,16 @@
 """Planning time: our planner (1000 candidates, one batched DGQNN pass) against the static
 GraspIt!-style baseline, measured in the same run on the same placements.
 
-    python benchmarks/planner.py [--plans 30] [--objects 6] [--static-plans 6]
+    python benchmarks/planner.py [--plans 30] [--objects 6] [--static-plans 1] [--out metrics/planner_benchmark.json]
 
 Prints the median time per plan with its breakdown (image processing, gesture selection,
 action selection), the target (10 ms on this CPU; the paper: 0.41 s), the static planner's
 median, and the ratio static / ours. The checkpoints of ``dvc repro`` are used when present
 (models/), else untrained networks of the same size (the time does not depend on the weights).
+With ``--out`` the figures are also written as JSON (the ``planner_benchmark`` stage of
+``dvc repro`` writes ``metrics/planner_benchmark.json``): ``median_s``, ``p95_s``, ``breakdown``
+(median seconds per step), ``static_median_s``, ``static_over_ours``, the CEM planner's
+``cem_median_s`` and what was measured.
 """
 from __future__ import annotations
 
@@ -25,6 +29,7 @@ import torch  # noqa: E402
 
 from dyngrasp import baselines, dataset, objects, perception, planner, probes  # noqa: E402
 from dyngrasp.nets import DGQNN, GSNN  # noqa: E402
+from dyngrasp.metrics import write_metrics  # noqa: E402
 from dyngrasp.paths import REPO_ROOT  # noqa: E402
 
 TARGET_S = 0.010
@@ -59,7 +64,11 @@ def main(argv=None) -> None:
     ap.add_argument("--plans", type=int, default=30, help="plans per object for our planner")
     ap.add_argument("--objects", type=int, default=6)
     ap.add_argument("--static-plans", type=int, default=1, help="static plans per object")
+    ap.add_argument("--out", type=Path, default=None, help="also write the figures to this JSON file")
     args = ap.parse_args(argv)
+    for k in ("plans", "objects", "static_plans"):
+        if getattr(args, k) < 1:
+            ap.error(f"--{k.replace('_', '-')} must be a positive integer")
     pl, what = load_planner()
     cem = planner.Planner(pl.gsnn, pl.dgqnn, config=planner.PlannerConfig(cem_iterations=3))
     print(f"planner with {what}; {pl.config.n_candidates} candidates; torch threads {pl.config.threads}")
@@ -88,6 +97,19 @@ def main(argv=None) -> None:
     print(f"target {1000 * TARGET_S:.0f} ms: {'met' if ours < TARGET_S else 'NOT met'} "
           f"(ours / target = {ours / TARGET_S:.2f}); paper 0.41 s: ours is {PAPER_S / ours:.0f}x faster")
     print(f"static baseline median per plan over {len(static_t)} plans: {st:.3f} s; static / ours = {st / ours:.0f}x")
+    if args.out is not None:
+        r = rows["ours"]
+        write_metrics(args.out, {
+            "median_s": ours, "p95_s": float(np.quantile([t["total"] for t in r], 0.95)),
+            "breakdown": {k: float(np.median([t[k] for t in r])) for k in ("image_processing", "gesture_selection",
+                                                                          "action_selection")},
+            "cem_median_s": float(np.median([t["total"] for t in rows["ours_cem"]])),
+            "static_median_s": st, "static_over_ours": st / ours, "target_s": TARGET_S, "paper_s": PAPER_S,
+            "target_met": bool(ours <= TARGET_S), "n_plans": len(r), "n_static_plans": len(static_t),
+            "n_candidates": pl.config.n_candidates, "networks": what, "torch_threads": pl.config.threads,
+            "dgqnn": type(pl.dgqnn).__name__,
+            "dgqnn_members": len(pl.dgqnn.members) if hasattr(pl.dgqnn, "members") else 1})
+        print(f"wrote {args.out}")
 
 
 if __name__ == "__main__":

@@ -23,7 +23,7 @@ from . import quality
 from .progress import bar as progress_bar
 from .dataset import physics_state
 from .episode import run_episode
-from .evaluation import EvalConfig, Q1AfterLift, LastOnly, _planners, observed_scene, static_planner
+from .evaluation import EvalConfig, Q1AfterLift, LastOnly, planners, observed_scene, static_planner
 from .planner import PlanningError
 from .probes import heatmap_prism
 
@@ -76,7 +76,7 @@ def prism_trials(cfg: EvalConfig, n: int, seed: int, static: bool = True, progre
             row = {"trial": t, "method": method}
             try:
                 if method == "ours":
-                    p = _planners(cfg)["ours"].plan(depth, rng)
+                    p = planners(cfg)["ours"].plan(depth, rng)
                     g, u, c, static_q1 = p.gesture, p.action, p.centroid, math.nan
                 else:
                     sp = static_planner(sc, state, obj, cfg).plan(rng)
@@ -160,7 +160,7 @@ def render_prism_trial(cfg: EvalConfig, seed: int, t: int, method: str, size=(30
             p, n, _ = plan.contacts
             cam = free_camera(dk.body("object").xipos, distance, azimuth, elevation)
             return rr.render(dk, cam, arrows=(*_contact_arrows(p, n), ARROW_RGBA, ARROW_WIDTH)), plan.q1, len(p)
-        p = _planners(cfg)["ours"].plan(depth, rng)
+        p = planners(cfg)["ours"].plan(depth, rng)
         rec = Q1AfterLift(quality.object_radius(obj))
         shot = {}
 

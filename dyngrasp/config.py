@@ -9,6 +9,7 @@ import yaml
 
 from .objects import DEFAULT_SIZE_RANGES, TRAINING_TYPES
 from .paths import REPO_ROOT
+from .perception import VIEW_CELLS_M
 from .scene import CameraConfig, SceneConfig
 
 
@@ -116,6 +117,8 @@ def validate(params: dict, src: str = "params") -> None:
     for k in ("grasp_seed", "gesture_seed", "figure_seed"):
         check_count(dt.get(k), f"data.{k}", 0, src=src)
     check_count(dt.get("n_workers"), "data.n_workers", 0, src=src)
+    if not isinstance(dt.get("gesture_balance", False), bool):
+        raise ParamsError(f"{src}: data.gesture_balance must be true or false, got {dt.get('gesture_balance')!r}")
     _num(dt.get("heatmap_step_m"), "data.heatmap_step_m", 0.001, 0.03, src=src)
     tr = params.get("train")
     if tr is not None:
@@ -135,6 +138,29 @@ def validate(params: dict, src: str = "params") -> None:
             check_count(t.get("epochs"), f"train.{net}.epochs", 1, src=src)
             _num(t.get("momentum"), f"train.{net}.momentum", 0.0, 0.999, src=src)
             _num(t.get("dropout"), f"train.{net}.dropout", 0.0, 0.95, src=src)
+            v = t.get("view_cell_m", 0.0)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or (
+                    v and not any(abs(v - c) < 1e-9 for c in VIEW_CELLS_M)):
+                raise ParamsError(f"{src}: train.{net}.view_cell_m must be 0 or one of {VIEW_CELLS_M}, got {v!r}")
+            if t.get("class_weight", "none") not in ("none", "balanced"):
+                raise ParamsError(f"{src}: train.{net}.class_weight must be none or balanced, "
+                                  f"got {t.get('class_weight')!r}")
+            check_count(t.get("members", 1), f"train.{net}.members", 1, src=src)
+            if not isinstance(t.get("flip_augment", False), bool):
+                raise ParamsError(f"{src}: train.{net}.flip_augment must be true or false, got {t.get('flip_augment')!r}")
+            _num(t.get("kappa", 1.0), f"train.{net}.kappa", 0.0, 10.0, src=src)
+        if tr.get("onpolicy") is not None:
+            op = tr["onpolicy"]
+            if not isinstance(op, dict):
+                raise ParamsError(f"{src}: train.onpolicy must be a section")
+            check_count(op.get("rounds"), "train.onpolicy.rounds", 0, src=src)
+            for k in ("n_objects", "grasps_per_object"):
+                check_count(op.get(k), f"train.onpolicy.{k}", 1, src=src)
+            check_count(op.get("seed"), "train.onpolicy.seed", 0, src=src)
+            n_top = check_count(op.get("n_top"), "train.onpolicy.n_top", 0, src=src)
+            if n_top > op["grasps_per_object"]:
+                raise ParamsError(f"{src}: train.onpolicy.n_top ({n_top}) exceeds grasps_per_object "
+                                  f"({op['grasps_per_object']})")
     hs = params.get("hand_study")
     if hs is not None:
         for k in ("n_shapes", "per_object", "agreement_episodes", "card_placements", "card_actions",
@@ -154,7 +180,7 @@ def validate(params: dict, src: str = "params") -> None:
     _num(wd.get("settle_s"), "world.settle_s", 0.0, 5.0, src=src)
 
 
-EVAL_METHODS = ("ours", "ours_cem", "ours_fast", "random", "centroid", "static")
+EVAL_METHODS = ("ours", "ours_cem", "ours_round0", "random", "centroid", "static")
 EVAL_SETS = ("unseen", "ycb", "thin")
 
 
@@ -170,7 +196,7 @@ def _validate_evaluate(ev, src: str) -> None:
         v = ev.get(key)
         if not isinstance(v, list) or not v or any(m not in allowed for m in v):
             raise ParamsError(f"{src}: evaluate.{key} must be a non-empty list of {', '.join(allowed)}, got {v!r}")
-    for k in ("gsnn_checkpoint", "dgqnn_checkpoint", "dgqnn_fast_checkpoint"):
+    for k in ("gsnn_checkpoint", "dgqnn_checkpoint", "dgqnn_round0_checkpoint"):
         if not isinstance(ev.get(k), str) or not ev[k]:
             raise ParamsError(f"{src}: evaluate.{k} must be a file path")
 
@@ -198,7 +224,7 @@ def eval_config(params: dict):
     gen = gen_config(params, "grasp", n_objects=1)
     return EvalConfig(trials=int(ev["trials"]), seed=int(ev["seed"]), methods=tuple(ev["methods"]),
                       gsnn_checkpoint=str(ev["gsnn_checkpoint"]), dgqnn_checkpoint=str(ev["dgqnn_checkpoint"]),
-                      dgqnn_fast_checkpoint=str(ev["dgqnn_fast_checkpoint"]),
+                      dgqnn_round0_checkpoint=str(ev["dgqnn_round0_checkpoint"]),
                       planner=PlannerConfig(n_candidates=int(ev["n_candidates"]), action_space=gen.action_space,
                                             pregrasp_height=gen.episode.pregrasp_height),
                       cem_iterations=int(ev["cem_iterations"]), static_samples=int(ev["static_samples"]),
@@ -247,6 +273,7 @@ def gen_config(params: dict, kind: str, n_objects: int | None = None, seed: int 
         depth_noise=tuple(r["depth_noise_m"]),
         episode=episode_config(params),
         scene=scene_config(params),
+        balance_gestures=bool(d.get("gesture_balance", False)) and not grasp,
     )
 
 

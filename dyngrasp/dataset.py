@@ -35,11 +35,12 @@ import pyarrow.parquet as pq
 from . import objects, perception
 from .progress import bar as progress_bar
 from .config import check_range
+from .gestures import GESTURES
 from .episode import ACTION_NAMES, EpisodeConfig, Randomization, run_episode
 from .scene import SceneConfig, build_scene
 from .world import random_placement, settle
 
-DATASET_VERSION = 1
+DATASET_VERSION = 2  # 2: canonical height maps, class-balanced gesture sets
 ROD_ASPECT = 2.0  # longest extent at least this many times the middle one
 ROD_SECTION_ASPECT = 1.5  # and a compact cross-section: middle at most 1.5x the smallest
 POWER_MIN_LONGEST = 0.04  # the paper's 4 cm
@@ -111,6 +112,8 @@ class GenConfig:
     depth_noise: tuple = (0.0, 0.0)  # std of Gaussian depth noise [m], drawn per object
     episode: EpisodeConfig = field(default_factory=EpisodeConfig)
     scene: SceneConfig = field(default_factory=SceneConfig)
+    balance_gestures: bool = False  # gesture set: object i is drawn until its label is GESTURES[i % 3]
+    policy: dict | None = None  # grasp set: who chooses the actions (None: uniform; see dyngrasp.onpolicy)
 
     def __post_init__(self):
         if self.kind not in ("grasp", "gesture"):
@@ -140,6 +143,8 @@ class GenConfig:
 
     def to_json(self) -> dict:
         d = asdict(self)
+        if d["policy"] is None:
+            del d["policy"]  # uniform data: the hash of datasets made before policies existed
         d["object_types"] = list(self.object_types)
         d["version"] = DATASET_VERSION
         return json.loads(json.dumps(d, default=float))
@@ -150,7 +155,10 @@ class GenConfig:
 
 # --------------------------------------------------------------------------- one object
 
-def _perceive(scene, data, rng, noise_range):
+def perceive_scene(scene, data, rng, noise_range):
+    """What the overhead camera sees of a settled scene: (native depth with noise drawn from
+    ``rng`` in ``noise_range`` [m], pooled 32 x 24 depth, canonical height map, pose estimate or
+    None, the noise's std)."""
     cam = scene.config.camera
     with perception.DepthCamera(scene) as dc:
         depth = dc.render(data)
@@ -162,7 +170,37 @@ def _perceive(scene, data, rng, noise_range):
         est = perception.estimate_pose(depth, cam)
     except perception.PerceptionError:
         est = None
-    return pooled, est, sigma
+    canonical = (np.zeros(perception.CANONICAL_SHAPE, np.float32) if est is None else
+                 perception.canonical_heightmap(depth, cam, est.centroid, est.phi0))
+    return depth, pooled, canonical, est, sigma
+
+
+MAX_BALANCE_DRAWS = 10_000
+
+
+def draw_object(cfg: GenConfig, i: int, rng: np.random.Generator) -> objects.ObjectModel:
+    """Object ``i`` of a dataset: a uniformly drawn training type and size; with
+    ``cfg.balance_gestures``, redrawn (type, sizes and density, all from ``rng``) until the
+    labelling rule gives it the gesture ``GESTURES[i % 3]``, so the three classes are equally
+    frequent whatever the size ranges make of them."""
+    types = cfg.object_types
+    if not cfg.balance_gestures:
+        kind = types[int(rng.integers(len(types)))]
+        return objects.random_training_object(rng, kind=kind, density=cfg.density, ranges=cfg.size_ranges,
+                                              name=f"{kind}_{i}")
+    want = GESTURES[i % len(GESTURES)]
+    for _ in range(MAX_BALANCE_DRAWS):
+        kind = types[int(rng.integers(len(types)))]
+        params = objects.sample_params(kind, rng, cfg.size_ranges)
+        dens = float(rng.uniform(*cfg.density))
+        if gesture_label(objects.shape_extents(kind, params)) != want:
+            continue
+        obj = objects.make_shape(kind, params, rng, density=dens, name=f"{kind}_{i}")
+        obj.params["density"] = dens
+        if gesture_label(obj.extents) == want:  # the mesh's extents decide (spheres are facetted)
+            return obj
+    raise ValueError(f"no {want} object among {MAX_BALANCE_DRAWS} draws from the size ranges "
+                     f"of {', '.join(types)}: widen them or turn off balance_gestures")
 
 
 def settled_scene(obj, xy, yaw: float, cfg: GenConfig):
@@ -184,12 +222,11 @@ def physics_state(scene, data) -> np.ndarray:
 def _object_rows(cfg: GenConfig, i: int) -> list[dict]:
     """All rows of object ``i``: one per grasp (grasp set) or one image (gesture set)."""
     rng = np.random.default_rng([cfg.seed, i])
-    kind = cfg.object_types[int(rng.integers(len(cfg.object_types)))]
-    obj = objects.random_training_object(rng, kind=kind, density=cfg.density, ranges=cfg.size_ranges,
-                                         name=f"{kind}_{i}")
+    obj = draw_object(cfg, i, rng)
+    kind = obj.kind
     xy, yaw = random_placement(rng, cfg.workspace_half)
     sc, data = settled_scene(obj, xy, yaw, cfg)
-    pooled, est, sigma = _perceive(sc, data, rng, cfg.depth_noise)
+    _, pooled, canonical, est, sigma = perceive_scene(sc, data, rng, cfg.depth_noise)
     com = data.body("object").xipos.copy()
     label = gesture_label(obj.extents)
     base = {
@@ -197,6 +234,7 @@ def _object_rows(cfg: GenConfig, i: int) -> list[dict]:
         "object_mass": obj.mass, "extent_x": obj.extents[0], "extent_y": obj.extents[1],
         "extent_z": obj.extents[2], "gesture": label,
         "depth": pooled.astype(np.float32).tobytes(),
+        "canonical": canonical.astype(np.float32).tobytes(),
         "centroid_x": np.nan if est is None else est.centroid[0],
         "centroid_y": np.nan if est is None else est.centroid[1],
         "centroid_z": np.nan if est is None else est.centroid[2],
@@ -249,14 +287,18 @@ def _sha256(path: Path) -> str:
     return h.hexdigest()
 
 
-def generate_shard(cfg: GenConfig, out: Path, s: int) -> tuple[int, int]:
-    """Generate shard ``s`` into ``out`` (atomically). Returns (shard index, number of rows)."""
+def generate_shard(cfg: GenConfig, out: Path, s: int, object_rows=None) -> tuple[int, int]:
+    """Generate shard ``s`` into ``out`` (atomically). Returns (shard index, number of rows).
+
+    ``object_rows(cfg, i)`` makes the rows of object ``i`` (default: uniform actions, or the
+    gesture set's one image); it must be a module-level function (workers pickle it)."""
     os.environ.setdefault("MUJOCO_GL", "egl")
+    object_rows = object_rows or _object_rows
     lo, hi = s * cfg.objects_per_shard, min((s + 1) * cfg.objects_per_shard, cfg.n_objects)
     rows = []
     t0 = time.perf_counter()
     for i in range(lo, hi):
-        rows.extend(_object_rows(cfg, i))
+        rows.extend(object_rows(cfg, i))
     wall = time.perf_counter() - t0
     # wall-clock times differ from run to run: they go to a side file, not into the data
     episode_wall = float(sum(r.pop("wall_time_s", 0.0) for r in rows))
@@ -289,10 +331,13 @@ def _worker_init():
     os.environ.setdefault("MUJOCO_GL", "egl")
 
 
-def generate(cfg: GenConfig, out: str | Path, n_workers: int = 0, progress: bool = True) -> dict:
+def generate(cfg: GenConfig, out: str | Path, n_workers: int = 0, progress: bool = True,
+             object_rows=None) -> dict:
     """Generate (or resume) the dataset ``cfg`` into folder ``out``; returns the manifest.
 
     ``n_workers``: 0 or 1 runs in this process; more uses a process pool (spawned workers).
+    ``object_rows``: see :func:`generate_shard` (what it does must be fixed by ``cfg``, whose
+    hash guards the folder).
     """
     out = Path(out)
     if isinstance(n_workers, bool) or not isinstance(n_workers, (int, np.integer)) or n_workers < 0:
@@ -327,12 +372,12 @@ def generate(cfg: GenConfig, out: str | Path, n_workers: int = 0, progress: bool
     try:
         if n_workers <= 1:
             for s in todo:
-                generate_shard(cfg, out, s)
+                generate_shard(cfg, out, s, object_rows)
                 bar.update(per_shard(s))
         else:
             ctx = get_context("spawn")
             with ProcessPoolExecutor(max_workers=n_workers, mp_context=ctx, initializer=_worker_init) as ex:
-                pending = {ex.submit(generate_shard, cfg, out, s) for s in todo}
+                pending = {ex.submit(generate_shard, cfg, out, s, object_rows) for s in todo}
                 while pending:
                     finished, pending = wait(pending, return_when=FIRST_COMPLETED)
                     for f in finished:
@@ -372,12 +417,17 @@ def verify(out: str | Path, manifest: dict | None = None) -> bool:
 
 
 def load(out: str | Path, columns: list[str] | None = None) -> pd.DataFrame:
-    """Read a finished dataset (all shards, in sample order) as a DataFrame."""
+    """Read a finished dataset (all shards, in sample order) as a DataFrame.
+
+    Columns a dataset does not have are left out (a uniform grasp set has no ``round``)."""
     out = Path(out)
     mf = out / "manifest.json"
     if not mf.exists():
         raise FileNotFoundError(f"{out} has no manifest.json: the dataset is missing or unfinished")
     man = json.loads(mf.read_text())
+    if columns is not None and man["shards"]:
+        have = set(pq.ParquetFile(out / man["shards"][0]["file"]).schema_arrow.names)
+        columns = [c for c in columns if c in have]
     frames = [pq.read_table(out / sh["file"], columns=columns).to_pandas() for sh in man["shards"]]
     return pd.concat(frames, ignore_index=True)
 
@@ -387,7 +437,29 @@ def depth_images(df: pd.DataFrame) -> np.ndarray:
     return np.stack([np.frombuffer(b, np.float32).reshape(perception.POOLED_SHAPE) for b in df["depth"]])
 
 
+def canonical_maps(df: pd.DataFrame) -> np.ndarray:
+    """The stored canonical height maps of a dataset frame (n, 72, 96) float32 [m]."""
+    return np.stack([np.frombuffer(b, np.float32).reshape(perception.CANONICAL_SHAPE) for b in df["canonical"]])
+
+
+def network_images(df: pd.DataFrame, view_cell_m: float) -> np.ndarray:
+    """The networks' 32 x 24 input images of a dataset frame (n, 24, 32) float32.
+
+    ``view_cell_m`` 0: the pooled world-frame depth image [m] (the paper's input); otherwise
+    the canonical height map [m] at that cell size (:func:`dyngrasp.perception.canonical_view`).
+    Rows of one object share an image, so each is decoded once.
+    """
+    if not view_cell_m:
+        return depth_images(df)
+    codes, uniq = pd.factorize(df["canonical"])
+    views = perception.canonical_view(np.stack([np.frombuffer(b, np.float32).reshape(perception.CANONICAL_SHAPE)
+                                                for b in uniq]), view_cell_m) if len(uniq) else \
+        np.zeros((0,) + perception.POOLED_SHAPE, np.float32)
+    return np.ascontiguousarray(views[codes])
+
+
 __all__ = ["ActionSpace", "GenConfig", "generate", "load", "verify", "gesture_label", "depth_images",
+           "canonical_maps", "network_images", "draw_object", "perceive_scene", "settled_scene", "physics_state",
            "summary", "timings"]
 
 

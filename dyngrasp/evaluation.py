@@ -18,7 +18,8 @@ Methods:
 * ``ours``: GSNN gesture + DGQNN argmax over 1000 candidates in the constraint set C
   (:class:`dyngrasp.planner.Planner`);
 * ``ours_cem``: the same plus a cross-entropy refinement of the best candidates;
-* ``ours_fast``: ``ours`` with the DGQNN of the faster training schedule (``dgqnn_fast``);
+* ``ours_round0``: ``ours`` with the DGQNN trained on the uniform data alone, before the
+  on-policy rounds (:mod:`dyngrasp.onpolicy`): what the hard examples add;
 * ``random``: the GSNN gesture and a uniformly random action in C;
 * ``centroid``: the GSNN gesture, the reference point at the perceived centroid, the hand
   aligned with phi0, fully closed (q = 1);
@@ -46,7 +47,7 @@ from .perception import DepthCamera
 from .planner import Planner, PlannerConfig, PlanningError
 from .probes import Placed
 
-METHODS = ("ours", "ours_cem", "ours_fast", "random", "centroid", "static")
+METHODS = ("ours", "ours_cem", "ours_round0", "random", "centroid", "static")
 SETS = ("unseen", "ycb", "thin")
 PUBLISHED = (  # paper Table 3: published numbers, not re-run here
     {"method": "Liu et al. (2019), published", "q1": 0.23, "planning_time_s": 3.0, "ycb_success_rate": 0.66,
@@ -129,7 +130,7 @@ class EvalConfig:
     methods: tuple = ("ours", "random", "centroid", "static")
     gsnn_checkpoint: str = "models/gsnn.pt"
     dgqnn_checkpoint: str = "models/dgqnn.pt"
-    dgqnn_fast_checkpoint: str = "models/dgqnn_fast.pt"  # of the ours_fast method
+    dgqnn_round0_checkpoint: str = "models/dgqnn_round0.pt"  # of ours_round0: before the on-policy rounds
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     cem_iterations: int = 3  # of the ours_cem method
     static_samples: int = 200
@@ -152,14 +153,14 @@ class EvalConfig:
 
 # --------------------------------------------------------------------------- one trial
 
-_PLANNERS: dict = {}
+PLANNER_CACHE: dict = {}
 
 
-def _planners(cfg: EvalConfig) -> dict[str, Planner]:
+def planners(cfg: EvalConfig) -> dict[str, Planner]:
     """The planners of this process (loaded once per worker)."""
-    key = (cfg.gsnn_checkpoint, cfg.dgqnn_checkpoint, cfg.dgqnn_fast_checkpoint, cfg.methods, repr(cfg.planner),
+    key = (cfg.gsnn_checkpoint, cfg.dgqnn_checkpoint, cfg.dgqnn_round0_checkpoint, cfg.methods, repr(cfg.planner),
            cfg.cem_iterations, cfg.gen.scene.camera)
-    if key not in _PLANNERS:
+    if key not in PLANNER_CACHE:
         from dataclasses import replace
 
         base = Planner.from_checkpoints(cfg.gsnn_checkpoint, cfg.dgqnn_checkpoint, camera=cfg.gen.scene.camera,
@@ -167,14 +168,13 @@ def _planners(cfg: EvalConfig) -> dict[str, Planner]:
         cem = Planner(base.gsnn, base.dgqnn, camera=cfg.gen.scene.camera,
                       config=replace(cfg.planner, cem_iterations=cfg.cem_iterations))
         out = {"ours": base, "ours_cem": cem}
-        if "ours_fast" in cfg.methods:
-            from .training import load_checkpoint
-
-            fast, _ = load_checkpoint(cfg.dgqnn_fast_checkpoint, "DGQNN")
-            out["ours_fast"] = Planner(base.gsnn, fast, camera=cfg.gen.scene.camera, config=cfg.planner)
-        _PLANNERS.clear()
-        _PLANNERS[key] = out
-    return _PLANNERS[key]
+        if "ours_round0" in cfg.methods:
+            r0 = Planner.from_checkpoints(None, cfg.dgqnn_round0_checkpoint, camera=cfg.gen.scene.camera,
+                                          config=cfg.planner)
+            out["ours_round0"] = Planner(base.gsnn, r0.dgqnn, camera=cfg.gen.scene.camera, config=cfg.planner)
+        PLANNER_CACHE.clear()
+        PLANNER_CACHE[key] = out
+    return PLANNER_CACHE[key]
 
 
 class Q1AfterLift:
@@ -248,7 +248,7 @@ def static_planner(sc, state, obj, cfg: EvalConfig):
 def _plan(method, cfg, planners, sc, d, state, obj, depth, rng):
     """(gesture, action, centroid, predicted, plan_time, timings, extra) of one method."""
     extra = {}
-    if method in ("ours", "ours_cem", "ours_fast"):
+    if method in ("ours", "ours_cem", "ours_round0"):
         p = planners[method].plan(depth, rng)
         return p.gesture, p.action, p.centroid, p.predicted_quality, p.timings["total"], p.timings, extra
     if method == "random":
@@ -268,7 +268,7 @@ def run_trial(args) -> list[dict]:
     obj = source.build(cfg.seed)
     sc, d, depth, xy, yaw = place_trial(obj, cfg, set_index, k, t)
     state = physics_state(sc, d)
-    planners = _planners(cfg)
+    pls = planners(cfg)
     radius = quality.object_radius(obj)
     base = {"test_set": source.test_set, "object": source.name, "object_index": k, "trial": t,
             "x0": float(xy[0]), "y0": float(xy[1]), "yaw0": yaw, "mass_kg": obj.mass,
@@ -279,7 +279,7 @@ def run_trial(args) -> list[dict]:
         push_rng = np.random.default_rng([cfg.seed, set_index, k, t, 1])
         row = {**base, "method": method}
         try:
-            g, u, centroid, pred, ptime, timings, extra = _plan(method, cfg, planners, sc, d, state, obj,
+            g, u, centroid, pred, ptime, timings, extra = _plan(method, cfg, pls, sc, d, state, obj,
                                                                  depth, plan_rng)
         except PlanningError as exc:
             rows.append({**row, "success": False, "failure": "planning_failed", "detail": str(exc), "Q": -1.0,
@@ -353,6 +353,11 @@ def summarize(df: pd.DataFrame, skipped: list[dict] | None = None) -> dict:
             m["static_q1_mean"] = float(dm["static_q1"].mean())
             m["static_force_closure_rate"] = float(dm["static_force_closure"].astype(float).mean())
         m["failures"] = {k: int(v) for k, v in dm.loc[~dm["success"], "failure"].value_counts().items()}
+        if "gesture" in dm and "label_gesture" in dm:
+            planned = dm[dm["gesture"].notna()]
+            m["gesture_rule_agreement"] = {
+                which: float((ds["gesture"] == ds["label_gesture"]).mean())
+                for which, ds in list(planned.groupby("test_set", sort=False)) + [("all", planned)] if len(ds)}
         per_obj = []
         for (which, name), do in dm.groupby(["test_set", "object"], sort=False):
             fails = do.loc[~do["success"], "failure"].value_counts()
@@ -375,6 +380,8 @@ def headline(summary: dict, method: str = "ours") -> dict:
             out[f"{which}_trials"] = m[which]["n_trials"]
             out[f"{which}_ci95"] = m[which]["ci95"]
     out["planning_time_s"] = m["planning_time_s"]
+    if "gesture_rule_agreement" in m:
+        out["gesture_rule_agreement"] = m["gesture_rule_agreement"]
     return out
 
 
@@ -440,7 +447,7 @@ def replay(source: ObjectSource, cfg: EvalConfig, set_index: int, k: int, t: int
     sc, d, depth, _, _ = place_trial(obj, cfg, set_index, k, t)
     state = physics_state(sc, d)
     plan_rng = np.random.default_rng([cfg.seed, set_index, k, t, 2, METHODS.index(method)])
-    g, u, centroid, *_ = _plan(method, cfg, _planners(cfg), sc, d, state, obj, depth, plan_rng)
+    g, u, centroid, *_ = _plan(method, cfg, planners(cfg), sc, d, state, obj, depth, plan_rng)
     placed = Placed(sc, state, np.asarray(centroid), 0.0, g)
     return placed, g, u, np.random.default_rng([cfg.seed, set_index, k, t, 1])
 
@@ -474,14 +481,14 @@ def _study_trial(args) -> list[dict]:
     obj = source.build(cfg.seed)
     sc, d, depth, _, _ = place_trial(obj, cfg, set_index, k, t)
     state = physics_state(sc, d)
-    pl = _planners(cfg)["ours"]
+    pl = planners(cfg)["ours"]
     rng = np.random.default_rng([cfg.seed, set_index, k, t, 3])
     try:
-        pooled, est, gesture, _, occ, _ = pl.observe(depth)
+        images, est, gesture, _, occ, _ = pl.observe(depth)
         cand, _ = pl.candidates(rng, est, gesture, occ)
     except PlanningError:
         return []
-    scores = pl.score(pooled, cand, est.phi0, gesture)
+    scores = pl.score(images, cand, est.phi0, gesture)
     order = np.argsort(-scores, kind="stable")
     picks = [("top", int(i), r) for r, i in enumerate(order[:n_top])]
     picks += [("random", int(i), r) for r, i in enumerate(rng.choice(len(cand), min(n_random, len(cand)),
@@ -533,3 +540,71 @@ def study_summary(df: pd.DataFrame) -> dict:
             "dgqnn_auc_executed": roc_auc(d["score"].to_numpy(), y) if 0 < y.sum() < len(y) else math.nan,
         }
     return out
+
+
+# --------------------------------------------------------------------------- lever ablation
+
+def _ablation_trial(args) -> list[dict]:
+    """Every DGQNN variant's first choice on one placement (the GSNN gesture, the same candidates)."""
+    source, cfg, set_index, k, t, variants = args
+    obj = source.build(cfg.seed)
+    sc, d, depth, _, _ = place_trial(obj, cfg, set_index, k, t)
+    state = physics_state(sc, d)
+    base = _ablation_planner(next(iter(variants.values())), cfg, with_gsnn=True)
+    rng = np.random.default_rng([cfg.seed, set_index, k, t, 3])
+    try:
+        images, est, gesture, _, occ, _ = base.observe(depth)
+        cand, _ = base.candidates(rng, est, gesture, occ)
+    except PlanningError:
+        return []
+    rows = []
+    for name, path in variants.items():
+        pl = _ablation_planner(path, cfg)
+        scores = pl.score(images, cand, est.phi0, gesture)
+        i = int(np.argmax(scores))
+        res = run_episode(sc, state, est.centroid, gesture, cand[i], np.random.default_rng([cfg.seed, set_index, k, t, 1]),
+                          cfg.episode)
+        rows.append({"test_set": source.test_set, "object": source.name, "trial": t, "gesture": gesture,
+                     "variant": name, "score": float(scores[i]), "success": bool(res.success), "failure": res.failure})
+    return rows
+
+
+_ABLATION: dict = {}
+
+
+def _ablation_planner(path: str, cfg: EvalConfig, with_gsnn: bool = False) -> Planner:
+    """A variant's planner (cached per process); ``with_gsnn``: with the evaluation's GSNN."""
+    key = (str(path), cfg.gen.scene.camera, repr(cfg.planner), cfg.gsnn_checkpoint if with_gsnn else None)
+    if key not in _ABLATION:
+        _ABLATION[key] = Planner.from_checkpoints(cfg.gsnn_checkpoint if with_gsnn else None, path,
+                                                  camera=cfg.gen.scene.camera, config=cfg.planner)
+    return _ABLATION[key]
+
+
+def ablation_study(sources_by_set: dict[str, list[ObjectSource]], cfg: EvalConfig, variants: dict[str, str],
+                   trials: int = 1, n_workers: int = 0, progress: bool = True) -> pd.DataFrame:
+    """Top-1 success of several DGQNN checkpoints (``variants``: name -> path) on the same
+    placements (the first ``trials`` of every object, those of the candidate study), the same
+    GSNN gesture, the same 1000 candidates of C and the same pushes: only the ranking differs,
+    so each row of the table is one lever's effect on the planner's first choice."""
+    if not variants:
+        return pd.DataFrame()
+    jobs = []
+    for s, (which, sources) in enumerate(sources_by_set.items()):
+        set_index = SETS.index(which) if which in SETS else len(SETS) + s
+        jobs += [(src, cfg, set_index, k, t, dict(variants)) for k, src in enumerate(sources) for t in range(trials)]
+    rows = [r for trial in pmap(_ablation_trial, jobs, n_workers, desc="lever ablation", progress=progress)
+            for r in trial]
+    return pd.DataFrame(rows)
+
+
+def ablation_table(df: pd.DataFrame) -> pd.DataFrame:
+    """Top-1 success per variant (rows, in the given order) and test set (columns), with the
+    number of placements."""
+    if not len(df):
+        return pd.DataFrame()
+    order = list(dict.fromkeys(df["variant"]))
+    t = df.pivot_table(index="variant", columns="test_set", values="success", aggfunc="mean").reindex(order)
+    t["all"] = df.groupby("variant")["success"].mean().reindex(order)
+    t["placements"] = df.groupby("variant").size().reindex(order)
+    return t

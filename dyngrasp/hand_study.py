@@ -185,17 +185,11 @@ def _plausible_object(args):
     return out
 
 
-def ycb_development() -> list[str]:
-    """The YCB objects outside test50 (a development set: never trained on, never reported)."""
-    test = set(objects.ycb_test50())
-    return sorted(n for n in objects.ycb_index() if n not in test)
-
-
 def plausible_trials(cfg: GenConfig, n_shapes: int, n_ycb: int, per_object: int, seed: int,
                      n_workers: int = 0, progress: bool = True) -> pd.DataFrame:
     """Plausible actions on ``n_shapes`` medium training shapes and the first ``n_ycb`` YCB
     development objects, ``per_object`` grasps each."""
-    ycb = ycb_development()[:n_ycb]
+    ycb = objects.ycb_development()[:n_ycb]
     jobs = [(cfg, "shape", i, per_object, seed) for i in range(n_shapes)]
     jobs += [(cfg, name, n_shapes + k, per_object, seed) for k, name in enumerate(ycb)]
     rows = pmap(_plausible_object, jobs, n_workers, desc="plausible grasps", progress=progress)

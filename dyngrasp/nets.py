@@ -2,14 +2,22 @@
 
 Input contract (both networks)
 ------------------------------
-* ``depth``: pooled overhead depth images, shape (N, 24, 32), metric depth [m] as produced by
-  :func:`dyngrasp.perception.pool_depth` (row 0 is the far side, +y). The networks normalise
-  internally with statistics of their training split (``depth_mean``, ``depth_std`` buffers,
-  saved with the weights): ``(depth - mean) / std``.
+* ``depth``: 32 x 24 images, shape (N, 24, 32), of one of two kinds, which the network's
+  ``view_cell_m`` buffer (saved with the weights) names:
+
+  - ``view_cell_m == 0``: the paper's pooled overhead depth image, metric depth [m] as produced
+    by :func:`dyngrasp.perception.pool_depth` (world frame, 1 cm per pixel, row 0 = +y);
+  - ``view_cell_m > 0``: the **canonical view**, the object's height above the table [m] in the
+    frame centred on the perceived centroid and turned by ``phi0``, at ``view_cell_m`` per pixel
+    (:func:`dyngrasp.perception.canonical_view`).
+
+  The networks normalise internally with statistics of their training split (``depth_mean``,
+  ``depth_std`` buffers): ``(depth - mean) / std``. :func:`image_for` makes either kind.
 * DGQNN ``actions``: (N, 7) grasp actions ``(x, y, z, psi, theta, dphi, q)`` in m and rad, with
-  the yaw given relative to the perceived ``phi0`` (``dphi = phi - phi0``), plus the gesture as
-  an integer class (N,) in the order of :data:`dyngrasp.gestures.GESTURES`. The action is
-  normalised with the training split's per-feature mean and std (buffers).
+  the yaw given relative to the perceived ``phi0`` (``dphi = phi - phi0``); with a canonical
+  view the offsets ``(x, y)`` are expressed in the canonical frame too (:func:`action_input`).
+  Plus the gesture as an integer class (N,) in the order of :data:`dyngrasp.gestures.GESTURES`.
+  The action is normalised with the training split's per-feature mean and std (buffers).
 * Outputs are logits; :meth:`predict` returns probabilities: GSNN (N, 3) over the gestures,
   DGQNN (N,) the probability that the grasp succeeds.
 """
@@ -19,6 +27,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from . import perception
 from .gestures import GESTURES
 
 IMAGE_SHAPE = (24, 32)
@@ -29,8 +38,12 @@ N_GESTURES = len(GESTURES)
 class _Normalised(nn.Module):
     """Holds input normalisation statistics as buffers (saved in the state_dict)."""
 
-    def __init__(self, n_action: int = 0):
+    def __init__(self, n_action: int = 0, view_cell_m: float = 0.0):
         super().__init__()
+        if view_cell_m and not any(np.isclose(view_cell_m, c) for c in perception.VIEW_CELLS_M):
+            raise ValueError(f"view_cell_m must be 0 (pooled depth) or one of {perception.VIEW_CELLS_M}, "
+                             f"got {view_cell_m}")
+        self.register_buffer("view_cell_m", torch.tensor(float(view_cell_m), dtype=torch.float64))
         self.register_buffer("depth_mean", torch.tensor(0.5))
         self.register_buffer("depth_std", torch.tensor(0.01))
         if n_action:
@@ -45,6 +58,11 @@ class _Normalised(nn.Module):
             self.action_mean.copy_(torch.as_tensor(actions.mean(axis=0), dtype=torch.float32))
             self.action_std.copy_(torch.as_tensor(np.maximum(actions.std(axis=0), 1e-6), dtype=torch.float32))
 
+    @property
+    def view(self) -> float:
+        """The input image's cell size [m]; 0: the pooled world-frame depth image."""
+        return float(self.view_cell_m)
+
     def _img(self, depth: torch.Tensor) -> torch.Tensor:
         if depth.dim() != 3 or tuple(depth.shape[1:]) != IMAGE_SHAPE:
             raise ValueError(f"depth images must have shape (N, 24, 32), got {tuple(depth.shape)}")
@@ -54,8 +72,8 @@ class _Normalised(nn.Module):
 class GSNN(_Normalised):
     """LeNet-5 style gesture classifier: 2 conv + pool stages, 3 fully connected layers."""
 
-    def __init__(self, dropout: float = 0.5):
-        super().__init__()
+    def __init__(self, dropout: float = 0.5, view_cell_m: float = 0.0):
+        super().__init__(view_cell_m=view_cell_m)
         self.features = nn.Sequential(
             nn.Conv2d(1, 6, 5, padding=2), nn.ReLU(), nn.MaxPool2d(2),   # 6 x 12 x 16
             nn.Conv2d(6, 16, 5), nn.ReLU(), nn.MaxPool2d(2),             # 16 x 4 x 6
@@ -87,8 +105,8 @@ class DGQNN(_Normalised):
     connected layers hold the parameters.
     """
 
-    def __init__(self, dropout: float = 0.5):
-        super().__init__(N_ACTION)
+    def __init__(self, dropout: float = 0.5, view_cell_m: float = 0.0):
+        super().__init__(N_ACTION, view_cell_m)
         self.image = nn.Sequential(
             nn.Conv2d(1, 8, 5, padding=2), nn.ReLU(), nn.MaxPool2d(2),    # 8 x 12 x 16
             nn.Conv2d(8, 16, 3, padding=1), nn.ReLU(), nn.MaxPool2d(2),   # 16 x 6 x 8
@@ -130,6 +148,62 @@ class DGQNN(_Normalised):
         oh = nn.functional.one_hot(g, N_GESTURES).to(an.dtype)
         logits = self.head(torch.cat([feat, self.action(torch.cat([an, oh], 1))], 1))
         return torch.softmax(logits, dim=1)[:, 1].numpy()
+
+
+class DGQNNEnsemble(nn.Module):
+    """A few DGQNNs trained from different seeds, scored by a lower confidence bound.
+
+    ``predict`` returns ``mean - kappa * std`` of the members' success probabilities: a
+    candidate that only one member likes ranks below one they all agree on. With one member
+    it is that member's probability. All members share one input view.
+    """
+
+    def __init__(self, n_members: int = 3, dropout: float = 0.5, view_cell_m: float = 0.0, kappa: float = 1.0):
+        super().__init__()
+        if n_members < 1:
+            raise ValueError(f"an ensemble needs at least one member, got {n_members}")
+        self.members = nn.ModuleList(DGQNN(dropout, view_cell_m) for _ in range(n_members))
+        self.register_buffer("kappa", torch.tensor(float(kappa)))
+
+    @property
+    def view(self) -> float:
+        return self.members[0].view
+
+    def init_kwargs(self) -> dict:
+        return {"n_members": len(self.members)}
+
+    def forward(self, depth, actions, gesture):
+        """Mean logits of the members (training trains members one by one, not this)."""
+        return torch.stack([m(depth, actions, gesture) for m in self.members]).mean(0)
+
+    @torch.no_grad()
+    def member_probs(self, depth, actions, gesture) -> np.ndarray:
+        """(n_members, N) success probabilities."""
+        return np.stack([m.predict(depth, actions, gesture) for m in self.members])
+
+    @torch.no_grad()
+    def predict(self, depth, actions, gesture) -> np.ndarray:
+        p = self.member_probs(depth, actions, gesture)
+        if len(p) == 1:
+            return p[0]
+        return p.mean(0) - float(self.kappa) * p.std(0)
+
+
+def image_for(net: nn.Module, pooled: np.ndarray, canonical: np.ndarray) -> np.ndarray:
+    """The input image (24, 32) of ``net`` from the pooled depth image and the canonical map."""
+    return pooled if not net.view else perception.canonical_view(canonical, net.view)
+
+
+def action_input(actions: np.ndarray, phi0, canonical: bool) -> np.ndarray:
+    """Network actions (N, 7) float32 from actions with absolute yaw ``phi`` (N, 7) about the
+    perceived centroid: ``dphi = phi - phi0`` and, for a canonical view, the offsets (x, y)
+    turned into the canonical frame. ``phi0`` is a scalar or one value per row."""
+    a = np.array(actions, np.float64, copy=True, ndmin=2)
+    phi0 = np.broadcast_to(np.asarray(phi0, float), (len(a),))
+    a[:, 5] -= phi0
+    if canonical:
+        a[:, :2] = perception.rotate_xy(a[:, :2], phi0)
+    return a.astype(np.float32)
 
 
 def n_parameters(net: nn.Module) -> int:

@@ -220,6 +220,29 @@ def sample_params(kind: str, rng: np.random.Generator,
     return out
 
 
+def shape_extents(kind: str, params: dict) -> tuple[float, float, float]:
+    """The sorted extents (e1 >= e2 >= e3) [m] of a training shape, from its size parameters
+    alone (no mesh is built): what the gesture rule needs, in microseconds."""
+    p = params
+    if kind == "box":
+        e = (p["x"], p["y"], p["z"])
+    elif kind == "card":
+        e = (p["length"], p["width"], p["thickness"])
+    elif kind == "cylinder":
+        e = (2 * p["radius"], 2 * p["radius"], p["length"])
+    elif kind == "sphere":
+        e = (2 * p["radius"],) * 3
+    elif kind == "capsule":
+        e = (2 * p["radius"], 2 * p["radius"], max(p["length"], 2 * p["radius"]))
+    elif kind == "ellipsoid":
+        e = (2 * p["a"], 2 * p["b"], 2 * p["c"])
+    elif kind == "prism":
+        e = (p["side"], p["side"] * np.sqrt(3) / 2, p["length"])
+    else:
+        raise ValueError(f"unknown object type {kind!r}; expected one of {', '.join(TRAINING_TYPES)}")
+    return tuple(sorted((float(v) for v in e), reverse=True))
+
+
 def make_shape(kind: str, params: dict, rng: np.random.Generator, density: float = 500.0,
                name: str | None = None) -> ObjectModel:
     """Build a training shape of ``kind`` with sizes ``params`` (metres) in a stable pose.
@@ -457,6 +480,12 @@ def ycb_index(ycb_dir: Path | None = None) -> dict[str, dict]:
 def ycb_test50(ycb_dir: Path | None = None) -> list[str]:
     """Names of the 50 fixed YCB test objects."""
     return sorted(n for n, v in ycb_index(ycb_dir).items() if v.get("test50"))
+
+
+def ycb_development(ycb_dir: Path | None = None) -> list[str]:
+    """The YCB objects outside test50: a development set (never trained on, never reported)."""
+    test = set(ycb_test50(ycb_dir))
+    return sorted(n for n in ycb_index(ycb_dir) if n not in test)
 
 
 def load_object_folder(folder: str | Path, mass: float | None = None, density: float = 500.0,

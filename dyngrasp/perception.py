@@ -170,3 +170,67 @@ def angle_error(estimate: float, truth: float, period: float) -> float:
     """Smallest |estimate - truth| modulo ``period`` [rad]."""
     d = (estimate - truth) % period
     return float(min(d, period - d))
+
+
+# --------------------------------------------------------------------------- canonical images
+
+CANONICAL_CELL_M = 0.002
+"""Cell size of the stored canonical height map [m]; the networks' views pool it by 1, 2 or 3."""
+CANONICAL_SHAPE = (72, 96)
+"""Rows x columns of the stored canonical height map: 14.4 x 19.2 cm at 2 mm."""
+VIEW_CELLS_M = (0.002, 0.004, 0.006)
+"""Cell sizes of the 32 x 24 network views of the canonical map: the central 6.4 x 4.8 cm at
+2 mm, 12.8 x 9.6 cm at 4 mm, or all of it, 19.2 x 14.4 cm, at 6 mm per pixel."""
+
+
+def rotate_xy(xy, phi0: float) -> np.ndarray:
+    """World-axis offsets (..., 2) expressed in the canonical frame (x along ``phi0``)."""
+    xy = np.asarray(xy, float)
+    c, s = np.cos(phi0), np.sin(phi0)
+    return np.stack([c * xy[..., 0] + s * xy[..., 1], -s * xy[..., 0] + c * xy[..., 1]], axis=-1)
+
+
+def canonical_heightmap(depth: np.ndarray, cam: CameraConfig, center_xy, phi0: float,
+                        cell_m: float = CANONICAL_CELL_M, shape: tuple[int, int] = CANONICAL_SHAPE) -> np.ndarray:
+    """The object's height above the table [m] on a grid in the *canonical frame* (H, W) float32.
+
+    The canonical frame is centred on ``center_xy`` (the perceived centroid) with its x axis
+    along ``phi0`` (the footprint's long axis); columns run along +x, row 0 is the +y side.
+    Every object pixel of the native depth image (more than :data:`SEGMENT_THRESHOLD_M` above
+    the table) is back-projected to 3-D, expressed in that frame and binned orthographically;
+    a cell keeps the highest point that falls in it (the max-over-height pooling of
+    :func:`pool_depth`), table cells are 0. A scene shifted and rotated on the table gives the
+    same map (up to pixel sampling and the perspective's self-occlusion): the networks no
+    longer have to learn where the object lies nor how it is turned.
+    """
+    H, W = shape
+    pts = backproject(depth, cam)
+    h = pts[..., 2]
+    mask = h > SEGMENT_THRESHOLD_M
+    out = np.zeros(H * W, np.float64)
+    if mask.any():
+        uv = rotate_xy(pts[mask][:, :2] - np.asarray(center_xy, float)[:2], phi0)
+        col = np.floor(uv[:, 0] / cell_m + W / 2).astype(np.int64)
+        row = np.floor(H / 2 - uv[:, 1] / cell_m).astype(np.int64)
+        inside = (col >= 0) & (col < W) & (row >= 0) & (row < H)
+        np.maximum.at(out, row[inside] * W + col[inside], h[mask][inside])
+    return out.reshape(H, W).astype(np.float32)
+
+
+def canonical_view(hmap: np.ndarray, cell_m: float) -> np.ndarray:
+    """The networks' 32 x 24 view of canonical height maps (..., 72, 96) at ``cell_m`` per pixel.
+
+    ``cell_m`` is one of :data:`VIEW_CELLS_M`: the map's central (24 k) x (32 k) cells max-pooled
+    k x k, k = cell_m / 2 mm.
+    """
+    k = int(round(cell_m / CANONICAL_CELL_M))
+    if k < 1 or not np.isclose(k * CANONICAL_CELL_M, cell_m) or 24 * k > CANONICAL_SHAPE[0]:
+        raise ValueError(f"view cell {cell_m} m is not one of {VIEW_CELLS_M}")
+    hmap = np.asarray(hmap, np.float32)
+    if hmap.shape[-2:] != CANONICAL_SHAPE:
+        raise ValueError(f"canonical height maps must have shape {CANONICAL_SHAPE}, got {hmap.shape}")
+    h, w = POOLED_SHAPE[0] * k, POOLED_SHAPE[1] * k
+    r0, c0 = (CANONICAL_SHAPE[0] - h) // 2, (CANONICAL_SHAPE[1] - w) // 2
+    crop = hmap[..., r0:r0 + h, c0:c0 + w]
+    lead = crop.shape[:-2]
+    return crop.reshape(*lead, POOLED_SHAPE[0], k, POOLED_SHAPE[1], k).max(axis=(-3, -1))

@@ -3,8 +3,10 @@
 From one overhead depth image (native resolution, metric depth [m]) and the camera model:
 
 1. **image processing**: the object's centroid and yaw ``phi0`` are estimated from the
-   depth image (:func:`dyngrasp.perception.estimate_pose`) and the image is min-pooled to
-   the networks' 32 x 24;
+   depth image (:func:`dyngrasp.perception.estimate_pose`); the image is min-pooled to the
+   paper's 32 x 24 and turned into the canonical height map (centred on the centroid, turned
+   by ``phi0``: :func:`dyngrasp.perception.canonical_heightmap`); each network takes the
+   32 x 24 view it was trained on (``view_cell_m``), the DGQNN its actions in the same frame;
 2. **gesture selection**: the argmax of the GSNN;
 3. **action selection**: ``n_candidates`` (1000) actions are drawn uniformly from the
    paper's space around the centroid (x, y, z in [-3, 3] cm, phi in phi0 +- 1.57 rad,
@@ -46,7 +48,7 @@ from scipy.ndimage import minimum_filter
 from . import gestures, perception
 from .dataset import ActionSpace
 from .episode import GRASP_CENTER_LOCAL, is_hand_body, preshape
-from .nets import DGQNN, GSNN
+from .nets import DGQNN, GSNN, action_input, image_for
 from .scene import CameraConfig, build_scene, set_wrist_pose
 from .training import load_checkpoint
 
@@ -273,6 +275,15 @@ class Plan:
         return iter((self.gesture, self.action, self.predicted_quality, self.timings))
 
 
+@dataclass(frozen=True)
+class Images:
+    """The images the networks take their input from: the pooled depth image (24, 32) [m] and
+    the canonical height map (72, 96) [m] (zeros where no object was perceived)."""
+
+    pooled: np.ndarray
+    canonical: np.ndarray
+
+
 class PlanningError(RuntimeError):
     """No object in the depth image, or no candidate in the constraint set."""
 
@@ -280,9 +291,10 @@ class PlanningError(RuntimeError):
 class Planner:
     """pi(y): plans a grasp from a native overhead depth image (see the module docstring)."""
 
-    def __init__(self, gsnn: GSNN, dgqnn: DGQNN, camera: CameraConfig | None = None,
+    def __init__(self, gsnn: GSNN | None, dgqnn: DGQNN, camera: CameraConfig | None = None,
                  config: PlannerConfig | None = None, seed: int = 0):
-        self.gsnn, self.dgqnn = gsnn.eval(), dgqnn.eval()
+        self.gsnn = gsnn.eval() if gsnn is not None else None  # None: gestures come from elsewhere
+        self.dgqnn = dgqnn.eval()
         self.camera = camera or CameraConfig()
         self.config = config or PlannerConfig()
         self.spheres = hand_spheres()
@@ -291,9 +303,12 @@ class Planner:
         self._bounds = self._action_bounds()
 
     @classmethod
-    def from_checkpoints(cls, gsnn_path: str | Path, dgqnn_path: str | Path, **kw) -> "Planner":
-        gsnn, _ = load_checkpoint(gsnn_path, "GSNN")
-        dgqnn, _ = load_checkpoint(dgqnn_path, "DGQNN")
+    def from_checkpoints(cls, gsnn_path: str | Path | None, dgqnn_path: str | Path, **kw) -> "Planner":
+        """A planner from saved networks (a DGQNN or an ensemble of them; no GSNN: ``None``)."""
+        gsnn = load_checkpoint(gsnn_path, "GSNN")[0] if gsnn_path is not None else None
+        dgqnn, payload = load_checkpoint(dgqnn_path)
+        if payload["arch"] not in ("DGQNN", "DGQNNEnsemble"):
+            raise ValueError(f"{dgqnn_path}: holds a {payload['arch']}, expected a DGQNN or an ensemble")
         return cls(gsnn, dgqnn, **kw)
 
     def _action_bounds(self) -> np.ndarray:
@@ -301,7 +316,7 @@ class Planner:
         return np.array([a.x, a.y, a.z, a.psi, a.theta, a.dphi, a.q], float)  # (7, 2), dphi relative
 
     # -- the three steps
-    def perceive(self, depth: np.ndarray) -> tuple[np.ndarray, perception.PoseEstimate]:
+    def perceive(self, depth: np.ndarray) -> tuple[Images, perception.PoseEstimate]:
         depth = np.asarray(depth, np.float32)
         cam = self.camera
         if depth.shape != (cam.height_px, cam.width):
@@ -313,10 +328,13 @@ class Planner:
             est = perception.estimate_pose(depth, cam)
         except perception.PerceptionError as exc:
             raise PlanningError(str(exc)) from exc
-        return perception.pool_depth(depth), est
+        canonical = perception.canonical_heightmap(depth, cam, est.centroid, est.phi0)
+        return Images(perception.pool_depth(depth), canonical), est
 
-    def select_gesture(self, pooled: np.ndarray) -> tuple[str, np.ndarray]:
-        probs = self.gsnn.predict(pooled[None])[0]
+    def select_gesture(self, images: Images) -> tuple[str, np.ndarray]:
+        if self.gsnn is None:
+            raise PlanningError("this planner has no GSNN: pass the gesture")
+        probs = self.gsnn.predict(image_for(self.gsnn, images.pooled, images.canonical)[None])[0]
         return gestures.GESTURES[int(np.argmax(probs))], probs
 
     def sample(self, rng: np.random.Generator, phi0: float, gesture: str, n: int) -> np.ndarray:
@@ -350,13 +368,13 @@ class Planner:
         ok &= R[:, 2, 2] >= np.cos(arm.max_tilt)  # the back of the hand faces up
         return ok
 
-    def score(self, pooled: np.ndarray, actions: np.ndarray, phi0: float, gesture: str) -> np.ndarray:
+    def score(self, images: Images, actions: np.ndarray, phi0: float, gesture: str) -> np.ndarray:
         """DGQNN success probabilities (N,) of absolute actions (one batched pass)."""
-        a = actions.astype(np.float32, copy=True)
-        a[:, 5] -= phi0
-        return self.dgqnn.predict(pooled, a, gestures.GESTURES.index(gesture))
+        net = self.dgqnn
+        a = action_input(actions, phi0, canonical=bool(net.view))
+        return net.predict(image_for(net, images.pooled, images.canonical), a, gestures.GESTURES.index(gesture))
 
-    def _refine(self, rng, pooled, occ, est, gesture, best_u, best_s, cand, scores):
+    def _refine(self, rng, images, occ, est, gesture, best_u, best_s, cand, scores):
         cfg = self.config
         lo, hi = self._bounds[:, 0].copy(), self._bounds[:, 1].copy()
         lo[5] += est.phi0
@@ -373,7 +391,7 @@ class Planner:
             if not ok.any():
                 break
             u = u[ok]
-            s = self.score(pooled, u, est.phi0, gesture)
+            s = self.score(images, u, est.phi0, gesture)
             k = int(np.argmax(s))
             if s[k] > best_s:
                 best_u, best_s = u[k], float(s[k])
@@ -382,14 +400,19 @@ class Planner:
             elite, elite_s = pool[order], pool_s[order]
         return best_u, best_s
 
-    def observe(self, depth: np.ndarray):
-        """Image processing and gesture selection: (pooled, estimate, gesture, probs, occupancy, times)."""
+    def observe(self, depth: np.ndarray, gesture: str | None = None):
+        """Image processing and gesture selection: (images, estimate, gesture, probs, occupancy,
+        times). ``gesture`` given: the GSNN is not asked (probs is None)."""
         t0 = time.perf_counter()
-        pooled, est = self.perceive(depth)
+        images, est = self.perceive(depth)
         t1 = time.perf_counter()
-        gesture, probs = self.select_gesture(pooled)
+        if gesture is None:
+            gesture, probs = self.select_gesture(images)
+        else:
+            probs = None
+            gestures.check_gesture(gesture)
         t2 = time.perf_counter()
-        return pooled, est, gesture, probs, Occupancy(np.asarray(depth, np.float32), self.camera), (t0, t1, t2)
+        return images, est, gesture, probs, Occupancy(np.asarray(depth, np.float32), self.camera), (t0, t1, t2)
 
     def candidates(self, rng, est, gesture, occ) -> tuple[np.ndarray, int]:
         """Feasible candidates (in C) and how many were drawn; PlanningError if none is."""
@@ -403,13 +426,13 @@ class Planner:
         """Plan a grasp from a native depth image (H, W) [m] of the overhead camera."""
         rng = rng if rng is not None else self.rng
         torch.set_num_threads(self.config.threads)
-        pooled, est, gesture, probs, occ, (t0, t1, t2) = self.observe(depth)
+        images, est, gesture, probs, occ, (t0, t1, t2) = self.observe(depth)
         cand, n_drawn = self.candidates(rng, est, gesture, occ)
-        scores = self.score(pooled, cand, est.phi0, gesture)
+        scores = self.score(images, cand, est.phi0, gesture)
         k = int(np.argmax(scores))
         best_u, best_s = cand[k], float(scores[k])
         if self.config.cem_iterations:
-            best_u, best_s = self._refine(rng, pooled, occ, est, gesture, best_u, best_s, cand, scores)
+            best_u, best_s = self._refine(rng, images, occ, est, gesture, best_u, best_s, cand, scores)
         t3 = time.perf_counter()
         timings = {"image_processing": t1 - t0, "gesture_selection": t2 - t1, "action_selection": t3 - t2,
                    "total": t3 - t0}
@@ -419,7 +442,7 @@ class Planner:
 
     def random_feasible(self, depth: np.ndarray, rng: np.random.Generator) -> Plan:
         """The 'random' baseline: the GSNN gesture and a uniformly random action in C."""
-        pooled, est, gesture, probs, occ, (t0, _, _) = self.observe(depth)
+        images, est, gesture, probs, occ, (t0, _, _) = self.observe(depth)
         cand, n_drawn = self.candidates(rng, est, gesture, occ)
         u = cand[0]  # the candidates are i.i.d.: the first feasible one is a uniform draw from C
         dt = time.perf_counter() - t0
@@ -428,7 +451,7 @@ class Planner:
     def centroid_heuristic(self, depth: np.ndarray, theta: float = 0.25, q: float = 1.0) -> Plan:
         """The 'centroid' baseline: the reference point at the perceived centroid, the hand
         aligned with phi0 (no roll, pitch ``theta``), fully closed (q = 1), GSNN gesture."""
-        pooled, est, gesture, probs, occ, (t0, _, _) = self.observe(depth)
+        images, est, gesture, probs, occ, (t0, _, _) = self.observe(depth)
         u = np.array([0.0, 0.0, 0.0, 0.0, theta, est.phi0, q])
         n_ok = int(self.feasible(u[None], est.centroid, gesture, occ)[0])
         dt = time.perf_counter() - t0

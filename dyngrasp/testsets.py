@@ -392,10 +392,17 @@ def build_spec(which: str, name: str, kind: str, params: dict, rng: np.random.Ge
     return obj
 
 
+DEVELOPMENT_SET = "ycb_dev"
+"""The 28 YCB objects outside test50: for choosing designs, never for reporting."""
+
+
 def test_set_names(which: str) -> list[str]:
-    """Names of the objects of set ``which`` in order, without building any."""
+    """Names of the objects of set ``which`` in order, without building any (``"ycb_dev"``:
+    the development objects)."""
     if which == "ycb":
         return list(objects.ycb_test50())
+    if which == DEVELOPMENT_SET:
+        return objects.ycb_development()
     return [name for name, _, _ in _specs(which)]
 
 
@@ -407,9 +414,9 @@ def test_object(which: str, index: int, seed: int = 0) -> ObjectModel:
     names = test_set_names(which)
     if not 0 <= index < len(names):
         raise IndexError(f"test set {which!r} has {len(names)} objects, no index {index}")
-    if which == "ycb":
+    if which in ("ycb", DEVELOPMENT_SET):
         obj = objects.load_ycb(names[index], rng=None)
-        obj.params = {"test_set": "ycb", "spec_kind": "ycb", **obj.params}
+        obj.params = {"test_set": which, "spec_kind": "ycb", **obj.params}
         return obj
     name, kind, params = _specs(which)[index]
     return build_spec(which, name, kind, params, np.random.default_rng([int(seed), int(index)]))

@@ -18,11 +18,11 @@ import pandas as pd
 import torch
 from torch import nn
 
-from . import nets
+from . import nets, perception
 from .progress import bar as progress_bar
 from .gestures import GESTURES
 
-CHECKPOINT_VERSION = 1
+CHECKPOINT_VERSION = 2  # 2: the input view is saved with the weights; ensembles
 
 
 @dataclass
@@ -36,6 +36,11 @@ class TrainConfig:
     dropout: float = 0.5
     seed: int = 0
     threads: int = 2
+    view_cell_m: float = 0.0  # input image: 0 the pooled depth image, else the canonical view's cell [m]
+    class_weight: str = "none"  # "balanced": cross-entropy weights n / (K n_c) of the training split
+    members: int = 1  # DGQNN ensemble size (members seeded seed, seed + 1, ...)
+    kappa: float = 1.0  # an ensemble scores mean - kappa * std of its members
+    flip_augment: bool = False  # image-only models: random left-right / up-down flips of each training image
 
     def __post_init__(self):
         if not self.lr > 0:
@@ -48,6 +53,14 @@ class TrainConfig:
             raise ValueError(f"momentum must be in [0, 1), got {self.momentum}")
         if not 0 <= self.dropout < 1:
             raise ValueError(f"dropout must be in [0, 1), got {self.dropout}")
+        if self.view_cell_m and not any(np.isclose(self.view_cell_m, c) for c in perception.VIEW_CELLS_M):
+            raise ValueError(f"view_cell_m must be 0 or one of {perception.VIEW_CELLS_M}, got {self.view_cell_m}")
+        if self.class_weight not in ("none", "balanced"):
+            raise ValueError(f"class_weight must be 'none' or 'balanced', got {self.class_weight!r}")
+        if isinstance(self.members, bool) or not isinstance(self.members, (int, np.integer)) or self.members < 1:
+            raise ValueError(f"members must be a positive integer, got {self.members!r}")
+        if not self.kappa >= 0:
+            raise ValueError(f"kappa must be >= 0, got {self.kappa}")
 
 
 def schedule_from_params(params: dict, key: str) -> TrainConfig:
@@ -56,7 +69,10 @@ def schedule_from_params(params: dict, key: str) -> TrainConfig:
         t = params["train"][key]
         return TrainConfig(lr=float(t["lr"]), batch_size=int(t["batch_size"]), epochs=int(t["epochs"]),
                            momentum=float(t["momentum"]), dropout=float(t["dropout"]),
-                           seed=int(params["train"]["seed"]), threads=int(params["train"]["threads"]))
+                           seed=int(params["train"]["seed"]), threads=int(params["train"]["threads"]),
+                           view_cell_m=float(t.get("view_cell_m", 0.0)),
+                           class_weight=str(t.get("class_weight", "none")), members=int(t.get("members", 1)),
+                           kappa=float(t.get("kappa", 1.0)), flip_augment=bool(t.get("flip_augment", False)))
     except (KeyError, TypeError, ValueError) as exc:
         raise ValueError(f"params: train.{key}: {exc}") from exc
 
@@ -98,7 +114,8 @@ def train(model: nn.Module, inputs: dict[str, tuple], targets: dict[str, np.ndar
     X = {k: tuple(torch.as_tensor(np.asarray(a)) for a in v) for k, v in inputs.items()}
     Y = {k: torch.as_tensor(np.asarray(v, np.int64)) for k, v in targets.items()}
     opt = torch.optim.SGD(model.parameters(), lr=cfg.lr, momentum=cfg.momentum)
-    loss_fn = nn.CrossEntropyLoss()
+    n_classes = 2 if isinstance(model, (nets.DGQNN, nets.DGQNNEnsemble)) else nets.N_GESTURES
+    loss_fn = nn.CrossEntropyLoss(weight=class_weights(Y["train"], cfg, n_classes))
     n = len(Y["train"])
     hist = []
     t_train = 0.0
@@ -112,7 +129,10 @@ def train(model: nn.Module, inputs: dict[str, tuple], targets: dict[str, np.ndar
         for b in range(0, n, cfg.batch_size):
             idx = perm[b:b + cfg.batch_size]
             opt.zero_grad(set_to_none=True)
-            loss = loss_fn(model(*(x[idx] for x in X["train"])), Y["train"][idx])
+            batch = [x[idx] for x in X["train"]]
+            if cfg.flip_augment:
+                batch[0] = random_flips(batch[0], gen)
+            loss = loss_fn(model(*batch), Y["train"][idx])
             loss.backward()
             opt.step()
             total += float(loss.detach()) * len(idx)
@@ -127,6 +147,52 @@ def train(model: nn.Module, inputs: dict[str, tuple], targets: dict[str, np.ndar
                         samples_per_s=f"{n * (epoch + 1) / max(t_train, 1e-9):,.0f}")
     bar.close()
     return pd.DataFrame(hist)
+
+
+def random_flips(images: torch.Tensor, gen: torch.Generator) -> torch.Tensor:
+    """Each image (N, H, W) flipped left-right and/or up-down with probability 1/2 each.
+
+    Label-preserving for the gesture, which depends on the object's extents only: the
+    canonical view of an object turned by pi or mirrored has the same extents. (Not for the
+    DGQNN, whose action is given in the image's frame.)"""
+    lr = torch.rand(len(images), generator=gen) < 0.5
+    ud = torch.rand(len(images), generator=gen) < 0.5
+    out = torch.where(lr[:, None, None], images.flip(-1), images)
+    return torch.where(ud[:, None, None], out.flip(-2), out)
+
+
+def class_weights(y, cfg: TrainConfig, n_classes: int = 2) -> torch.Tensor | None:
+    """Cross-entropy class weights: None, or for ``balanced`` n / (K n_c) over the K classes
+    present (the rare successes weigh as much in total as the failures; an absent class gets 0)."""
+    if cfg.class_weight == "none":
+        return None
+    y = torch.as_tensor(np.asarray(y, np.int64))
+    counts = torch.bincount(y, minlength=n_classes).double()
+    w = torch.where(counts > 0, len(y) / (int((counts > 0).sum()) * counts.clamp(min=1)), torch.zeros_like(counts))
+    return w.float()
+
+
+def train_dgqnn(inputs: dict[str, tuple], targets: dict[str, np.ndarray], cfg: TrainConfig,
+                progress: bool = True, desc: str = "DGQNN") -> tuple[nn.Module, pd.DataFrame]:
+    """A DGQNN (``cfg.members == 1``) or an ensemble of them, normalised on and trained on the
+    training split; member m is initialised and batched from ``cfg.seed + m``. Returns the
+    model and the history (one row per member and epoch; ``member`` column)."""
+    tr = inputs["train"]
+    members, hists = [], []
+    for m in range(cfg.members):
+        mcfg = TrainConfig(**{**asdict(cfg), "seed": cfg.seed + m, "members": 1})
+        net = new_model("DGQNN", mcfg)
+        net.set_normalisation(tr[0], tr[1])
+        h = train(net, inputs, targets, mcfg, progress=progress,
+                  desc=desc if cfg.members == 1 else f"{desc} member {m + 1}/{cfg.members}")
+        members.append(net)
+        hists.append(h.assign(member=m))
+    if cfg.members == 1:
+        return members[0], hists[0]
+    ens = nets.DGQNNEnsemble(cfg.members, cfg.dropout, cfg.view_cell_m, cfg.kappa)
+    for dst, src in zip(ens.members, members):
+        dst.load_state_dict(src.state_dict())
+    return ens.eval(), pd.concat(hists, ignore_index=True)
 
 
 def learning_curve(arch: str, inputs: dict[str, tuple], targets: dict[str, np.ndarray], groups, cfg: TrainConfig,
@@ -242,7 +308,7 @@ def confusion(pred: np.ndarray, truth: np.ndarray, n: int = len(GESTURES)) -> np
 
 # --------------------------------------------------------------------------- checkpoints
 
-ARCHS = {"GSNN": nets.GSNN, "DGQNN": nets.DGQNN}
+ARCHS = {"GSNN": nets.GSNN, "DGQNN": nets.DGQNN, "DGQNNEnsemble": nets.DGQNNEnsemble}
 
 
 class CheckpointError(ValueError):
@@ -254,7 +320,7 @@ def new_model(arch: str, cfg: TrainConfig) -> nn.Module:
     if arch not in ARCHS:
         raise ValueError(f"unknown architecture {arch!r}; expected one of {', '.join(ARCHS)}")
     set_determinism(cfg.seed, cfg.threads)
-    return ARCHS[arch](dropout=cfg.dropout)
+    return ARCHS[arch](dropout=cfg.dropout, view_cell_m=cfg.view_cell_m)
 
 
 def save_checkpoint(path: str | Path, model: nn.Module, train_cfg: TrainConfig, extra: dict | None = None) -> Path:
@@ -265,7 +331,8 @@ def save_checkpoint(path: str | Path, model: nn.Module, train_cfg: TrainConfig, 
     path.parent.mkdir(parents=True, exist_ok=True)
     payload = {"version": CHECKPOINT_VERSION, "arch": arch,
                "state_dict": {k: v.detach().clone() for k, v in model.state_dict().items()},
-               "train_config": asdict(train_cfg), "extra": extra or {}}
+               "train_config": asdict(train_cfg), "extra": extra or {},
+               "init": model.init_kwargs() if hasattr(model, "init_kwargs") else {}}
     tmp = path.with_suffix(path.suffix + ".tmp")
     torch.save(payload, tmp)
     tmp.replace(path)
@@ -289,7 +356,10 @@ def load_checkpoint(path: str | Path, arch: str | None = None) -> tuple[nn.Modul
         raise CheckpointError(f"{path}: holds a {payload['arch']}, expected a {arch}")
     if payload["arch"] not in ARCHS:
         raise CheckpointError(f"{path}: unknown architecture {payload['arch']!r}")
-    model = ARCHS[payload["arch"]](dropout=float(payload.get("train_config", {}).get("dropout", 0.5)))
+    init = payload.get("init") or {}
+    if not isinstance(init, dict) or any(k not in ("n_members",) for k in init):
+        raise CheckpointError(f"{path}: unexpected constructor arguments {init!r}")
+    model = ARCHS[payload["arch"]](dropout=float(payload.get("train_config", {}).get("dropout", 0.5)), **init)
     try:
         model.load_state_dict(payload["state_dict"], strict=True)
     except RuntimeError as exc:
@@ -300,23 +370,34 @@ def load_checkpoint(path: str | Path, arch: str | None = None) -> tuple[nn.Modul
 
 # --------------------------------------------------------------------------- dataset -> arrays
 
-GRASP_ACTION_COLUMNS = ("x", "y", "z", "psi", "theta", "dphi", "q")
+GRASP_ACTION_COLUMNS = ("x", "y", "z", "psi", "theta", "phi", "dphi", "q")
+"""The dataset columns :func:`grasp_arrays` reads besides the image, gesture and success."""
 
 
-def gesture_arrays(df: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
-    """(depth (N, 24, 32) float32, gesture class (N,) int64) from a gesture dataset frame."""
-    from .dataset import depth_images
+def image_columns(view_cell_m: float) -> list[str]:
+    """The dataset column the images of a view are made from."""
+    return ["canonical"] if view_cell_m else ["depth"]
+
+
+def gesture_arrays(df: pd.DataFrame, view_cell_m: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """(images (N, 24, 32) float32, gesture class (N,) int64) from a gesture dataset frame;
+    ``view_cell_m`` picks the image (:func:`dyngrasp.dataset.network_images`)."""
+    from .dataset import network_images
 
     cls = df["gesture"].map({g: i for i, g in enumerate(GESTURES)})
     if cls.isna().any():
         raise ValueError(f"unknown gesture labels: {sorted(set(df['gesture'][cls.isna()]))}")
-    return depth_images(df), cls.to_numpy(np.int64)
+    return network_images(df, view_cell_m), cls.to_numpy(np.int64)
 
 
-def grasp_arrays(df: pd.DataFrame) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(depth, actions (N, 7) float32, gesture class (N,), success (N,) int64) from grasp rows."""
-    from .dataset import depth_images
+def grasp_arrays(df: pd.DataFrame, view_cell_m: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(images, actions (N, 7) float32, gesture class (N,), success (N,) int64) from grasp rows.
 
-    depth, g = gesture_arrays(df)
-    actions = df[list(GRASP_ACTION_COLUMNS)].to_numpy(np.float32)
-    return depth, actions, g, df["success"].to_numpy(np.int64)
+    Actions are the networks' (:func:`dyngrasp.nets.action_input`): yaw relative to phi0 and,
+    with a canonical view, (x, y) in the canonical frame. The phi0 an action was sampled about
+    is ``phi - dphi`` (0 where perception failed)."""
+    images, g = gesture_arrays(df, view_cell_m)
+    absolute = df[["x", "y", "z", "psi", "theta", "phi", "q"]].to_numpy(np.float64)
+    phi0 = (df["phi"] - df["dphi"]).to_numpy(np.float64)
+    actions = nets.action_input(absolute, phi0, canonical=bool(view_cell_m))
+    return images, actions, g, df["success"].to_numpy(np.int64)

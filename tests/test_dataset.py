@@ -162,3 +162,40 @@ def test_action_sampling_in_space():
     assert a[:, :3].min() >= -0.03 and a[:, :3].max() <= 0.03
     assert a[:, 5].min() >= 0.4 - 1.57 and a[:, 5].max() <= 0.4 + 1.57
     assert a[:, 6].min() >= 0.2 and a[:, 6].max() <= 1.0
+
+
+def test_balanced_gesture_draw_gives_each_class_in_turn():
+    cfg = dataset.GenConfig(kind="gesture", n_objects=9, settle_s=0.1, balance_gestures=True)
+    for i in range(9):
+        obj = dataset.draw_object(cfg, i, np.random.default_rng([cfg.seed, i]))
+        assert dataset.gesture_label(obj.extents) == dataset.GESTURES[i % 3]
+    # the draw depends on the seed and the index only
+    a = dataset.draw_object(cfg, 4, np.random.default_rng([cfg.seed, 4]))
+    b = dataset.draw_object(cfg, 4, np.random.default_rng([cfg.seed, 4]))
+    assert a.params == b.params
+
+
+def test_balanced_draw_fails_clearly_when_a_class_is_impossible():
+    ranges = {k: dict(v) for k, v in dataset.objects.DEFAULT_SIZE_RANGES.items()}
+    cfg = dataset.GenConfig(kind="gesture", n_objects=3, balance_gestures=True, object_types=("card",),
+                            size_ranges=ranges)
+    with pytest.raises(ValueError, match="no medium_wrap object"):
+        dataset.draw_object(cfg, 0, np.random.default_rng(0))
+
+
+@pytest.mark.parametrize("kind", dataset.objects.TRAINING_TYPES)
+def test_shape_extents_match_the_mesh(kind):
+    rng = np.random.default_rng(3)
+    for _ in range(3):
+        params = dataset.objects.sample_params(kind, rng)
+        obj = dataset.objects.make_shape(kind, params, rng)
+        np.testing.assert_allclose(dataset.objects.shape_extents(kind, params), sorted(obj.extents, reverse=True),
+                                   atol=1.5e-3)
+
+
+def test_network_images_views(reference):
+    df = dataset.load(reference)
+    assert dataset.network_images(df, 0.0).shape == (len(df), 24, 32)
+    v = dataset.network_images(df, 0.006)
+    assert v.shape == (len(df), 24, 32) and v.min() >= 0.0
+    np.testing.assert_array_equal(v[0], dataset.perception.canonical_view(dataset.canonical_maps(df.head(1))[0], 0.006))

@@ -50,8 +50,9 @@ def test_stage_deps_cover_imported_modules():
     stages = yaml.safe_load((REPO / "dvc.yaml").read_text())["stages"]
     for name, st in stages.items():
         nbs = [d for d in st["deps"] if d.startswith("notebooks/")]
-        assert len(nbs) == 1, name
-        used = _notebook_imports(REPO / nbs[0])
+        scripts = [d for d in st["deps"] if d.startswith("benchmarks/") and d.endswith(".py")]
+        assert len(nbs) + len(scripts) == 1, f"stage {name} needs one notebook or one script as its entry point"
+        used = _notebook_imports(REPO / nbs[0]) if nbs else _imports(REPO / scripts[0], set())
         listed = {Path(d).stem for d in st["deps"] if d.startswith("dyngrasp/")}
         if "dyngrasp" in st["deps"]:
             continue  # the whole package

@@ -131,3 +131,34 @@ def test_candidate_study_executes_the_top_and_random_candidates(cfg):
     assert 0.0 <= s["all"]["random_candidate_success"] <= 1.0
     again = evaluation.candidate_study(srcs, cfg, n_top=2, n_random=3, progress=False)
     assert df.equals(again)  # deterministic
+
+
+def test_gesture_rule_agreement_per_set():
+    import pandas as pd
+
+    df = pd.DataFrame({"method": ["ours"] * 4 + ["random"] * 2, "test_set": ["ycb", "ycb", "thin", "thin", "ycb", "thin"],
+                       "object": list("abcdab"), "gesture": ["power", "precision", "power", None, "power", "power"],
+                       "label_gesture": ["power", "power", "power", "power", "power", "power"],
+                       "success": [True, False, True, False, True, False], "failure": ["", "dropped", "", "planning_failed",
+                                                                                        "", "slipped"],
+                       "plan_time_s": 0.01, "q1_after_lift": 0.0, "longest_m": 0.1})
+    s = evaluation.summarize(df)
+    # planning failures (no gesture) are left out of the agreement
+    assert s["methods"]["ours"]["gesture_rule_agreement"] == {"ycb": 0.5, "thin": 1.0, "all": 2 / 3}
+    assert evaluation.headline(s)["gesture_rule_agreement"]["ycb"] == 0.5
+
+
+def test_lever_ablation_executes_each_variant_first_choice(cfg, checkpoints, tmp_path):
+    torch.manual_seed(1)
+    other = tmp_path / "canonical.pt"
+    training.save_checkpoint(other, DGQNN(view_cell_m=0.004),
+                             training.TrainConfig(lr=0.01, batch_size=8, epochs=1, momentum=0.0))
+    variants = {"paper": str(checkpoints / "dgqnn.pt"), "canonical": str(other)}
+    srcs = {"thin": evaluation.set_sources("thin")[:2]}
+    a = evaluation.ablation_study(srcs, cfg, variants, trials=1, progress=False)
+    b = evaluation.ablation_study(srcs, cfg, variants, trials=1, progress=False)
+    assert a.drop(columns=[]).equals(b) and len(a) == 4
+    assert list(dict.fromkeys(a["variant"])) == ["paper", "canonical"]
+    t = evaluation.ablation_table(a)
+    assert list(t.index) == ["paper", "canonical"] and (t["placements"] == 2).all()
+    assert evaluation.ablation_study(srcs, cfg, {}, progress=False).empty

@@ -157,11 +157,11 @@ def test_schedule_from_params():
     from dyngrasp.config import load_params
 
     p = load_params()
-    cfg = training.schedule_from_params(p, "dgqnn_fast")
-    assert cfg.epochs == p["train"]["dgqnn_fast"]["epochs"]
-    p["train"]["dgqnn_fast"]["lr"] = -1
-    with pytest.raises(ValueError, match="train.dgqnn_fast.*learning rate"):
-        training.schedule_from_params(p, "dgqnn_fast")
+    cfg = training.schedule_from_params(p, "dgqnn_table2")
+    assert cfg.epochs == p["train"]["dgqnn_table2"]["epochs"]
+    p["train"]["dgqnn_table2"]["lr"] = -1
+    with pytest.raises(ValueError, match="train.dgqnn_table2.*learning rate"):
+        training.schedule_from_params(p, "dgqnn_table2")
     with pytest.raises(ValueError, match="train.nope"):
         training.schedule_from_params(p, "nope")
 
@@ -180,3 +180,79 @@ def test_learning_curve_uses_nested_object_subsets_and_more_data_helps():
         training.learning_curve("DGQNN", inputs, targets, groups, cfg, (0.0,), progress=False)
     with pytest.raises(ValueError, match="group"):
         training.learning_curve("DGQNN", inputs, targets, groups[:10], cfg, (1.0,), progress=False)
+
+
+def test_class_weights_balance_the_rare_class():
+    y = np.array([0] * 9 + [1])
+    none = training.TrainConfig(lr=0.01, batch_size=4, epochs=1, momentum=0.0)
+    assert training.class_weights(y, none) is None
+    w = training.class_weights(y, training.TrainConfig(lr=0.01, batch_size=4, epochs=1, momentum=0.0,
+                                                       class_weight="balanced"))
+    np.testing.assert_allclose(w.numpy(), [10 / 18, 5.0], rtol=1e-6)
+    # the weighted loss of all-failure predictions is larger than the unweighted one
+    logits = torch.tensor([[2.0, -2.0]] * 10)
+    yt = torch.as_tensor(y)
+    assert torch.nn.functional.cross_entropy(logits, yt, weight=w) > torch.nn.functional.cross_entropy(logits, yt)
+
+
+@pytest.mark.parametrize("kw, message", [({"view_cell_m": 0.005}, "view_cell_m"), ({"class_weight": "odd"}, "class_weight"),
+                                         ({"members": 0}, "members"), ({"kappa": -1.0}, "kappa")])
+def test_bad_new_training_options(kw, message):
+    with pytest.raises(ValueError, match=message):
+        training.TrainConfig(lr=0.01, batch_size=4, epochs=1, momentum=0.0, **kw)
+
+
+def test_ensemble_trains_saves_and_scores_by_lower_bound(tmp_path):
+    x, a, g, y = _toy_grasps(600, np.random.default_rng(0))
+    cfg = training.TrainConfig(lr=0.02, batch_size=50, epochs=3, momentum=0.9, seed=1, members=2, kappa=0.5,
+                               view_cell_m=0.004, class_weight="balanced")
+    inputs = {"train": (x[:500], a[:500], g[:500]), "val": (x[500:], a[500:], g[500:])}
+    ens, hist = training.train_dgqnn(inputs, {"train": y[:500], "val": y[500:]}, cfg, progress=False)
+    assert isinstance(ens, nets.DGQNNEnsemble) and len(ens.members) == 2 and ens.view == 0.004
+    assert sorted(hist["member"].unique()) == [0, 1]
+    # member m is the single network seeded seed + m
+    single, _ = training.train_dgqnn(inputs, {"train": y[:500], "val": y[500:]},
+                                     training.TrainConfig(**{**cfg.__dict__, "members": 1}), progress=False)
+    for k, v in single.state_dict().items():
+        assert torch.equal(v, ens.members[0].state_dict()[k]), k
+    p = ens.member_probs(x[500:], a[500:], g[500:])
+    np.testing.assert_allclose(ens.predict(x[500:], a[500:], g[500:]), p.mean(0) - 0.5 * p.std(0), rtol=1e-6)
+    path = training.save_checkpoint(tmp_path / "e.pt", ens, cfg)
+    back, payload = training.load_checkpoint(path)
+    assert payload["arch"] == "DGQNNEnsemble" and payload["init"] == {"n_members": 2}
+    assert back.view == 0.004 and float(back.kappa) == 0.5
+    np.testing.assert_allclose(back.predict(x[500:], a[500:], g[500:]), ens.predict(x[500:], a[500:], g[500:]))
+
+
+def test_view_is_saved_with_the_weights(tmp_path):
+    m = nets.GSNN(view_cell_m=0.006)
+    path = training.save_checkpoint(tmp_path / "g.pt", m, training.GSNN_TABLE2)
+    back, _ = training.load_checkpoint(path, "GSNN")
+    assert back.view == 0.006 and nets.GSNN().view == 0.0
+    with pytest.raises(ValueError, match="view_cell_m"):
+        nets.DGQNN(view_cell_m=0.003)
+
+
+def test_random_flips_preserve_the_images_up_to_mirroring():
+    x = torch.arange(2 * 24 * 32, dtype=torch.float32).reshape(2, 24, 32)
+    gen = torch.Generator().manual_seed(0)
+    seen = set()
+    for _ in range(20):
+        y = training.random_flips(x, gen)
+        for i in range(2):
+            k = [torch.equal(y[i], v) for v in (x[i], x[i].flip(-1), x[i].flip(-2), x[i].flip(-1).flip(-2))]
+            assert sum(k) == 1
+            seen.add(k.index(True))
+    assert seen == {0, 1, 2, 3}
+    # a flip-augmented schedule still learns and is deterministic
+    rng = np.random.default_rng(0)
+    xs, ys = _toy_gesture(200, rng)
+    cfg = training.TrainConfig(lr=0.05, batch_size=32, epochs=2, momentum=0.9, seed=3, flip_augment=True)
+    states = []
+    for _ in range(2):
+        m = training.new_model("GSNN", cfg)
+        m.set_normalisation(xs)
+        training.train(m, {"train": (xs,)}, {"train": ys}, cfg, progress=False)
+        states.append(m.state_dict())
+    for k in states[0]:
+        assert torch.equal(states[0][k], states[1][k]), k

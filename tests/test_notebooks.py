@@ -39,7 +39,7 @@ def _tiny_data(tmp):
         dataset.generate(dataset.GenConfig(kind="grasp", n_objects=12, grasps_per_object=4, objects_per_shard=6,
                                            seed=1, settle_s=0.2), root / "grasps", progress=False)
         dataset.generate(dataset.GenConfig(kind="gesture", n_objects=40, objects_per_shard=20, seed=2,
-                                           settle_s=0.2), root / "gestures", progress=False)
+                                           settle_s=0.2, balance_gestures=True), root / "gestures", progress=False)
     return root
 
 
@@ -53,8 +53,11 @@ def _train_params(tmp, net):
     hist = tmp / "metrics" / "gsnn_history.csv"
     hist.parent.mkdir(parents=True, exist_ok=True)
     hist.write_text("epoch,train_loss,val_loss,val_accuracy\n1,1.0,1.0,0.5\n2,0.9,0.9,0.6\n")
-    return common | {"data_dir": str(root / "grasps"), "gsnn_history_file": str(hist), "fast_epochs": 2,
-                     "fast_model_file": str(tmp / "models" / "dgqnn_fast.pt"),
+    return common | {"data_dir": str(root / "grasps"), "gsnn_history_file": str(hist), "table2_epochs": 1,
+                     "members": 2, "onpolicy_rounds": 1, "onpolicy_objects": 2, "onpolicy_n_top": 1, "n_workers": 0,
+                     "onpolicy_dir": str(tmp / "data" / "onpolicy"),
+                     "round0_model_file": str(tmp / "models" / "dgqnn_round0.pt"),
+                     "ablation_dir": str(tmp / "models" / "ablation"),
                      "calibration_file": str(tmp / "metrics" / "cal.csv")}
 
 
@@ -72,17 +75,19 @@ def _tiny_models(tmp):
     if not (root / "dgqnn.pt").exists():
         torch.manual_seed(0)
         cfg = training.TrainConfig(lr=0.01, batch_size=8, epochs=1, momentum=0.0)
-        training.save_checkpoint(root / "gsnn.pt", nets.GSNN(), cfg)
-        training.save_checkpoint(root / "dgqnn.pt", nets.DGQNN(), cfg)
+        training.save_checkpoint(root / "gsnn.pt", nets.GSNN(view_cell_m=0.006), cfg)
+        training.save_checkpoint(root / "dgqnn.pt", nets.DGQNN(view_cell_m=0.004), cfg)
+        training.save_checkpoint(root / "dgqnn_paper_input.pt", nets.DGQNN(), cfg)
     return root
 
 
 def _eval_params(tmp):
     m = _tiny_models(tmp)
     return {"params_file": str(REPO / "params.yaml"), "trials": 1, "n_workers": 0, "max_objects": 1,
-            "methods": "ours,ours_cem,ours_fast,random,centroid,static", "static_samples": 20, "static_anneal": 10,
+            "methods": "ours,ours_cem,ours_round0,random,centroid,static", "static_samples": 20, "static_anneal": 10,
             "gsnn_checkpoint": str(m / "gsnn.pt"), "dgqnn_checkpoint": str(m / "dgqnn.pt"),
-            "dgqnn_fast_checkpoint": str(m / "dgqnn.pt"), "study_top": 2, "study_random": 2,
+            "dgqnn_round0_checkpoint": str(m / "dgqnn_paper_input.pt"), "study_top": 2, "study_random": 2,
+            "ablation_dir": str(tmp / "no-ablation"), "benchmark_file": str(tmp / "none.json"),
             "metrics_file": str(tmp / "metrics" / "evaluation.json"),
             "trials_file": str(tmp / "metrics" / "evaluation_trials.csv"), "fig_dir": str(tmp / "figures")}
 
@@ -160,5 +165,18 @@ def test_notebook_executes(nb, tmp_path):
         assert 0 <= m["test_accuracy"] <= 1 and (tmp_path / "models" / "gsnn.pt").is_file()
     if nb.name == "03_train_dgqnn.ipynb":
         m = json.loads((tmp_path / "metrics" / "dgqnn.json").read_text())
-        assert {"test_accuracy", "roc_auc", "train_samples_per_s"} <= set(m)
+        assert {"test_accuracy", "roc_auc", "levers", "onpolicy_rounds", "n_parameters_ensemble"} <= set(m)
+        assert m["members"] == 2 and m["n_parameters_ensemble"] == 2 * m["n_parameters"]
         assert (tmp_path / "figures" / "fig6_training_curves.png").is_file()
+        for f in ("dgqnn.pt", "dgqnn_round0.pt", "ablation/paper_input.pt", "ablation/onpolicy_round1.pt"):
+            assert (tmp_path / "models" / f).is_file()
+        from dyngrasp import dataset
+        rows = dataset.load(tmp_path / "data" / "onpolicy" / "round-1")
+        assert set(rows["policy"]) <= {"top", "explore"} and (rows["round"] == 1).all()
+        assert (rows["object_id"] >= 1_000_000).all()
+    if nb.name == "02_train_gsnn.ipynb":
+        m = json.loads((tmp_path / "metrics" / "gsnn.json").read_text())
+        assert m["view_cell_m"] == 0.006 and set(m["input_ablation_test_accuracy"]) == {"pooled_depth", "canonical"}
+    if nb.name == "04_evaluate.ipynb":
+        m = json.loads((tmp_path / "metrics" / "evaluation.json").read_text())
+        assert "gesture_rule_agreement" in m and "lever_ablation" in m

@@ -33,6 +33,13 @@ def test_default_params_are_valid(good):
     (lambda p: p.pop("world"), "missing section 'world'"),
     (lambda p: p["hand_study"].update(card_actions=0), "hand_study.card_actions = 0 must be >= 1"),
     (lambda p: p["hand_study"].update(n_ycb=-1), "hand_study.n_ycb = -1 must be >= 0"),
+    (lambda p: p["train"]["dgqnn"].update(view_cell_m=0.005), "train.dgqnn.view_cell_m must be 0 or one of"),
+    (lambda p: p["train"]["gsnn"].update(class_weight="inverse"), "train.gsnn.class_weight must be none or balanced"),
+    (lambda p: p["train"]["dgqnn"].update(members=0), "train.dgqnn.members = 0 must be >= 1"),
+    (lambda p: p["train"]["gsnn"].update(flip_augment="yes"), "train.gsnn.flip_augment must be true or false"),
+    (lambda p: p["train"]["onpolicy"].update(n_top=11), "train.onpolicy.n_top .11. exceeds grasps_per_object"),
+    (lambda p: p["train"]["onpolicy"].update(rounds=-1), "train.onpolicy.rounds = -1 must be >= 0"),
+    (lambda p: p["data"].update(gesture_balance="true"), "data.gesture_balance must be true or false"),
 ])
 def test_bad_params(tmp_path, good, edit, message):
     bad = copy.deepcopy(good)

@@ -36,6 +36,11 @@ def test_dvc_repro_tiny(tmp_path):
     params["evaluate"].update(trials=1, max_objects=1, static_samples=20, static_anneal=10, n_workers=2,
                               methods=["ours", "random", "static"])
     params["q1"].update(prism_trials=1, mu=[0.3, 0.8])
+    params["train"]["gsnn"].update(epochs=2)
+    params["train"]["dgqnn"].update(epochs=2, members=2)
+    params["train"]["dgqnn_table2"].update(epochs=1)
+    params["train"]["onpolicy"].update(rounds=1, n_objects=2, grasps_per_object=2, n_top=1)
+    params["planner_benchmark"].update(plans=2, objects=1, static_plans=1)
     params["hand_study"].update(n_shapes=1, n_ycb=1, per_object=1, agreement_episodes=2, card_placements=1,
                                 card_actions=2, prism_actions=2, n_workers=0)
     (copy / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
@@ -51,7 +56,10 @@ def test_dvc_repro_tiny(tmp_path):
                        capture_output=True, text=True, timeout=1200)
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     lock = yaml.safe_load((copy / "dvc.lock").read_text())
-    assert {"world", "hand", "generate_data", "train_gsnn", "train_dgqnn", "evaluate", "q1_comparison"} <= set(lock["stages"])
+    assert {"world", "hand", "generate_data", "train_gsnn", "train_dgqnn", "planner_benchmark", "evaluate",
+            "q1_comparison"} <= set(lock["stages"])
+    b = json.loads((copy / "metrics" / "planner_benchmark.json").read_text())
+    assert {"median_s", "p95_s", "breakdown", "static_median_s"} <= set(b) and b["dgqnn_members"] == 2
     h = json.loads((copy / "metrics" / "hand.json").read_text())
     assert h["label_agreement_n"] == 2 and 0.0 <= h["plausible_success_fraction"] <= 1.0
     ev = json.loads((copy / "metrics" / "evaluation.json").read_text())

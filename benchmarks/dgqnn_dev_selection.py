@@ -1,0 +1,109 @@
+"""How the DGQNN design in params.yaml (train.dgqnn) was chosen: on development data only.
+
+    python benchmarks/dgqnn_dev_selection.py [--epochs 20] [--dev-trials 2] [--out table.csv]
+
+Trains each candidate design on the training split of the uniform grasp dataset
+(``data/grasps``, made by ``dvc repro generate_data``) and reports, per design:
+
+* ROC AUC and average precision on the **validation split** (held-out training objects), and
+* the **first-choice success** on the YCB development objects (the 28 outside test50, never
+  trained on, never reported as a result): every design ranks the same candidates of the same
+  placements and its best one is executed (:func:`dyngrasp.evaluation.ablation_study`).
+
+The test split and the unseen, YCB test50 and thin sets are not touched. The GSNN of
+``models/gsnn.pt`` gives the gestures (run ``dvc repro train_gsnn`` first).
+"""
+from __future__ import annotations
+
+import argparse
+import copy
+import os
+import sys
+import tempfile
+import time
+from dataclasses import replace
+from pathlib import Path
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+import pandas as pd  # noqa: E402
+
+from dyngrasp import config, dataset, evaluation, testsets, training  # noqa: E402
+from dyngrasp.paths import REPO_ROOT  # noqa: E402
+
+
+def designs(base: training.TrainConfig) -> dict[str, training.TrainConfig]:
+    one = replace(base, members=1, class_weight="none")
+    return {
+        "paper input": replace(one, view_cell_m=0.0),
+        "canonical 2 mm": replace(one, view_cell_m=0.002),
+        "canonical 4 mm": replace(one, view_cell_m=0.004),
+        "canonical 6 mm": replace(one, view_cell_m=0.006),
+        "4 mm + balanced": replace(one, view_cell_m=0.004, class_weight="balanced"),
+        "6 mm + balanced": replace(one, view_cell_m=0.006, class_weight="balanced"),
+        "4 mm + balanced, 3 members, kappa 0": replace(one, view_cell_m=0.004, class_weight="balanced", members=3,
+                                                       kappa=0.0),
+        "4 mm + balanced, 3 members, kappa 0.5": replace(one, view_cell_m=0.004, class_weight="balanced", members=3,
+                                                         kappa=0.5),
+        "4 mm + balanced, 3 members, kappa 1": replace(one, view_cell_m=0.004, class_weight="balanced", members=3,
+                                                       kappa=1.0),
+    }
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--epochs", type=int, default=None, help="override the schedule's epochs")
+    ap.add_argument("--dev-trials", type=int, default=2, help="placements per YCB development object")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--only", default="", help="comma-separated design names (default: all)")
+    ap.add_argument("--out", type=Path, default=None, help="write the table as CSV")
+    args = ap.parse_args(argv)
+    params = config.load_params()
+    base = config.train_config(params, "dgqnn")
+    if args.epochs:
+        base = replace(base, epochs=args.epochs)
+    df = dataset.load(REPO_ROOT / "data" / "grasps",
+                      columns=["object_id", "depth", "canonical", "gesture", "success", *training.GRASP_ACTION_COLUMNS])
+    splits = training.split_by_object(df["object_id"], params["train"]["split"], params["train"]["split_seed"])
+    cache = {}
+    todo = designs(base)
+    if args.only:
+        todo = {k: v for k, v in todo.items() if k in args.only.split(",")}
+    tmp = Path(tempfile.mkdtemp(prefix="dgqnn-dev-"))
+    rows, paths, trained = {}, {}, {}
+    for name, cfg in todo.items():
+        if cfg.view_cell_m not in cache:
+            cache[cfg.view_cell_m] = training.grasp_arrays(df, cfg.view_cell_m)
+        a = cache[cfg.view_cell_m]
+        inputs = {k: tuple(x[v] for x in a[:3]) for k, v in splits.items()}
+        targets = {k: a[3][v] for k, v in splits.items()}
+        t0 = time.perf_counter()
+        same = repr(replace(cfg, kappa=1.0))  # designs that differ only in kappa share the trained members
+        if same in trained:
+            model = copy.deepcopy(trained[same])
+            if hasattr(model, "kappa"):
+                model.kappa.fill_(cfg.kappa)
+        else:
+            model, _ = training.train_dgqnn(inputs, targets, cfg, progress=False)
+            trained[same] = model
+        p = model.predict(*inputs["val"])
+        rows[name] = {"val_roc_auc": training.roc_auc(p, targets["val"]),
+                      "val_average_precision": training.average_precision(p, targets["val"]),
+                      "train_s": time.perf_counter() - t0}
+        paths[name] = str(training.save_checkpoint(tmp / f"{len(paths)}.pt", model, cfg))
+        print(name, {k: round(v, 4) for k, v in rows[name].items()}, flush=True)
+    ecfg = config.eval_config(params)
+    dev = {"ycb_dev": evaluation.set_sources(testsets.DEVELOPMENT_SET)}
+    ab = evaluation.ablation_study(dev, ecfg, paths, trials=args.dev_trials, n_workers=args.workers)
+    table = pd.DataFrame(rows).T
+    table["dev_first_choice_success"] = ab.groupby("variant")["success"].mean().reindex(table.index)
+    table["dev_placements"] = ab.groupby("variant").size().reindex(table.index)
+    pd.set_option("display.width", 200)
+    print(table.round(4))
+    if args.out:
+        table.to_csv(args.out)
+
+
+if __name__ == "__main__":
+    main()
