@@ -12,6 +12,9 @@ Trains each candidate design on the training split of the uniform grasp dataset
 
 The test split and the unseen, YCB test50 and thin sets are not touched. The GSNN of
 ``models/gsnn.pt`` gives the gestures (run ``dvc repro train_gsnn`` first).
+
+With ``--planners`` it instead compares the committed planner (``models/``) with and without
+the CEM refinement on the same development placements (whole episodes, GSNN gestures).
 """
 from __future__ import annotations
 
@@ -58,8 +61,18 @@ def main(argv=None) -> None:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--only", default="", help="comma-separated design names (default: all)")
     ap.add_argument("--out", type=Path, default=None, help="write the table as CSV")
+    ap.add_argument("--planners", action="store_true", help="ours vs ours_cem on the development objects")
     args = ap.parse_args(argv)
     params = config.load_params()
+    if args.planners:
+        ecfg = replace(config.eval_config(params), methods=("ours", "ours_cem"), trials=args.dev_trials)
+        df, _ = evaluation.evaluate({"ycb_dev": evaluation.set_sources(testsets.DEVELOPMENT_SET)}, ecfg,
+                                    n_workers=args.workers)
+        for method, d in df.groupby("method", sort=False):
+            s, n = int(d["success"].sum()), len(d)
+            lo, hi = evaluation.wilson_interval(s, n)
+            print(f"{method}: {s}/{n} = {s / n:.3f} [{lo:.3f}, {hi:.3f}] on the YCB development objects")
+        return
     base = config.train_config(params, "dgqnn")
     if args.epochs:
         base = replace(base, epochs=args.epochs)
