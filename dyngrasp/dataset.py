@@ -223,24 +223,11 @@ def _object_rows(cfg: GenConfig, i: int) -> list[dict]:
     """All rows of object ``i``: one per grasp (grasp set) or one image (gesture set)."""
     rng = np.random.default_rng([cfg.seed, i])
     obj = draw_object(cfg, i, rng)
-    kind = obj.kind
     xy, yaw = random_placement(rng, cfg.workspace_half)
     sc, data = settled_scene(obj, xy, yaw, cfg)
     _, pooled, canonical, est, sigma = perceive_scene(sc, data, rng, cfg.depth_noise)
-    com = data.body("object").xipos.copy()
     label = gesture_label(obj.extents)
-    base = {
-        "object_id": i, "object_type": kind, "object_params": json.dumps(obj.params, sort_keys=True),
-        "object_mass": obj.mass, "extent_x": obj.extents[0], "extent_y": obj.extents[1],
-        "extent_z": obj.extents[2], "gesture": label,
-        "depth": pooled.astype(np.float32).tobytes(),
-        "canonical": canonical.astype(np.float32).tobytes(),
-        "centroid_x": np.nan if est is None else est.centroid[0],
-        "centroid_y": np.nan if est is None else est.centroid[1],
-        "centroid_z": np.nan if est is None else est.centroid[2],
-        "phi0": np.nan if est is None else est.phi0,
-        "com_x": com[0], "com_y": com[1], "com_z": com[2], "depth_noise_m": sigma, "seed": cfg.seed,
-    }
+    base = object_record(obj, i, label, data, pooled, canonical, est, sigma, cfg.seed)
     if cfg.kind == "gesture":
         return [{"sample": i, **base}]
     state = physics_state(sc, data)
@@ -250,18 +237,41 @@ def _object_rows(cfg: GenConfig, i: int) -> list[dict]:
         phi0 = 0.0 if est is None else est.phi0
         action = cfg.action_space.sample(g_rng, phi0)
         rnd = Randomization.draw(g_rng, cfg.randomization)
-        row = {"sample": i * cfg.grasps_per_object + j, "grasp": j, **base,
-               **dict(zip(ACTION_NAMES, action.tolist())), "dphi": float(action[5] - phi0),
-               **asdict(rnd)}
         if est is None:
             res = {"Q": -1.0, "success": False, "x_cm2": np.inf, "lifted": False, "lift_rise_m": 0.0,
                    "failure": "perception_failed", "sim_time_s": 0.0, "wall_time_s": 0.0, "n_steps": 0,
                    "max_penetration_m": 0.0, "detail": "", "push_forces": []}
         else:
             res = run_episode(sc, state, est.centroid, label, action, g_rng, cfg.episode, rnd).as_row()
-        row.update(res)
-        rows.append(row)
+        rows.append(grasp_row(i * cfg.grasps_per_object + j, j, base, action, phi0, rnd, res))
     return rows
+
+
+def object_record(obj, object_id: int, label: str, data, pooled, canonical, est, sigma: float, seed: int) -> dict:
+    """The columns every row of an object carries: its identity, sizes and label, the two
+    images, what perception estimated (NaN where it failed) and the true centre of mass."""
+    com = data.body("object").xipos.copy()
+    return {
+        "object_id": object_id, "object_type": obj.kind, "object_params": json.dumps(obj.params, sort_keys=True),
+        "object_mass": obj.mass, "extent_x": obj.extents[0], "extent_y": obj.extents[1],
+        "extent_z": obj.extents[2], "gesture": label,
+        "depth": pooled.astype(np.float32).tobytes(),
+        "canonical": canonical.astype(np.float32).tobytes(),
+        "centroid_x": np.nan if est is None else est.centroid[0],
+        "centroid_y": np.nan if est is None else est.centroid[1],
+        "centroid_z": np.nan if est is None else est.centroid[2],
+        "phi0": np.nan if est is None else est.phi0,
+        "com_x": com[0], "com_y": com[1], "com_z": com[2], "depth_noise_m": sigma, "seed": seed,
+    }
+
+
+def grasp_row(sample: int, grasp: int, base: dict, action, phi0: float, rnd: Randomization, result: dict,
+              extra: dict | None = None) -> dict:
+    """One grasp row: the object's record, the action (absolute phi and dphi = phi - phi0), the
+    randomisation, ``extra`` columns and the episode's result, in that column order."""
+    action = np.asarray(action, float)
+    return {"sample": sample, "grasp": grasp, **base, **dict(zip(ACTION_NAMES, action.tolist())),
+            "dphi": float(action[5] - phi0), **asdict(rnd), **(extra or {}), **result}
 
 
 _SCHEMA_FLOATS = ("object_mass", "extent_x", "extent_y", "extent_z", "centroid_x", "centroid_y",
@@ -279,7 +289,8 @@ def _shard_path(out: Path, s: int) -> Path:
     return out / f"shard-{s:05d}.parquet"
 
 
-def _sha256(path: Path) -> str:
+def file_sha256(path: str | Path) -> str:
+    """The sha256 of a file's bytes (hex)."""
     h = hashlib.sha256()
     with open(path, "rb") as f:
         for chunk in iter(lambda: f.read(1 << 20), b""):
@@ -395,7 +406,7 @@ def _write_manifest(cfg: GenConfig, out: Path, digest: str) -> dict:
         p = _shard_path(out, s)
         rows = pq.ParquetFile(p).metadata.num_rows
         n_rows += rows
-        shards.append({"file": p.name, "rows": rows, "sha256": _sha256(p)})
+        shards.append({"file": p.name, "rows": rows, "sha256": file_sha256(p)})
     man = {"kind": cfg.kind, "version": DATASET_VERSION, "params_hash": digest, "seed": cfg.seed,
            "n_objects": cfg.n_objects, "n_rows": n_rows, "grasps_per_object": cfg.grasps_per_object,
            "objects_per_shard": cfg.objects_per_shard, "shards": shards}
@@ -411,23 +422,26 @@ def verify(out: str | Path, manifest: dict | None = None) -> bool:
     man = manifest or json.loads((out / "manifest.json").read_text())
     for sh in man["shards"]:
         p = out / sh["file"]
-        if not p.exists() or _sha256(p) != sh["sha256"]:
+        if not p.exists() or file_sha256(p) != sh["sha256"]:
             return False
     return True
 
 
-def load(out: str | Path, columns: list[str] | None = None) -> pd.DataFrame:
+def load(out: str | Path, columns: list[str] | None = None, optional: tuple = ()) -> pd.DataFrame:
     """Read a finished dataset (all shards, in sample order) as a DataFrame.
 
-    Columns a dataset does not have are left out (a uniform grasp set has no ``round``)."""
+    ``optional``: columns read when the dataset has them and left out otherwise (a uniform
+    grasp set has no ``round``); a missing column of ``columns`` is an error."""
     out = Path(out)
     mf = out / "manifest.json"
     if not mf.exists():
         raise FileNotFoundError(f"{out} has no manifest.json: the dataset is missing or unfinished")
     man = json.loads(mf.read_text())
-    if columns is not None and man["shards"]:
+    if optional and man["shards"]:
         have = set(pq.ParquetFile(out / man["shards"][0]["file"]).schema_arrow.names)
-        columns = [c for c in columns if c in have]
+        columns = (list(columns) if columns is not None else None)
+        if columns is not None:
+            columns += [c for c in optional if c in have and c not in columns]
     frames = [pq.read_table(out / sh["file"], columns=columns).to_pandas() for sh in man["shards"]]
     return pd.concat(frames, ignore_index=True)
 
@@ -460,6 +474,7 @@ def network_images(df: pd.DataFrame, view_cell_m: float) -> np.ndarray:
 
 __all__ = ["ActionSpace", "GenConfig", "generate", "load", "verify", "gesture_label", "depth_images",
            "canonical_maps", "network_images", "draw_object", "perceive_scene", "settled_scene", "physics_state",
+           "object_record", "grasp_row", "file_sha256",
            "summary", "timings"]
 
 

@@ -475,19 +475,31 @@ def trial_frames(row: dict, sources: dict[str, list[ObjectSource]], cfg: EvalCon
 
 # --------------------------------------------------------------------------- where the shortfall comes from
 
-def _study_trial(args) -> list[dict]:
-    """Execute the DGQNN's ``n_top`` best and ``n_random`` random candidates of C on one placement."""
-    source, cfg, set_index, k, t, n_top, n_random = args
+def _placed_candidates(source, cfg: EvalConfig, set_index: int, k: int, t: int, pl: Planner):
+    """Placement ``t`` of object ``k`` and ``pl``'s view of it: (scene, physics state, images,
+    pose estimate, GSNN gesture, candidates in C, the rng that drew them), or None when the
+    planner sees nothing to grasp. The candidate study and the lever ablation share it, so
+    both rank the same candidates."""
     obj = source.build(cfg.seed)
     sc, d, depth, _, _ = place_trial(obj, cfg, set_index, k, t)
     state = physics_state(sc, d)
-    pl = planners(cfg)["ours"]
     rng = np.random.default_rng([cfg.seed, set_index, k, t, 3])
     try:
         images, est, gesture, _, occ, _ = pl.observe(depth)
         cand, _ = pl.candidates(rng, est, gesture, occ)
     except PlanningError:
+        return None
+    return sc, state, images, est, gesture, cand, rng
+
+
+def _study_trial(args) -> list[dict]:
+    """Execute the DGQNN's ``n_top`` best and ``n_random`` random candidates of C on one placement."""
+    source, cfg, set_index, k, t, n_top, n_random = args
+    pl = planners(cfg)["ours"]
+    placed = _placed_candidates(source, cfg, set_index, k, t, pl)
+    if placed is None:
         return []
+    sc, state, images, est, gesture, cand, rng = placed
     scores = pl.score(images, cand, est.phi0, gesture)
     order = np.argsort(-scores, kind="stable")
     picks = [("top", int(i), r) for r, i in enumerate(order[:n_top])]
@@ -547,16 +559,11 @@ def study_summary(df: pd.DataFrame) -> dict:
 def _ablation_trial(args) -> list[dict]:
     """Every DGQNN variant's first choice on one placement (the GSNN gesture, the same candidates)."""
     source, cfg, set_index, k, t, variants = args
-    obj = source.build(cfg.seed)
-    sc, d, depth, _, _ = place_trial(obj, cfg, set_index, k, t)
-    state = physics_state(sc, d)
     base = _ablation_planner(next(iter(variants.values())), cfg, with_gsnn=True)
-    rng = np.random.default_rng([cfg.seed, set_index, k, t, 3])
-    try:
-        images, est, gesture, _, occ, _ = base.observe(depth)
-        cand, _ = base.candidates(rng, est, gesture, occ)
-    except PlanningError:
+    placed = _placed_candidates(source, cfg, set_index, k, t, base)
+    if placed is None:
         return []
+    sc, state, images, est, gesture, cand, _ = placed
     rows = []
     for name, path in variants.items():
         pl = _ablation_planner(path, cfg)

@@ -72,6 +72,8 @@ class _Normalised(nn.Module):
 class GSNN(_Normalised):
     """LeNet-5 style gesture classifier: 2 conv + pool stages, 3 fully connected layers."""
 
+    n_classes = N_GESTURES  # output logits
+
     def __init__(self, dropout: float = 0.5, view_cell_m: float = 0.0):
         super().__init__(view_cell_m=view_cell_m)
         self.features = nn.Sequential(
@@ -104,6 +106,8 @@ class DGQNN(_Normalised):
     narrow because they cost the CPU time (0.43 M multiply-adds per sample), the fully
     connected layers hold the parameters.
     """
+
+    n_classes = 2  # output logits: failure, success
 
     def __init__(self, dropout: float = 0.5, view_cell_m: float = 0.0):
         super().__init__(N_ACTION, view_cell_m)
@@ -157,6 +161,8 @@ class DGQNNEnsemble(nn.Module):
     candidate that only one member likes ranks below one they all agree on. With one member
     it is that member's probability. All members share one input view.
     """
+
+    n_classes = 2
 
     def __init__(self, n_members: int = 3, dropout: float = 0.5, view_cell_m: float = 0.0, kappa: float = 1.0):
         super().__init__()

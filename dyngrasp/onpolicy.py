@@ -20,29 +20,19 @@ they never collide with the uniform set's.
 """
 from __future__ import annotations
 
-import hashlib
-import json
-from dataclasses import asdict, replace
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
-from .dataset import (GenConfig, draw_object, gesture_label, perceive_scene, physics_state, settled_scene,
-                      generate)
-from .episode import ACTION_NAMES, Randomization, run_episode
+from .dataset import (GenConfig, draw_object, file_sha256, generate, gesture_label, grasp_row, object_record,
+                      perceive_scene, physics_state, settled_scene)
+from .episode import Randomization, run_episode
 from .planner import Planner, PlannerConfig, PlanningError
 from .world import random_placement
 
 ID_OFFSET = 1_000_000
 """Object ids of round r start at r * ID_OFFSET (the uniform set's ids are below it)."""
-
-
-def file_sha256(path: str | Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for chunk in iter(lambda: f.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
 
 
 def round_config(base: GenConfig, checkpoint: str | Path, round_index: int, n_objects: int, seed: int,
@@ -105,28 +95,16 @@ def policy_rows(cfg: GenConfig, i: int) -> list[dict]:
     explore = np.random.default_rng([cfg.seed, i, 0, 1]).choice(rest, n_explore, replace=False) if n_explore else []
     picks = [("top", int(k), r) for r, k in enumerate(order[:n_top])] + \
             [("explore", int(k), r) for r, k in enumerate(explore)]
-    com = data.body("object").xipos.copy()
     oid = pol["id_offset"] + i
-    base = {
-        "object_id": oid, "object_type": obj.kind, "object_params": json.dumps(obj.params, sort_keys=True),
-        "object_mass": obj.mass, "extent_x": obj.extents[0], "extent_y": obj.extents[1],
-        "extent_z": obj.extents[2], "gesture": label,
-        "depth": pooled.astype(np.float32).tobytes(), "canonical": canonical.astype(np.float32).tobytes(),
-        "centroid_x": est.centroid[0], "centroid_y": est.centroid[1], "centroid_z": est.centroid[2],
-        "phi0": est.phi0, "com_x": com[0], "com_y": com[1], "com_z": com[2], "depth_noise_m": sigma,
-        "seed": cfg.seed, "round": pol["round"],
-    }
+    base = {**object_record(obj, oid, label, data, pooled, canonical, est, sigma, cfg.seed), "round": pol["round"]}
     state = physics_state(sc, data)
     rows = []
     for j, (policy, k, rank) in enumerate(picks):
         g_rng = np.random.default_rng([cfg.seed, i, j + 1])
-        action = cand[k]
         rnd = Randomization.draw(g_rng, cfg.randomization)
-        res = run_episode(sc, state, est.centroid, label, action, g_rng, cfg.episode, rnd).as_row()
-        rows.append({"sample": oid * cfg.grasps_per_object + j, "grasp": j, **base,
-                     **dict(zip(ACTION_NAMES, np.asarray(action, float).tolist())),
-                     "dphi": float(action[5] - est.phi0), **asdict(rnd), "policy": policy, "rank": rank,
-                     "predicted": float(scores[k]), **res})
+        res = run_episode(sc, state, est.centroid, label, cand[k], g_rng, cfg.episode, rnd).as_row()
+        rows.append(grasp_row(oid * cfg.grasps_per_object + j, j, base, cand[k], est.phi0, rnd, res,
+                              {"policy": policy, "rank": rank, "predicted": float(scores[k])}))
     return rows
 
 

@@ -114,8 +114,7 @@ def train(model: nn.Module, inputs: dict[str, tuple], targets: dict[str, np.ndar
     X = {k: tuple(torch.as_tensor(np.asarray(a)) for a in v) for k, v in inputs.items()}
     Y = {k: torch.as_tensor(np.asarray(v, np.int64)) for k, v in targets.items()}
     opt = torch.optim.SGD(model.parameters(), lr=cfg.lr, momentum=cfg.momentum)
-    n_classes = 2 if isinstance(model, (nets.DGQNN, nets.DGQNNEnsemble)) else nets.N_GESTURES
-    loss_fn = nn.CrossEntropyLoss(weight=class_weights(Y["train"], cfg, n_classes))
+    loss_fn = nn.CrossEntropyLoss(weight=class_weights(Y["train"], cfg, model.n_classes))
     n = len(Y["train"])
     hist = []
     t_train = 0.0
@@ -372,11 +371,6 @@ def load_checkpoint(path: str | Path, arch: str | None = None) -> tuple[nn.Modul
 
 GRASP_ACTION_COLUMNS = ("x", "y", "z", "psi", "theta", "phi", "dphi", "q")
 """The dataset columns :func:`grasp_arrays` reads besides the image, gesture and success."""
-
-
-def image_columns(view_cell_m: float) -> list[str]:
-    """The dataset column the images of a view are made from."""
-    return ["canonical"] if view_cell_m else ["depth"]
 
 
 def gesture_arrays(df: pd.DataFrame, view_cell_m: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
