@@ -10,6 +10,15 @@ export PYOPENGL_PLATFORM ?= egl
 # stage commands (papermill, python) run from the venv
 export PATH := $(abspath $(VENV))/bin:$(PATH)
 
+# `make repro PROFILE=smoke|paper` runs that profile in runs/<name>/ (README "Profiles")
+PROFILE ?= default
+# PyTorch's CPU wheels (torch==2.13.0+cpu) live on PyTorch's own index, next to PyPI. It is added
+# only when it answers within 5 s, so an install where it cannot be reached neither waits on it
+# nor fails (a local wheel folder in pip's configuration then provides the wheel).
+TORCH_INDEX := https://download.pytorch.org/whl/cpu
+TORCH_INDEX_OK = $(shell $(PYTHON) -c 'import urllib.request as u; u.urlopen("$(TORCH_INDEX)/", timeout=5)' >/dev/null 2>&1 && echo yes)
+PIP_INDEX = $(if $(TORCH_INDEX_OK),--extra-index-url $(TORCH_INDEX),)
+
 .PHONY: repro test venv lock clean-venv
 
 venv: $(STAMP)
@@ -19,14 +28,18 @@ $(STAMP): environment.lock pyproject.toml
 	@$(PYTHON) -c 'import sys; assert sys.version_info[:2] == (3, 11) and sys.version_info >= (3, 11, 5), "dyngrasp needs CPython 3.11.5 or newer 3.11 (the lock has packages requiring it), found " + sys.version + "; pass make PY=/path/to/python3.11"' 
 	rm -rf $(VENV)
 	$(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --require-hashes --no-deps -r environment.lock
+	$(BIN)/python -m pip install --quiet --require-hashes --no-deps $(PIP_INDEX) -r environment.lock
 	$(BIN)/python -m pip install --quiet --no-deps --no-build-isolation -e .
 	$(BIN)/python -m ipykernel install --sys-prefix --name python3 --display-name "Python 3 (dyngrasp)" >/dev/null
 	$(BIN)/python -m pip check
 	touch $(STAMP)
 
 repro: $(STAMP)
+ifeq ($(PROFILE),default)
 	$(BIN)/dvc repro
+else
+	$(BIN)/python -m dyngrasp.profiles run $(PROFILE)
+endif
 
 test: $(STAMP)
 	$(BIN)/python -m pytest
@@ -36,7 +49,7 @@ lock:
 	$(PYTHON) -m venv /tmp/dyngrasp-lockenv
 	/tmp/dyngrasp-lockenv/bin/pip install --quiet pip-tools
 	/tmp/dyngrasp-lockenv/bin/pip-compile --generate-hashes --allow-unsafe --strip-extras \
-	  --no-emit-index-url --no-emit-find-links -o environment.lock requirements.in
+	  $(PIP_INDEX) --no-emit-index-url --no-emit-find-links -o environment.lock requirements.in
 
 clean-venv:
 	rm -rf $(VENV)

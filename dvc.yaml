@@ -1,7 +1,8 @@
 # The pipeline: each stage executes a notebook with papermill. Parameters come from
 # params.yaml through DVC templating (${section.key}), so DVC tracks every one of them.
-# Executed notebooks, metrics, plot data and figures are small uncached outputs committed
-# with dvc.lock; data and models (later stages) are cached outputs.
+# Executed notebooks, metrics (results only; wall times go to timings/), plot data (plots/),
+# figures, RESULTS.md and the trained checkpoints (models/, each under 1 MB) are small uncached
+# outputs committed with dvc.lock; the datasets (data/) are cached outputs.
 stages:
   world:
     cmd: >-
@@ -31,6 +32,9 @@ stages:
       - dyngrasp/render.py
       - dyngrasp/figures.py
       - dyngrasp/metrics.py
+      - dyngrasp/published.py
+      - dyngrasp/published.yaml
+      - dyngrasp/timings.py
       - assets/hand
       - assets/ycb/mustard_bottle
     params:
@@ -41,7 +45,7 @@ stages:
     outs:
       - reports/00_world.ipynb:
           cache: false
-      - figures/fig2_gestures.png:
+      - plots/fig2_hand:
           cache: false
       - figures/world_depth.png:
           cache: false
@@ -68,6 +72,7 @@ stages:
       -p card_actions ${hand_study.card_actions}
       -p prism_actions ${hand_study.prism_actions}
       -p seed ${hand_study.seed}
+      -p gallery_tries ${hand_study.gallery_tries}
       -p n_workers ${hand_study.n_workers}
     deps:
       - notebooks/00b_hand.ipynb
@@ -89,6 +94,9 @@ stages:
       - dyngrasp/render.py
       - dyngrasp/figures.py
       - dyngrasp/metrics.py
+      - dyngrasp/published.py
+      - dyngrasp/published.yaml
+      - dyngrasp/timings.py
       - dyngrasp/evaluation.py
       - dyngrasp/quality.py
       - assets/hand
@@ -112,6 +120,8 @@ stages:
       - figures/hand_card_pickup.png:
           cache: false
       - figures/hand_prism_grasp.png:
+          cache: false
+      - plots/fig2_grasps:
           cache: false
     metrics:
       - metrics/hand.json:
@@ -147,6 +157,9 @@ stages:
       - dyngrasp/render.py
       - dyngrasp/figures.py
       - dyngrasp/metrics.py
+      - dyngrasp/published.py
+      - dyngrasp/published.yaml
+      - dyngrasp/timings.py
       - assets/hand
     params:
       - seed
@@ -168,9 +181,13 @@ stages:
           cache: false
       - figures/action_convention.png:
           cache: false
-      - figures/fig4c_quality_distribution.png:
+      - plots/fig4c_quality.csv:
           cache: false
-      - figures/fig4e_heatmap.png:
+      - plots/fig4e_heatmap.csv:
+          cache: false
+      - plots/fig4e_prism.json:
+          cache: false
+      - timings/data.json:
           cache: false
       - figures/card_pickup.png:
           cache: false
@@ -210,6 +227,9 @@ stages:
       - dyngrasp/gestures.py
       - dyngrasp/figures.py
       - dyngrasp/metrics.py
+      - dyngrasp/published.py
+      - dyngrasp/published.yaml
+      - dyngrasp/timings.py
     params:
       - train.split
       - train.split_seed
@@ -217,7 +237,10 @@ stages:
       - train.threads
       - train.gsnn
     outs:
-      - models/gsnn.pt
+      - models/gsnn.pt:  # committed to git (under 1 MB): a fresh clone plans without retraining
+          cache: false
+      - timings/gsnn.json:
+          cache: false
       - reports/02_train_gsnn.ipynb:
           cache: false
       - figures/gsnn_confusion.png:
@@ -275,6 +298,9 @@ stages:
       - dyngrasp/gestures.py
       - dyngrasp/figures.py
       - dyngrasp/metrics.py
+      - dyngrasp/published.py
+      - dyngrasp/published.yaml
+      - dyngrasp/timings.py
     params:
       - train.split
       - train.split_seed
@@ -297,12 +323,17 @@ stages:
       # persist: an interrupted round resumes from its finished shards (config hash guarded)
       - data/onpolicy:
           persist: true
-      - models/dgqnn.pt
-      - models/dgqnn_round0.pt
-      - models/ablation
+      - models/dgqnn.pt:  # committed to git, like every checkpoint here (each under 1 MB)
+          cache: false
+      - models/dgqnn_round0.pt:
+          cache: false
+      - models/ablation:
+          cache: false
+      - timings/dgqnn.json:
+          cache: false
       - reports/03_train_dgqnn.ipynb:
           cache: false
-      - figures/fig6_training_curves.png:
+      - figures/dgqnn_reliability.png:
           cache: false
       - figures/dgqnn_learning_curve.png:
           cache: false
@@ -314,13 +345,17 @@ stages:
           cache: false
           x: epoch
           y: val_loss
+      - metrics/dgqnn_table2_history.csv:
+          cache: false
+          x: epoch
+          y: val_loss
       - metrics/dgqnn_calibration.csv:
           cache: false
           x: mean_predicted
           y: observed
   planner_benchmark:
     # planning time per plan on this CPU (1000 candidates; the static planner in the same run)
-    cmd: python benchmarks/planner.py --plans ${planner_benchmark.plans} --objects ${planner_benchmark.objects} --static-plans ${planner_benchmark.static_plans} --out metrics/planner_benchmark.json
+    cmd: python benchmarks/planner.py --plans ${planner_benchmark.plans} --objects ${planner_benchmark.objects} --static-plans ${planner_benchmark.static_plans} --out timings/planner_benchmark.json
     deps:
       - benchmarks/planner.py
       - models/gsnn.pt
@@ -342,6 +377,9 @@ stages:
       - dyngrasp/config.py
       - dyngrasp/gestures.py
       - dyngrasp/metrics.py
+      - dyngrasp/published.py
+      - dyngrasp/published.yaml
+      - dyngrasp/timings.py
       - dyngrasp/parallel.py
       - dyngrasp/paths.py
       - dyngrasp/progress.py
@@ -349,8 +387,8 @@ stages:
       - dyngrasp/world.py
     params:
       - planner_benchmark
-    metrics:
-      - metrics/planner_benchmark.json:
+    outs:  # wall times: a timing file, not a result metric
+      - timings/planner_benchmark.json:
           cache: false
   evaluate:
     cmd: >-
@@ -376,7 +414,7 @@ stages:
       - models/dgqnn.pt
       - models/dgqnn_round0.pt
       - models/ablation
-      - metrics/planner_benchmark.json
+      - timings/planner_benchmark.json
       - assets/ycb
       - assets/hand
       - dyngrasp/paths.py
@@ -402,7 +440,11 @@ stages:
       - dyngrasp/baselines.py
       - dyngrasp/evaluation.py
       - dyngrasp/figures.py
+      - dyngrasp/results.py
       - dyngrasp/metrics.py
+      - dyngrasp/published.py
+      - dyngrasp/published.yaml
+      - dyngrasp/timings.py
     params:
       - seed
       - scene
@@ -421,11 +463,11 @@ stages:
           cache: false
       - figures/evaluation_levers.png:
           cache: false
-      - figures/fig7_grasps.png:
+      - plots/fig7:
           cache: false
-      - figures/table3.md:
+      - timings/evaluation.json:
           cache: false
-      - figures/table3.png:
+      - timings/evaluation_plan_times.csv:
           cache: false
     metrics:
       - metrics/evaluation.json:
@@ -476,6 +518,9 @@ stages:
       - dyngrasp/comparison.py
       - dyngrasp/figures.py
       - dyngrasp/metrics.py
+      - dyngrasp/published.py
+      - dyngrasp/published.yaml
+      - dyngrasp/timings.py
     params:
       - seed
       - scene
@@ -491,7 +536,7 @@ stages:
     outs:
       - reports/05_q1_comparison.ipynb:
           cache: false
-      - figures/fig9_q1_comparison.png:
+      - plots/fig9:
           cache: false
       - figures/q1_by_set.png:
           cache: false
@@ -503,3 +548,81 @@ stages:
           cache: false
           x: mu
           y: q1_static
+  figures:
+    # the paper's figures and Table 3 from the saved plot data, and RESULTS.md (no simulation here)
+    cmd: >-
+      papermill notebooks/06_figures.ipynb reports/06_figures.ipynb -k python3 --no-progress-bar
+      -p params_file params.yaml
+    deps:
+      - notebooks/06_figures.ipynb
+      - dyngrasp/figures.py
+      - dyngrasp/results.py
+      - dyngrasp/profiles.py
+      - dyngrasp/published.py
+      - dyngrasp/published.yaml
+      - dyngrasp/timings.py
+      - dyngrasp/metrics.py
+      - dyngrasp/render.py
+      - dyngrasp/config.py
+      - dyngrasp/paths.py
+      - dyngrasp/arm.py
+      - dyngrasp/gestures.py
+      - dyngrasp/hand.py
+      - dyngrasp/objects.py
+      - dyngrasp/perception.py
+      - dyngrasp/scene.py
+      - profiles
+      - plots/fig2_hand
+      - plots/fig2_grasps
+      - plots/fig4c_quality.csv
+      - plots/fig4e_heatmap.csv
+      - plots/fig4e_prism.json
+      - plots/fig7
+      - plots/fig9
+      - metrics/data.json
+      - metrics/gsnn.json
+      - metrics/gsnn_history.csv
+      - metrics/dgqnn.json
+      - metrics/dgqnn_history.csv
+      - metrics/dgqnn_table2_history.csv
+      - metrics/evaluation.json
+      - metrics/evaluation_trials.csv
+      - metrics/q1.json
+      - metrics/q1_vs_mu.csv
+      - timings/data.json
+      - timings/gsnn.json
+      - timings/dgqnn.json
+      - timings/evaluation.json
+      - timings/planner_benchmark.json
+      - reports/00_world.ipynb
+      - reports/00b_hand.ipynb
+      - reports/01_generate_data.ipynb
+      - reports/02_train_gsnn.ipynb
+      - reports/03_train_dgqnn.ipynb
+      - reports/04_evaluate.ipynb
+      - reports/05_q1_comparison.ipynb
+    params:
+      - data
+    outs:
+      - reports/06_figures.ipynb:
+          cache: false
+      - RESULTS.md:
+          cache: false
+      - timings/stages.json:
+          cache: false
+      - figures/fig2_gestures.png:
+          cache: false
+      - figures/fig4c_quality_distribution.png:
+          cache: false
+      - figures/fig4e_heatmap.png:
+          cache: false
+      - figures/fig6_training_curves.png:
+          cache: false
+      - figures/fig7_grasps.png:
+          cache: false
+      - figures/fig9_q1_comparison.png:
+          cache: false
+      - figures/table3.md:
+          cache: false
+      - figures/table3.png:
+          cache: false

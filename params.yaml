@@ -1,4 +1,5 @@
-# dyngrasp parameters. SI units throughout (m, kg, rad, N, s); the paper's cm are converted.
+# dyngrasp parameters: the default profile (profiles/smoke.yaml and profiles/paper.yaml override it;
+# README "Profiles"). SI units throughout (m, kg, rad, N, s); the paper's cm are converted.
 seed: 2024
 
 scene:
@@ -32,6 +33,7 @@ hand_study:                  # the hand stage's measurements (dyngrasp.hand_stud
   card_placements: 20        # cards, each tried with card_actions sampled actions
   card_actions: 150          # (the planner samples 1000; the best of these is the card oracle)
   prism_actions: 150         # sampled actions on the Figure 9 prism
+  gallery_tries: 40          # Figure 2: plausible actions tried per gesture and object until one holds
   seed: 17
   n_workers: 2
 
@@ -61,13 +63,13 @@ data:
   n_grasp_objects: 2000      # grasp dataset: objects x grasps_per_object rows (paper: ~300,000)
   grasps_per_object: 10
   grasp_seed: 1
-  n_gesture_images: 15000    # gesture dataset for the GSNN (paper: ~60,000; 60k cost ~27 min on 2 cores)
+  n_gesture_images: 15000    # gesture dataset for the GSNN (paper: ~60,000, the paper profile)
   gesture_balance: true      # draw objects until the three gesture classes are equally frequent
   gesture_seed: 2
   objects_per_shard: 25
   n_workers: 2               # processes; the data do not depend on it
-  heatmap_step_m: 0.01       # Figure 4E grid step (paper: 2 mm)
-  heatmap_trials: 4          # randomised trials per cell (paper: 20)
+  heatmap_step_m: 0.005      # Figure 4E grid step, 13 x 13 cells over [-3, 3] cm (paper: 2 mm; the paper profile)
+  heatmap_trials: 10         # randomised trials per cell (paper: 20)
   card_trials: 300           # sampled actions on 1-2 mm cards
   figure_seed: 3
 
@@ -113,7 +115,7 @@ evaluate:                    # simulated evaluation on unseen objects (paper 4.1
   study_random: 20           # 20 random ones of C, on the first
   study_trials: 1            # placement of every object
 
-planner_benchmark:           # benchmarks/planner.py: time per plan on this CPU (metrics/planner_benchmark.json)
+planner_benchmark:           # benchmarks/planner.py: time per plan on this CPU (timings/planner_benchmark.json)
   plans: 30                  # plans per object for our planner (and for its CEM variant)
   objects: 6
   static_plans: 1            # plans per object for the static planner (about a second each)

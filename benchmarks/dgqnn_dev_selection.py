@@ -32,7 +32,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import pandas as pd  # noqa: E402
 
-from dyngrasp import config, dataset, evaluation, testsets, training  # noqa: E402
+from dyngrasp import config, dataset, evaluation, metrics, testsets, training  # noqa: E402
 from dyngrasp.paths import REPO_ROOT  # noqa: E402
 
 
@@ -70,7 +70,7 @@ def main(argv=None) -> None:
                                     n_workers=args.workers)
         for method, d in df.groupby("method", sort=False):
             s, n = int(d["success"].sum()), len(d)
-            lo, hi = evaluation.wilson_interval(s, n)
+            lo, hi = metrics.wilson_interval(s, n)
             print(f"{method}: {s}/{n} = {s / n:.3f} [{lo:.3f}, {hi:.3f}] on the YCB development objects")
         return
     base = config.train_config(params, "dgqnn")

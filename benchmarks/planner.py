@@ -1,14 +1,14 @@
 """Planning time: our planner (1000 candidates, one batched DGQNN pass) against the static
 GraspIt!-style baseline, measured in the same run on the same placements.
 
-    python benchmarks/planner.py [--plans 30] [--objects 6] [--static-plans 1] [--out metrics/planner_benchmark.json]
+    python benchmarks/planner.py [--plans 30] [--objects 6] [--static-plans 1] [--out timings/planner_benchmark.json]
 
 Prints the median time per plan with its breakdown (image processing, gesture selection,
 action selection), the target (10 ms on this CPU; the paper: 0.41 s), the static planner's
 median, and the ratio static / ours. The checkpoints of ``dvc repro`` are used when present
 (models/), else untrained networks of the same size (the time does not depend on the weights).
 With ``--out`` the figures are also written as JSON (the ``planner_benchmark`` stage of
-``dvc repro`` writes ``metrics/planner_benchmark.json``): ``median_s``, ``p95_s``, ``breakdown``
+``dvc repro`` writes ``timings/planner_benchmark.json``): ``median_s``, ``p95_s``, ``breakdown``
 (median seconds per step), ``static_median_s``, ``static_over_ours``, the CEM planner's
 ``cem_median_s`` and what was measured.
 """
@@ -29,11 +29,12 @@ import torch  # noqa: E402
 
 from dyngrasp import baselines, dataset, objects, perception, planner, probes  # noqa: E402
 from dyngrasp.nets import DGQNN, GSNN  # noqa: E402
-from dyngrasp.metrics import write_metrics  # noqa: E402
+from dyngrasp.timings import write_timings  # noqa: E402
+from dyngrasp import published  # noqa: E402
 from dyngrasp.paths import REPO_ROOT  # noqa: E402
 
 TARGET_S = 0.010
-PAPER_S = 0.41
+PAPER_S = float(published.value("planning_time_s"))
 
 
 def load_planner(**kw) -> tuple[planner.Planner, str]:
@@ -99,7 +100,7 @@ def main(argv=None) -> None:
     print(f"static baseline median per plan over {len(static_t)} plans: {st:.3f} s; static / ours = {st / ours:.0f}x")
     if args.out is not None:
         r = rows["ours"]
-        write_metrics(args.out, {
+        write_timings(args.out, {
             "median_s": ours, "p95_s": float(np.quantile([t["total"] for t in r], 0.95)),
             "breakdown": {k: float(np.median([t[k] for t in r])) for k in ("image_processing", "gesture_selection",
                                                                           "action_selection")},

@@ -1,10 +1,39 @@
-"""Command line: ``python -m dyngrasp evaluate --objects DIR --trials N --out results.json``.
+"""Command line: ``python -m dyngrasp evaluate --objects DIR [--trials N] [--out results.json]``.
 
-Evaluates the trained planner (and, on request, the baselines) on every object in DIR: mesh
-files (OBJ/STL; ``--scale`` multiplies the coordinates, e.g. 0.001 for millimetres; the mass
-comes from ``--density`` unless ``--mass`` is given) and folders laid out like the YCB ones
-(``mesh.stl`` plus ``hull_*.stl``). A broken mesh is reported and skipped. The simulation,
-scene and action-space settings come from ``params.yaml`` (``--params``).
+Evaluates the trained planner (and, on request, the baselines: ``--methods``) on the objects
+in DIR, ``--trials`` random placements each (default 5), and writes the per-trial rows and the
+summary to ``--out`` (default ``results.json``).
+
+Objects. A folder that is itself an object (``mesh.stl`` plus its ``hull_*.stl`` collision
+hulls, like ``assets/ycb/mug``) is one object. Any other folder holds objects: mesh files
+(OBJ/STL; ``--scale`` multiplies the coordinates, e.g. 0.001 for millimetres) and sub-folders
+laid out like the YCB ones. ``hull_*.stl`` files are never objects. A broken mesh is reported
+and skipped.
+
+Mass. ``--mass`` (kg, every object) when given; else the ``mass_kg`` that the folder's
+``objects.json`` (name -> {"mass_kg": ..., "test50": ...}, like ``assets/ycb/objects.json``;
+for a folder that is itself an object, the one in the folder above it) lists for the object;
+else ``--density`` (kg/m^3, default 500) times its volume. The printed table and the results
+JSON (``objects``, and ``mass_kg``/``mass_source`` of every trial) say which mass each object
+got and where it came from.
+
+Selection. ``--test50``: only the objects whose ``objects.json`` entry has ``test50`` true (an
+error without an objects.json); ``--list FILE``: only the names in FILE (one a line, ``#``
+starts a comment; an unknown name is an error).
+
+Convex decomposition. A mesh without hull files gets its collision hulls from CoACD, cached
+under ``.cache/coacd`` by a hash of the mesh and the settings. The meshes with no cache entry
+yet are decomposed first, in parallel on the workers, with a progress bar per mesh.
+``--decomposition fast`` uses coarser CoACD settings (several times faster, rougher hulls,
+cached apart from the default ones); the preset used is printed and in the results JSON
+(``decomposition``).
+
+Workers and checkpoints. ``--workers`` processes (default: the cores this process may use; 0:
+this process) run the trials, the progress bar counting trials per second. ``--checkpoints``
+(default ``models/``) holds ``gsnn.pt`` and ``dgqnn.pt``. The simulation, scene and
+action-space settings come from ``params.yaml`` (``--params``). Bad arguments (a missing
+folder, no objects, unknown names, ``--test50`` without objects.json, non-positive numbers, a
+missing checkpoint) end with exit status 2 and a message on standard error.
 """
 from __future__ import annotations
 
@@ -16,56 +45,143 @@ from pathlib import Path
 from .paths import REPO_ROOT
 
 
+CHECKPOINT_STAGES = {"gsnn.pt": "train_gsnn", "dgqnn.pt": "train_dgqnn", "dgqnn_round0.pt": "train_dgqnn"}
+
+
+def default_workers() -> int:
+    """The number of cores this process may run on (all of the machine's where unknown)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
+def _error(message: str) -> int:
+    print(f"error: {message}", file=sys.stderr)
+    return 2
+
+
+def missing_checkpoint_message(path: Path) -> str:
+    """What to do about a missing network checkpoint."""
+    stage = CHECKPOINT_STAGES.get(path.name, "train_gsnn train_dgqnn")
+    try:
+        shown = path.resolve().relative_to(REPO_ROOT.resolve())
+    except ValueError:
+        shown = path
+    return (f"checkpoint {shown} not found. The trained networks are committed to git under models/ "
+            f"(`git checkout -- {shown}` restores it); `dvc repro {stage}` trains it again; or pass "
+            "--checkpoints DIR, a folder holding gsnn.pt and dgqnn.pt")
+
+
+def _run_trials(jobs: list, workers: int, progress: bool) -> list[dict]:
+    """The rows of :func:`evaluation.run_trial` over ``jobs`` (as :func:`evaluation.evaluate` runs
+    them), on ``workers`` processes, with a progress bar counting trials."""
+    from . import evaluation
+    from .parallel import pmap
+
+    return [r for trial in pmap(evaluation.run_trial, jobs, workers, desc="evaluation", progress=progress,
+                                unit="trial") for r in trial]
+
+
 def _evaluate(args) -> int:
-    os.environ.setdefault("MUJOCO_GL", "egl")
+    os.environ.setdefault("MUJOCO_GL", "egl")  # before anything imports mujoco; inherited by the workers
     from dataclasses import replace
 
-    from . import config, evaluation
+    import pandas as pd
 
-    params = config.load_params(args.params)
-    cfg = config.eval_config(params)
-    ckpt = Path(args.checkpoints) if args.checkpoints else REPO_ROOT / "models"
-    methods = tuple(m.strip() for m in args.methods.split(",") if m.strip()) if args.methods else ("ours",)
+    from . import config, evaluation, objects
+
+    if args.trials < 1:
+        return _error(f"--trials must be a positive number of placements per object, got {args.trials}")
+    workers = default_workers() if args.workers is None else args.workers
+    if workers < 0:
+        return _error(f"--workers must be 0 (this process) or a positive number of processes, got {workers}")
     for name, v in (("--scale", args.scale), ("--density", args.density), ("--mass", args.mass)):
         if v is not None and not v > 0:
-            print(f"error: {name} must be positive, got {v}", file=sys.stderr)
-            return 2
-    for name in ("gsnn.pt", Path(cfg.dgqnn_checkpoint).name):
+            return _error(f"{name} must be positive, got {v}")
+    try:
+        params = config.load_params(args.params)
+        cfg = config.eval_config(params)
+    except (ValueError, FileNotFoundError) as exc:
+        return _error(str(exc))
+    ckpt = Path(args.checkpoints) if args.checkpoints else REPO_ROOT / "models"
+    methods = tuple(m.strip() for m in args.methods.split(",") if m.strip()) if args.methods else ("ours",)
+    names = {"gsnn_checkpoint": "gsnn.pt", "dgqnn_checkpoint": Path(cfg.dgqnn_checkpoint).name}
+    if "ours_round0" in methods:
+        names["dgqnn_round0_checkpoint"] = Path(cfg.dgqnn_round0_checkpoint).name
+    for name in names.values():
         if not (ckpt / name).is_file():
-            print(f"error: checkpoint {ckpt / name} not found (run `dvc repro` or pass --checkpoints DIR)",
-                  file=sys.stderr)
-            return 2
+            return _error(missing_checkpoint_message(ckpt / name))
     try:
         cfg = replace(cfg, trials=args.trials, methods=methods, seed=args.seed,
-                      gsnn_checkpoint=str(ckpt / "gsnn.pt"),
-                      dgqnn_checkpoint=str(ckpt / Path(cfg.dgqnn_checkpoint).name))
-        sources = evaluation.folder_sources(args.objects, scale=args.scale, density=args.density, mass=args.mass)
+                      **{k: str(ckpt / n) for k, n in names.items()})
+        selected = evaluation.read_name_list(args.list) if args.list else None
+        sources = evaluation.folder_sources(args.objects, scale=args.scale, density=args.density, mass=args.mass,
+                                            test50=args.test50, names=selected, decomposition=args.decomposition)
     except (ValueError, FileNotFoundError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+        return _error(str(exc))
     if not sources:
-        print(f"error: no mesh files (OBJ/STL) or object folders (mesh.stl) in {args.objects}", file=sys.stderr)
-        return 2
-    df, skipped = evaluation.evaluate({"files": sources}, cfg, n_workers=args.workers, progress=not args.quiet)
+        what = "selected by --test50/--list" if args.test50 or args.list else "(OBJ/STL files or folders with mesh.stl)"
+        return _error(f"no objects {what} in {args.objects}")
+
+    # convex decompositions first, in parallel: loading an object then costs no CoACD run
+    pre = objects.predecompose(evaluation.decomposition_meshes(sources), preset=args.decomposition,
+                               n_workers=workers, progress=not args.quiet)
+    settings = objects.decomposition_settings(args.decomposition)
+    print(f"convex decomposition: preset {args.decomposition} ({', '.join(f'{k} {v}' for k, v in settings.items())}); "
+          f"{len(pre['decomposed'])} decomposed now, {len(pre['cached'])} cached, {len(pre['convex'])} convex, "
+          f"{len(sources) - len(evaluation.decomposition_meshes(sources))} with hull files")
+    for path, err in pre["failed"].items():
+        print(f"convex decomposition of {path} failed: {err}", file=sys.stderr)
+
+    set_index = len(evaluation.SETS)  # what evaluation.evaluate gives its one set {"files": sources}
+    decomposed = dict(evaluation.decomposition_meshes(sources))
+    jobs, skipped, info = [], [], {}
+    for k, src in enumerate(sources):
+        try:
+            obj = src.build(cfg.seed)  # fail early (and cheaply) on a broken mesh
+        except (objects.MeshError, FileNotFoundError, ValueError) as exc:
+            skipped.append({"test_set": "files", "object": src.name, "error": f"{type(exc).__name__}: {exc}"})
+            continue
+        mesh_file = str(Path(src.path) / "mesh.stl") if Path(src.path).is_dir() else str(Path(src.path))
+        collision = ("hull files" if mesh_file not in decomposed else
+                     "convex mesh" if mesh_file in pre["convex"] else f"CoACD ({src.decomposition})")
+        info[src.name] = {"object": src.name, "path": src.path, "mass_kg": float(obj.mass),
+                          "mass_source": src.mass_source, "collision": collision, "n_hulls": len(obj.geoms)}
+        if src.mass_source == "density x volume":
+            info[src.name]["density_kg_m3"] = src.density
+        jobs.extend((src, cfg, set_index, k, t) for t in range(cfg.trials))
     for s in skipped:
         print(f"skipped {s['object']}: {s['error']}", file=sys.stderr)
+    df = pd.DataFrame(_run_trials(jobs, workers, progress=not args.quiet))
+    if len(df):
+        df["mass_source"] = df["object"].map(lambda n: info[n]["mass_source"])
     summary = evaluation.summarize(df, skipped) if len(df) else {"methods": {}, "skipped_objects": skipped}
     head = {}
     for method, m in summary["methods"].items():
+        for o in m["per_object"]:
+            o.update({k: info[o["object"]][k] for k in ("mass_kg", "mass_source")})
+        times = summary.get("planning_time_s", {}).get(method) or m.get("planning_time_s", {})
         head[method] = {"success_rate": m["overall"]["success_rate"], "n_trials": m["overall"]["n_trials"],
-                        "ci95": m["overall"]["ci95"], "planning_time_s": m["planning_time_s"]}
+                        "ci95": m["overall"]["ci95"], "planning_time_s": times}
     extra = {"success_rate": head.get(methods[0], {}).get("success_rate"), "by_method": head,
-             "objects_dir": str(args.objects), "config": evaluation.config_dict(cfg)}
+             "objects_dir": str(args.objects), "config": evaluation.config_dict(cfg),
+             "objects": list(info.values()), "workers": workers,
+             "selection": {"test50": bool(args.test50), "list": str(args.list) if args.list else None},
+             "decomposition": {"preset": args.decomposition, "settings": settings,
+                               **{k: pre[k] for k in ("decomposed", "cached", "convex", "failed")}}}
     evaluation.save_results(args.out, df, summary, extra)
-    print(f"{'object':32s} {'method':10s} {'success':>9s}  failures")
+    print(f"{'object':32s} {'mass kg':>8s} {'mass from':16s} {'method':10s} {'success':>9s}  failures")
     for method, m in summary["methods"].items():
         for o in m["per_object"]:
             fails = ", ".join(f"{k} x{v}" for k, v in o["failures"].items()) or "-"
-            print(f"{o['object'][:32]:32s} {method:10s} {o['successes']:>3d}/{o['trials']:<5d}  {fails}")
+            print(f"{o['object'][:32]:32s} {o['mass_kg']:8.4f} {o['mass_source']:16s} {method:10s} "
+                  f"{o['successes']:>3d}/{o['trials']:<5d}  {fails}")
     for method, h in head.items():
         lo, hi = h["ci95"]
+        med = h["planning_time_s"].get("median", float("nan"))
         print(f"{method}: success {h['success_rate']:.3f} over {h['n_trials']} trials "
-              f"(95% CI {lo:.3f}-{hi:.3f}), median planning time {h['planning_time_s']['median'] * 1000:.1f} ms")
+              f"(95% CI {lo:.3f}-{hi:.3f}), median planning time {med * 1000:.1f} ms")
     print(f"wrote {args.out}")
     return 0
 
@@ -73,20 +189,31 @@ def _evaluate(args) -> int:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m dyngrasp", description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="command", required=True)
-    ev = sub.add_parser("evaluate", help="evaluate the planner on every object in a folder")
-    ev.add_argument("--objects", required=True, help="folder of OBJ/STL files and/or YCB-like object folders")
+    ev = sub.add_parser("evaluate", help="evaluate the planner on every object in a folder",
+                        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ev.add_argument("--objects", required=True,
+                    help="an object folder (mesh.stl + hull_*.stl), or a folder of OBJ/STL files and object folders")
     ev.add_argument("--trials", type=int, default=5, help="random placements per object (default 5)")
-    ev.add_argument("--out", required=True, help="results JSON file")
+    ev.add_argument("--out", default="results.json", help="results JSON file (default: results.json)")
     ev.add_argument("--scale", type=float, default=1.0, help="mesh coordinate factor (0.001 for mm)")
-    ev.add_argument("--density", type=float, default=500.0, help="kg/m^3, when --mass is not given")
-    ev.add_argument("--mass", type=float, default=None, help="object mass in kg (all objects)")
+    ev.add_argument("--density", type=float, default=500.0,
+                    help="kg/m^3, for objects with neither --mass nor a mass in objects.json (default 500)")
+    ev.add_argument("--mass", type=float, default=None, help="object mass in kg (all objects; overrides objects.json)")
+    ev.add_argument("--test50", action="store_true",
+                    help="only the objects whose objects.json entry has test50 true")
+    ev.add_argument("--list", default=None, metavar="FILE",
+                    help="only the objects named in FILE (one a line, # comments)")
+    ev.add_argument("--decomposition", default="default", choices=("default", "fast"),
+                    help="CoACD preset for meshes without hull files (default: default; fast: coarser, quicker)")
     ev.add_argument("--checkpoints", default=None, help="folder with gsnn.pt and dgqnn.pt (default: models/)")
     ev.add_argument("--methods", default="ours",
-                    help="comma-separated: ours, ours_cem, random, centroid, static (default: ours)")
+                    help="comma-separated: ours, ours_cem, ours_round0, random, centroid, static (default: ours)")
     ev.add_argument("--params", default=str(REPO_ROOT / "params.yaml"), help="params.yaml to read settings from")
     ev.add_argument("--seed", type=int, default=11)
-    ev.add_argument("--workers", type=int, default=0, help="processes (0: this one)")
-    ev.add_argument("--quiet", action="store_true", help="no progress bar")
+    ev.add_argument("--workers", type=int, default=None,
+                    help=f"processes (default: the cores this process may use, {default_workers()} here; "
+                         "0: this one)")
+    ev.add_argument("--quiet", action="store_true", help="no progress bars")
     args = ap.parse_args(argv)
     if args.command == "evaluate":
         return _evaluate(args)

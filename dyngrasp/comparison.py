@@ -23,7 +23,8 @@ from . import quality
 from .progress import bar as progress_bar
 from .dataset import physics_state
 from .episode import run_episode
-from .evaluation import EvalConfig, Q1AfterLift, LastOnly, planners, observed_scene, static_planner
+from .evaluation import (EvalConfig, LastOnly, Q1AfterLift, mean_interval, observed_scene, planners,
+                         static_planner)
 from .planner import PlanningError
 from .probes import heatmap_prism
 
@@ -54,7 +55,8 @@ def inclined_face_q1(mus, side: float = 0.05, length: float = 0.10) -> pd.DataFr
     return pd.DataFrame({"mu": list(mus), "q1": [quality.q1(p, n, float(m), c, torque_scale=r) for m in mus]})
 
 
-def _prism_scene(cfg: EvalConfig, seed: int, t: int):
+def prism_scene(cfg: EvalConfig, seed: int, t: int):
+    """Placement ``t`` of the Figure 9 prism: (object, scene, data, depth image)."""
     obj, yaw0 = heatmap_prism(0.0)
     rng = np.random.default_rng([seed, t])
     xy = rng.uniform(-cfg.gen.workspace_half, cfg.gen.workspace_half, 2)
@@ -67,7 +69,7 @@ def prism_trials(cfg: EvalConfig, n: int, seed: int, static: bool = True, progre
     cfg = replace(cfg, methods=("ours", "static"))  # the planners needed here, no others
     rows = []
     for t in progress_bar(range(n), desc="prism trials", progress=progress):
-        obj, sc, d, depth = _prism_scene(cfg, seed, t)
+        obj, sc, d, depth = prism_scene(cfg, seed, t)
         state = physics_state(sc, d)
         radius = quality.object_radius(obj)
         methods = ("ours", "static") if static else ("ours",)
@@ -117,9 +119,11 @@ def q1_metrics(trials: pd.DataFrame) -> dict:
     for which in ("unseen", "ycb", "thin"):
         o = ours[ours["test_set"] == which]
         out[f"{which}_q1_ours_mean"] = mean(o["q1_after_lift"])
+        out[f"{which}_q1_ours_ci95"] = mean_interval(o["q1_after_lift"])
         if len(st):
             s = st[st["test_set"] == which]
             out[f"{which}_q1_static_mean"] = mean(s["static_q1"])
+            out[f"{which}_q1_static_ci95"] = mean_interval(s["static_q1"])
             out[f"{which}_static_force_closure_rate"] = mean(s["static_force_closure"].astype(float))
     if "resting_face_contacts" in ours:
         held = ours[ours["q1_after_lift"].notna() & (ours["n_contacts_after_lift"] > 0)]
@@ -140,7 +144,7 @@ def render_prism_trial(cfg: EvalConfig, seed: int, t: int, method: str, size=(30
 
     ``static``: the hand at the planned pose with the fingers closed kinematically (what the
     static analysis scores); ``ours``: the executed grasp at the end of the hold after the lift.
-    Returns (image, Q1, number of contacts).
+    Returns (image, Q1, number of contacts, the friction coefficients Q1 used per contact).
     """
     import mujoco
 
@@ -148,7 +152,7 @@ def render_prism_trial(cfg: EvalConfig, seed: int, t: int, method: str, size=(30
     from .render import ColorRenderer, free_camera
 
     cfg = replace(cfg, methods=("ours", "static"))
-    obj, sc, d, depth = _prism_scene(cfg, seed, t)
+    obj, sc, d, depth = prism_scene(cfg, seed, t)
     state = physics_state(sc, d)
     methods = ("ours", "static")
     rng = np.random.default_rng([seed, t, 2, methods.index(method)])
@@ -159,7 +163,8 @@ def render_prism_trial(cfg: EvalConfig, seed: int, t: int, method: str, size=(30
             dk = kinematic_state(sc, state, plan)
             p, n, _ = plan.contacts
             cam = free_camera(dk.body("object").xipos, distance, azimuth, elevation)
-            return rr.render(dk, cam, arrows=(*_contact_arrows(p, n), ARROW_RGBA, ARROW_WIDTH)), plan.q1, len(p)
+            img = rr.render(dk, cam, arrows=(*_contact_arrows(p, n), ARROW_RGBA, ARROW_WIDTH))
+            return img, plan.q1, len(p), np.asarray(plan.mu_q1, float)
         p = planners(cfg)["ours"].plan(depth, rng)
         rec = Q1AfterLift(quality.object_radius(obj))
         shot = {}
@@ -176,7 +181,8 @@ def render_prism_trial(cfg: EvalConfig, seed: int, t: int, method: str, size=(30
             mujoco.mj_setState(sc.model, d2, state, mujoco.mjtState.mjSTATE_PHYSICS)
             mujoco.mj_forward(sc.model, d2)
             cam = free_camera(d2.body("object").xipos, distance, azimuth, elevation)
-            return rr.render(d2, cam), 0.0, 0
-        return shot["img"], rec.q1(), len(rec.contacts[0])
+            return rr.render(d2, cam), 0.0, 0, np.zeros(0)
+        mus = np.asarray(rec.contacts[2], float) if len(rec.contacts) > 2 else np.zeros(0)
+        return shot["img"], rec.q1(), len(rec.contacts[0]), mus
     finally:
         rr.close()

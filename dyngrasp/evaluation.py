@@ -45,31 +45,11 @@ from .episode import EpisodeConfig, run_episode
 from .parallel import pmap
 from .perception import DepthCamera
 from .planner import Planner, PlannerConfig, PlanningError
+from .metrics import wilson_interval
 from .probes import Placed
 
 METHODS = ("ours", "ours_cem", "ours_round0", "random", "centroid", "static")
 SETS = ("unseen", "ycb", "thin")
-PUBLISHED = (  # paper Table 3: published numbers, not re-run here
-    {"method": "Liu et al. (2019), published", "q1": 0.23, "planning_time_s": 3.0, "ycb_success_rate": 0.66,
-     "thin_success_rate": 0.0},
-    {"method": "Liu et al. (2020), published", "q1": 0.11, "planning_time_s": None, "ycb_success_rate": 0.54,
-     "thin_success_rate": 0.0},
-    {"method": "paper (ours), published", "q1": 0.31, "planning_time_s": 0.41, "ycb_success_rate": 0.92,
-     "thin_success_rate": 1.0},
-)
-
-
-def wilson_interval(successes: int, n: int, z: float = 1.959964) -> tuple[float, float]:
-    """95% Wilson score interval of a binomial proportion (``(nan, nan)`` for n = 0)."""
-    if n == 0:
-        return (math.nan, math.nan)
-    p = successes / n
-    den = 1 + z * z / n
-    centre = (p + z * z / (2 * n)) / den
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
-    return (max(0.0, centre - half), min(1.0, centre + half))
-
-
 # --------------------------------------------------------------------------- objects
 
 @dataclass(frozen=True)
@@ -82,13 +62,17 @@ class ObjectSource:
     scale: float = 1.0
     density: float = 500.0
     mass: float | None = None
+    mass_source: str = ""  # for files: "objects.json", "--mass" or "density x volume"
+    decomposition: str = "default"  # CoACD preset of a mesh without hull files (objects.DECOMPOSITION_PRESETS)
 
     def build(self, seed: int = 0) -> objects.ObjectModel:
         if self.test_set == "files":
             p = Path(self.path)
             if p.is_dir():
-                return objects.load_object_folder(p, mass=self.mass, density=self.density, scale=self.scale)
-            return objects.load_mesh_object(p, mass=self.mass, density=self.density, scale=self.scale)
+                return objects.load_object_folder(p, mass=self.mass, density=self.density, scale=self.scale,
+                                                  decomposition=self.decomposition)
+            return objects.load_mesh_object(p, mass=self.mass, density=self.density, scale=self.scale,
+                                            decomposition=self.decomposition)
         from . import testsets
 
         names = testsets.test_set_names(self.test_set)
@@ -106,18 +90,103 @@ def set_sources(which: str) -> list[ObjectSource]:
 MESH_SUFFIXES = (".obj", ".stl")
 
 
+OBJECT_INDEX = "objects.json"  # name -> {"mass_kg": ..., "test50": ...}, as assets/ycb/objects.json
+
+
+def read_name_list(path: str | Path) -> list[str]:
+    """Object names from a text file: one a line, ``#`` starts a comment, blank lines ignored."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"name list not found: {path}")
+    names = [line.split("#", 1)[0].strip() for line in path.read_text().splitlines()]
+    return list(dict.fromkeys(n for n in names if n))
+
+
+def _object_index(path: Path) -> dict:
+    try:
+        index = json.loads(path.read_text())
+    except (OSError, ValueError) as exc:
+        raise ValueError(f"{path}: cannot be read as JSON ({exc})") from exc
+    if not isinstance(index, dict) or not all(isinstance(v, dict) for v in index.values()):
+        raise ValueError(f"{path}: expected an object of name -> {{\"mass_kg\": ..., \"test50\": ...}}")
+    for name, v in index.items():
+        m = v.get("mass_kg")
+        if m is not None and (isinstance(m, bool) or not isinstance(m, (int, float)) or not m > 0):
+            raise ValueError(f"{path}: mass_kg of {name!r} must be a positive number of kg, got {m!r}")
+    return index
+
+
 def folder_sources(folder: str | Path, scale: float = 1.0, density: float = 500.0,
-                   mass: float | None = None) -> list[ObjectSource]:
-    """Every object in ``folder``: mesh files (OBJ/STL) and sub-folders holding a ``mesh.stl``."""
+                   mass: float | None = None, test50: bool = False, names: list[str] | None = None,
+                   decomposition: str = "default") -> list[ObjectSource]:
+    """The objects in ``folder``, in name order.
+
+    A folder holding a ``mesh.stl`` is one object (its ``hull_*.stl`` are its collision hulls);
+    any other folder holds objects: mesh files (OBJ/STL) and sub-folders holding a ``mesh.stl``.
+    ``hull_*`` files are never objects.
+
+    The mass of an object is ``mass`` when given (``mass_source`` "--mass"), else the
+    ``mass_kg`` listed for its name in the folder's ``objects.json`` (for a folder that is itself
+    an object, the ``objects.json`` of the folder above it; "objects.json"), else ``density``
+    times its volume ("density x volume"). ``test50``: only the objects whose ``objects.json``
+    entry has ``test50`` true (ValueError without an ``objects.json``); ``names``: only those
+    (ValueError naming any that is not an object of the folder). ``decomposition``: the CoACD
+    preset of the meshes without hull files (:data:`objects.DECOMPOSITION_PRESETS`).
+    """
     folder = Path(folder)
     if not folder.is_dir():
         raise FileNotFoundError(f"objects folder not found: {folder}")
+    objects.decomposition_settings(decomposition)  # an unknown preset is an error here
+    if (folder / "mesh.stl").is_file():  # the folder is itself one object
+        found = {folder.name: folder}
+        index_file = folder / OBJECT_INDEX
+        if not index_file.is_file() and (folder.parent / OBJECT_INDEX).is_file():
+            index_file = folder.parent / OBJECT_INDEX
+    else:
+        found = {}
+        for p in sorted(folder.iterdir()):
+            if p.is_file() and p.suffix.lower() in MESH_SUFFIXES and not p.name.lower().startswith("hull_"):
+                found.setdefault(p.stem, p)
+            elif p.is_dir() and (p / "mesh.stl").is_file():
+                found.setdefault(p.name, p)
+        index_file = folder / OBJECT_INDEX
+    index = _object_index(index_file) if index_file.is_file() else None
+    if names is not None:
+        unknown = [n for n in names if n not in found]
+        if unknown:
+            have = ", ".join(sorted(found)[:20]) + (f", ... ({len(found)} in all)" if len(found) > 20 else "")
+            raise ValueError(f"not objects of {folder}: {', '.join(unknown)} (it has: {have or 'none'})")
+        found = {n: p for n, p in found.items() if n in set(names)}
+    if test50:
+        if index is None:
+            raise ValueError(f"--test50 needs an {OBJECT_INDEX} (name -> {{\"test50\": true, ...}}) in {folder}")
+        found = {n: p for n, p in found.items() if index.get(n, {}).get("test50") is True}
     out = []
-    for p in sorted(folder.iterdir()):
-        if p.is_file() and p.suffix.lower() in MESH_SUFFIXES:
-            out.append(ObjectSource(p.stem, "files", str(p), scale, density, mass))
-        elif p.is_dir() and (p / "mesh.stl").exists():
-            out.append(ObjectSource(p.name, "files", str(p), scale, density, mass))
+    for n, p in sorted(found.items()):
+        entry = (index or {}).get(n, {})
+        if mass is not None:
+            m, src = mass, "--mass"
+        elif entry.get("mass_kg") is not None:
+            m, src = float(entry["mass_kg"]), OBJECT_INDEX
+        else:
+            m, src = None, "density x volume"
+        out.append(ObjectSource(n, "files", str(p), scale, density, m, src, decomposition))
+    return out
+
+
+def decomposition_meshes(sources: list[ObjectSource]) -> list[tuple[str, float]]:
+    """``(mesh file, scale)`` of the sources whose building runs a convex decomposition: mesh
+    files and object folders without ``hull_*.stl`` (for :func:`objects.predecompose`)."""
+    out = []
+    for s in sources:
+        if s.test_set != "files":
+            continue
+        p = Path(s.path)
+        if p.is_dir():
+            if not any(p.glob("hull_*.stl")) and (p / "mesh.stl").is_file():
+                out.append((str(p / "mesh.stl"), s.scale))
+        else:
+            out.append((str(p), s.scale))
     return out
 
 
@@ -320,7 +389,8 @@ def evaluate(sources_by_set: dict[str, list[ObjectSource]], cfg: EvalConfig, n_w
                 skipped.append({"test_set": which, "object": src.name, "error": f"{type(exc).__name__}: {exc}"})
                 continue
             jobs.extend((src, cfg, set_index, k, t) for t in range(cfg.trials))
-    rows = [r for trial in pmap(run_trial, jobs, n_workers, desc="evaluation", progress=progress) for r in trial]
+    rows = [r for trial in pmap(run_trial, jobs, n_workers, desc="evaluation", progress=progress,
+                                                    unit="trial") for r in trial]
     return pd.DataFrame(rows), skipped
 
 
@@ -330,23 +400,50 @@ def _rate(df: pd.DataFrame) -> dict:
     return {"success_rate": s / n if n else math.nan, "n_trials": n, "n_successes": s, "ci95": [lo, hi]}
 
 
+def mean_interval(x, z: float = 1.959964) -> list[float]:
+    """Normal-approximation 95 % interval of a mean (``[nan, nan]`` for fewer than 2 values)."""
+    x = pd.Series(x, dtype=float).dropna()
+    if len(x) < 2:
+        return [math.nan, math.nan]
+    half = z * float(x.std(ddof=1)) / math.sqrt(len(x))
+    return [float(x.mean()) - half, float(x.mean()) + half]
+
+
+def planning_times(dm: pd.DataFrame) -> dict:
+    """Median and p95 wall time per plan, and the median of each part of our planner's plan.
+
+    Wall times depend on the machine and its load: they are reported apart from the result
+    metrics (``summary["planning_time_s"]``, written to ``timings/``), so that a re-run with the
+    same parameters leaves the metric files unchanged.
+    """
+    pt = dm["plan_time_s"].dropna()
+    out = {"median": float(pt.median()) if len(pt) else math.nan,
+           "p95": float(pt.quantile(0.95)) if len(pt) else math.nan}
+    for part in ("image_processing", "gesture_selection", "action_selection"):
+        col = f"time_{part}_s"
+        if col in dm and dm[col].notna().any():
+            out[part] = float(dm[col].median())
+    return out
+
+
 def summarize(df: pd.DataFrame, skipped: list[dict] | None = None) -> dict:
-    """Metrics per method: success per set with Wilson intervals, planning time, Q1, per object."""
-    out = {"methods": {}, "skipped_objects": skipped or []}
+    """Metrics per method: success per set with Wilson intervals, Q1 per set with 95 % intervals,
+    failures, per object; planning times apart, in ``summary["planning_time_s"][method]``."""
+    out = {"methods": {}, "skipped_objects": skipped or [], "planning_time_s": {}}
     for method, dm in df.groupby("method", sort=False):
         m = {"overall": _rate(dm)}
         for which, ds in dm.groupby("test_set", sort=False):
             r = _rate(ds)
             m[f"{which}_success_rate"] = r["success_rate"]
             m[f"{which}"] = r
-        pt = dm["plan_time_s"].dropna()
-        m["planning_time_s"] = {"median": float(pt.median()) if len(pt) else math.nan,
-                                "p95": float(pt.quantile(0.95)) if len(pt) else math.nan}
-        for part in ("image_processing", "gesture_selection", "action_selection"):
-            col = f"time_{part}_s"
-            if col in dm and dm[col].notna().any():
-                m["planning_time_s"][part] = float(dm[col].median())
+        out.setdefault("planning_time_s", {})[method] = planning_times(dm)
         m["q1_after_lift_mean"] = float(dm["q1_after_lift"].mean())
+        for which, ds in dm.groupby("test_set", sort=False):
+            m[which]["q1_after_lift_mean"] = float(ds["q1_after_lift"].mean())
+            m[which]["q1_after_lift_ci95"] = mean_interval(ds["q1_after_lift"])
+            if "static_q1" in ds and ds["static_q1"].notna().any():
+                m[which]["static_q1_mean"] = float(ds["static_q1"].mean())
+                m[which]["static_q1_ci95"] = mean_interval(ds["static_q1"])
         ok = dm[dm["success"]]
         m["q1_after_lift_mean_successful"] = float(ok["q1_after_lift"].mean()) if len(ok) else math.nan
         if "static_q1" in dm:
@@ -379,57 +476,9 @@ def headline(summary: dict, method: str = "ours") -> dict:
             out[f"{which}_success_rate"] = m[which]["success_rate"]
             out[f"{which}_trials"] = m[which]["n_trials"]
             out[f"{which}_ci95"] = m[which]["ci95"]
-    out["planning_time_s"] = m["planning_time_s"]
     if "gesture_rule_agreement" in m:
         out["gesture_rule_agreement"] = m["gesture_rule_agreement"]
     return out
-
-
-def table3(summary: dict, labels: dict | None = None) -> pd.DataFrame:
-    """Table 3 analogue: Q1, planning time, YCB and thin success per method, plus the
-    published rows of the paper and of Liu et al. (marked as published, not re-run).
-
-    ``q1`` is the Q1 a method reports: for the static planner its own quasi-static Q1 of the
-    planned contacts (as GraspIt! reports it), for the others the Q1 of the executed grasp's
-    contacts after the lift; ``q1_after_lift`` is the latter for every re-run method.
-    """
-    labels = labels or {}
-    rows = []
-    for method, m in summary["methods"].items():
-        after = m["q1_after_lift_mean"]
-        rows.append({"method": labels.get(method, method),
-                     "q1": m.get("static_q1_mean", after) if method == "static" else after,
-                     "q1_after_lift": after, "planning_time_s": m["planning_time_s"]["median"],
-                     "ycb_success_rate": m.get("ycb_success_rate", math.nan),
-                     "thin_success_rate": m.get("thin_success_rate", math.nan)})
-    rows.extend({**r, "q1_after_lift": None} for r in PUBLISHED)
-    return pd.DataFrame(rows)
-
-
-def _missing(v) -> bool:
-    return v is None or (isinstance(v, float) and math.isnan(v))
-
-
-def table3_cells(t: pd.DataFrame) -> list[list[str]]:
-    """The rows of :func:`table3` as formatted strings (for Markdown and the PNG)."""
-    def num(v, fmt):
-        return "/" if _missing(v) else format(v, fmt)
-
-    def pct(v):
-        return "n/a" if _missing(v) else f"{100 * v:.1f} %"
-
-    return [[r.method, num(r.q1, ".3f"), num(r.q1_after_lift, ".3f"), num(r.planning_time_s, ".4f"),
-             pct(r.ycb_success_rate), pct(r.thin_success_rate)] for r in t.itertuples()]
-
-
-TABLE3_COLUMNS = ("method", "Q1 (as reported)", "Q1 after the lift", "planning time (s)", "YCB success",
-                  "thin-object success")
-
-
-def table3_markdown(t: pd.DataFrame) -> str:
-    lines = ["| " + " | ".join(TABLE3_COLUMNS) + " |", "|" + "---|" * len(TABLE3_COLUMNS)]
-    lines += ["| " + " | ".join(c) + " |" for c in table3_cells(t)]
-    return "\n".join(lines) + "\n"
 
 
 def save_results(path: str | Path, df: pd.DataFrame, summary: dict, extra: dict | None = None) -> Path:
@@ -462,15 +511,19 @@ def config_dict(cfg: EvalConfig) -> dict:
 def trial_frames(row: dict, sources: dict[str, list[ObjectSource]], cfg: EvalConfig,
                  phases=("close_thumb", "hold_lifted"), **frame_kw):
     """Re-run the evaluated trial ``row`` (a row of :func:`evaluate`'s frame) and render one
-    frame at the end of each of ``phases``. Returns (episode result, {phase: image})."""
+    frame at the end of each of ``phases``. Returns (episode result, {phase: image}, pixels per
+    metre at the object, for a scale bar)."""
     from .probes import record_frames
+    from .render import px_per_m
 
     which = row["test_set"]
     set_index = SETS.index(which) if which in SETS else len(SETS) + list(sources).index(which)
     src = sources[which][int(row["object_index"])]
     placed, g, u, push_rng = replay(src, cfg, set_index, int(row["object_index"]), int(row["trial"]),
                                     row["method"])
-    return record_frames(placed, u, push_rng, cfg.episode, phases=phases, **frame_kw)
+    res, frames = record_frames(placed, u, push_rng, cfg.episode, phases=phases, **frame_kw)
+    size = frame_kw.get("size", (240, 320))
+    return res, frames, px_per_m(placed.scene.model, frame_kw.get("distance", 0.35), size[0])
 
 
 # --------------------------------------------------------------------------- where the shortfall comes from

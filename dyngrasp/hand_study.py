@@ -10,6 +10,8 @@
 * :func:`card_trials`: sampled actions on random 1-2 mm cards, each card tried with many
   actions (the best-of-sampled success per placement) and every success re-run at half the
   timestep (the card result must not depend on the timestep).
+* :func:`gesture_gallery`, :func:`gallery_frames`, :func:`save_gallery`: the paper's Figure 2,
+  each gesture on a box, a sphere and a cylinder (:data:`GALLERY_OBJECTS`), rendered held.
 
 All draws are seeded per item (``default_rng([seed, i, ...])``): results do not depend on the
 number of workers. SI units.
@@ -27,6 +29,7 @@ from . import episode, gestures, hand, objects
 from .dataset import GenConfig
 from .parallel import pmap
 from .probes import CARD_SIZES, place
+from .render import px_per_m as render_px_per_m
 from .scene import build_scene, set_wrist_pose
 from .world import random_placement
 
@@ -417,3 +420,164 @@ def prism_sampled(cfg: GenConfig, n: int, seed: int, n_workers: int = 0, progres
     with the share of each held grasp's contacts on the face it rested on."""
     return pd.DataFrame(pmap(_prism_item, [(cfg, k, seed) for k in range(n)], n_workers,
                              desc="prism", progress=progress))
+
+
+# --------------------------------------------------------------------------- gesture gallery
+# The paper's Figure 2: each gesture shown on a box, a sphere and a cylinder grasped in it.
+
+GALLERY_SHAPES = ("box", "sphere", "cylinder")
+GALLERY_DENSITY = 500.0
+"""kg/m^3 (inside the training range): mass = density x mesh volume, as for training shapes."""
+GALLERY_OBJECTS = {
+    # sizes in m, make_shape's parameters; every object rests on its largest face (lying down)
+    "medium_wrap": {"box": {"x": 0.025, "y": 0.025, "z": 0.12},
+                    "sphere": {"radius": 0.025},  # a sphere is never rod-shaped: the rule says power
+                    "cylinder": {"radius": 0.015, "length": 0.12}},
+    "power": {"box": {"x": 0.06, "y": 0.06, "z": 0.05},
+              "sphere": {"radius": 0.035},
+              "cylinder": {"radius": 0.03, "length": 0.08}},
+    "precision": {"box": {"x": 0.03, "y": 0.03, "z": 0.03},
+                  "sphere": {"radius": 0.015},
+                  "cylinder": {"radius": 0.012, "length": 0.035}},
+}
+"""Per gesture, a box, a sphere and a cylinder suited to it (the gallery's objects)."""
+GALLERY_PAIRS = tuple((g, s) for g in gestures.GESTURES for s in GALLERY_SHAPES)
+"""(gesture, shape) in gallery order; a pair's index seeds its tries."""
+GALLERY_XY = (0.0, 0.0)
+GALLERY_PHI0 = 0.0
+"""The placement: footprint centre at the table centre, long axis along world x (phi0 = 0)."""
+GALLERY_CAMERA = {"size": (240, 320), "distance": 0.28, "azimuth": 150.0, "elevation": -10.0}
+"""The gallery's free camera, looking at the object's centre of mass + 2 cm from ``distance`` m;
+``azimuth`` (deg) is relative to the hand's yaw ``phi`` (every panel sees the hand from the same
+side, whatever phi0 perception gave a round footprint); size (h, w) px."""
+GALLERY_PHASES = ("hold", "hold_lifted")
+"""Rendered phases (every 10th step): ``hold_lifted``, or the closed hand on the table before
+the lift when the object was not lifted (the earlier phases only when the episode stopped before)."""
+
+
+def gallery_object(gesture: str, shape: str) -> objects.ObjectModel:
+    """The gallery object of ``(gesture, shape)``, resting on its largest face (deterministic)."""
+    params = GALLERY_OBJECTS[gesture][shape]
+    e3 = objects.shape_extents(shape, params)[2]
+    best = None
+    for k in range(32):  # draw resting poses until it lies on its largest face
+        obj = objects.make_shape(shape, params, np.random.default_rng([k]), density=GALLERY_DENSITY,
+                                 name=f"{gesture}_{shape}")
+        if best is None or obj.height < best.height - 1e-9:
+            best = obj
+        if obj.height <= 1.02 * e3:
+            break
+    best.params = {**dict(params), "density": GALLERY_DENSITY}
+    return best
+
+
+def _gallery_place(cfg: GenConfig, gesture: str, shape: str):
+    obj = gallery_object(gesture, shape)
+    return obj, place(obj, GALLERY_XY, GALLERY_PHI0 - obj.long_axis_yaw, cfg)
+
+
+def _gallery_item(args):
+    cfg, k, seed, tries = args
+    gesture, shape = GALLERY_PAIRS[k]
+    obj, p = _gallery_place(cfg, gesture, shape)
+    row = {"pair": k, "gesture": gesture, "shape": shape,
+           "sizes": dict(GALLERY_OBJECTS[gesture][shape]),
+           "extents_m": [round(float(e), 5) for e in sorted(obj.extents, reverse=True)],
+           "mass_kg": float(obj.mass), "rule_gesture": p.gesture, "phi0": float(p.phi0),
+           "px_per_m": render_px_per_m(p.scene.model, GALLERY_CAMERA["distance"],
+                                       GALLERY_CAMERA["size"][0])}
+    for t in range(tries):
+        rng = np.random.default_rng([seed, k, t])
+        u = plausible_action(rng, p.phi0)
+        r = episode.run_episode(p.scene, p.state, p.centroid, gesture, u, rng, cfg.episode,
+                                episode.Randomization())
+        row.update({"tries_used": t + 1, "success": bool(r.success), "Q": float(r.Q),
+                    "lifted": bool(r.lifted), "failure": r.failure,
+                    **{n: float(v) for n, v in zip(episode.ACTION_NAMES, u)},
+                    "dphi": float(u[5] - p.phi0)})
+        if r.success:
+            break
+    return row
+
+
+def gesture_gallery(cfg: GenConfig, seed: int, tries: int = 12, n_workers: int = 0, progress: bool = True,
+                    pairs=None) -> pd.DataFrame:
+    """Every (gesture, shape) of :data:`GALLERY_OBJECTS` grasped in its gesture (not the rule's).
+
+    Each pair's object lies at :data:`GALLERY_XY` with phi0 = :data:`GALLERY_PHI0`; up to
+    ``tries`` plausible actions are tried, try ``t`` of pair ``k`` drawn (action, then pushes)
+    from ``default_rng([seed, k, t])`` with nominal randomisation, stopping at the first
+    success. ``pairs``: optional subset of :data:`GALLERY_PAIRS` (the seeds do not change).
+    One row per pair: the gesture, shape, sizes, the rule's gesture for the object, the tries
+    used, the last try's outcome and action (``phi`` absolute, ``dphi = phi - phi0``) and the
+    scale ``px_per_m`` of :func:`gallery_frames`' image at the object.
+    """
+    if tries < 1:
+        raise ValueError(f"tries must be >= 1, got {tries}")
+    ks = range(len(GALLERY_PAIRS)) if pairs is None else [GALLERY_PAIRS.index(tuple(p)) for p in pairs]
+    rows = pmap(_gallery_item, [(cfg, k, seed, int(tries)) for k in ks], n_workers,
+                desc="gesture gallery", progress=progress)
+    return pd.DataFrame(rows)
+
+
+def gallery_frames(cfg: GenConfig, seed: int, row, camera: dict | None = None):
+    """Re-run the chosen try of a :func:`gesture_gallery` row exactly (same object, placement,
+    action and pushes) and render it. Returns (episode result, image): the ``hold_lifted``
+    frame, or the last phase reached when the grasp failed earlier."""
+    from .probes import record_frames
+
+    cam = {**GALLERY_CAMERA, **(camera or {})}
+    k, t = int(row["pair"]), int(row["tries_used"]) - 1
+    gesture, shape = GALLERY_PAIRS[k]
+    _, p = _gallery_place(cfg, gesture, shape)
+    rng = np.random.default_rng([seed, k, t])
+    u = plausible_action(rng, p.phi0)
+    p = dataclasses.replace(p, gesture=gesture)  # the given gesture, not the rule's
+    kw = dict(size=tuple(cam["size"]), distance=cam["distance"], elevation=cam["elevation"],
+              azimuth=float(cam["azimuth"] + np.degrees(u[5])))
+    r, frames = record_frames(p, u, rng, cfg.episode, episode.Randomization(), phases=GALLERY_PHASES, **kw)
+    if not frames:  # stopped before the hold: replay, rendering the closing phases instead
+        rng = np.random.default_rng([seed, k, t])
+        plausible_action(rng, p.phi0)  # the same draws: the action, then the pushes
+        r, frames = record_frames(p, u, rng, cfg.episode, episode.Randomization(),
+                                  phases=("approach", "close_fingers", "close_thumb"), **kw)
+    if not frames:
+        raise RuntimeError(f"gallery pair {gesture}/{shape}: no frame recorded ({r.failure})")
+    reached = list(frames)  # in the order the phases ran
+    return r, frames[reached[-1]]
+
+
+def _plain(v):
+    """A JSON-friendly copy of a table value."""
+    if isinstance(v, dict):
+        return {str(a): _plain(b) for a, b in v.items()}
+    if isinstance(v, (list, tuple, np.ndarray)):
+        return [_plain(b) for b in v]
+    if isinstance(v, (bool, np.bool_)):
+        return bool(v)
+    if isinstance(v, (int, np.integer)):
+        return int(v)
+    if isinstance(v, (float, np.floating)):
+        return float(v)
+    return v
+
+
+GALLERY_META = ("gesture", "shape", "success", "Q", "q", "failure", "lifted", "tries_used", "sizes", "extents_m",
+                "mass_kg", "rule_gesture", "px_per_m")
+
+
+def save_gallery(df: pd.DataFrame, frames, out_dir):
+    """Save the gallery as panels ``<gesture>_<shape>.png`` plus their index (via
+    :func:`dyngrasp.render.save_panels`). ``frames``: the images in ``df``'s row order, or a
+    dict by panel name or by row index."""
+    from .render import save_panels
+
+    panels = {}
+    for i, (idx, row) in enumerate(df.iterrows()):
+        name = f"{row['gesture']}_{row['shape']}"
+        if isinstance(frames, dict):
+            img = frames[name] if name in frames else frames[idx]
+        else:
+            img = frames[i]
+        panels[name] = (np.asarray(img), {c: _plain(row[c]) for c in GALLERY_META if c in row.index})
+    return save_panels(out_dir, panels)

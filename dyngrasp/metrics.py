@@ -32,3 +32,14 @@ def write_metrics(path: str | Path, metrics: dict, digits: int = 6) -> Path:
     tmp.write_text(json.dumps(_clean(metrics, digits), indent=2, sort_keys=True) + "\n")
     tmp.replace(path)
     return path
+
+
+def wilson_interval(successes: int, n: int, z: float = 1.959964) -> tuple[float, float]:
+    """95% Wilson score interval of a binomial proportion (``(nan, nan)`` for n = 0)."""
+    if n == 0:
+        return (math.nan, math.nan)
+    p = successes / n
+    den = 1 + z * z / n
+    centre = (p + z * z / (2 * n)) / den
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
+    return (max(0.0, centre - half), min(1.0, centre + half))

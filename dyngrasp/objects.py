@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -386,21 +387,58 @@ def _load_hulls(paths: list[Path], scale: float, owner: Path) -> list[trimesh.Tr
     return hulls
 
 
-def convex_decomposition(mesh: trimesh.Trimesh, max_hulls: int = 8, threshold: float = 0.08,
-                         cache_dir: Path | None = None) -> list[trimesh.Trimesh]:
-    """Convex pieces of ``mesh``: the mesh itself if convex, else CoACD's (cached on disk).
+DECOMPOSITION_PRESETS: dict[str, dict] = {
+    # "default": the threshold and part cap given to convex_decomposition (0.08, 8), CoACD's
+    # other settings at its own defaults; its cache key is the one every existing entry has
+    "default": {},
+    # "fast": a coarser concavity threshold, fewer parts, coarser voxelisations and a smaller
+    # tree search: several times faster, rougher hulls (each piece still convex)
+    "fast": {"threshold": 0.15, "max_hulls": 6, "preprocess_resolution": 30, "resolution": 1000,
+             "mcts_nodes": 10, "mcts_iterations": 60, "mcts_max_depth": 2},
+}
+"""CoACD settings by preset name (``--decomposition`` of the command line)."""
 
-    The cache key is a hash of the vertices, faces and CoACD settings, so a changed
-    mesh is decomposed again.
-    """
-    if mesh.is_volume and mesh.is_convex:
-        return [mesh.convex_hull]
-    cache_dir = Path(cache_dir or CACHE_DIR / "coacd")
+
+def decomposition_settings(preset: str = "default", max_hulls: int = 8, threshold: float = 0.08) -> dict:
+    """The CoACD settings of ``preset``: ``max_hulls``, ``threshold`` and any other
+    ``coacd.run_coacd`` keywords (a preset's own threshold and part cap replace the given ones)."""
+    if preset not in DECOMPOSITION_PRESETS:
+        raise ValueError(f"unknown decomposition preset {preset!r}; expected one of "
+                         f"{', '.join(DECOMPOSITION_PRESETS)}")
+    return {"max_hulls": int(max_hulls), "threshold": float(threshold), **DECOMPOSITION_PRESETS[preset]}
+
+
+def decomposition_cache_path(mesh: trimesh.Trimesh, max_hulls: int = 8, threshold: float = 0.08,
+                             cache_dir: Path | None = None, preset: str = "default") -> Path:
+    """The cache file of ``mesh``'s CoACD decomposition: a hash of its vertices, faces and the
+    settings (those of the ``default`` preset hash as ``[max_hulls, threshold]``, as always)."""
+    st = decomposition_settings(preset, max_hulls, threshold)
+    extra = {k: v for k, v in st.items() if k not in ("max_hulls", "threshold")}
+    key = [max_hulls, threshold] if not DECOMPOSITION_PRESETS[preset] else \
+        [st["max_hulls"], st["threshold"], dict(sorted(extra.items()))]
     h = hashlib.sha256()
     h.update(np.ascontiguousarray(mesh.vertices, dtype=np.float64).tobytes())
     h.update(np.ascontiguousarray(mesh.faces, dtype=np.int64).tobytes())
-    h.update(json.dumps([max_hulls, threshold]).encode())
-    path = cache_dir / f"{h.hexdigest()[:24]}.npz"
+    h.update(json.dumps(key).encode())
+    return Path(cache_dir or CACHE_DIR / "coacd") / f"{h.hexdigest()[:24]}.npz"
+
+
+def needs_decomposition(mesh: trimesh.Trimesh) -> bool:
+    """False when ``mesh`` is its own single convex piece (no CoACD run)."""
+    return not (mesh.is_volume and mesh.is_convex)
+
+
+def convex_decomposition(mesh: trimesh.Trimesh, max_hulls: int = 8, threshold: float = 0.08,
+                         cache_dir: Path | None = None, preset: str = "default") -> list[trimesh.Trimesh]:
+    """Convex pieces of ``mesh``: the mesh itself if convex, else CoACD's (cached on disk).
+
+    The cache key is a hash of the vertices, faces and CoACD settings (:func:`decomposition_cache_path`),
+    so a changed mesh, or another ``preset`` (:data:`DECOMPOSITION_PRESETS`), is decomposed again.
+    """
+    if not needs_decomposition(mesh):
+        return [mesh.convex_hull]
+    st = decomposition_settings(preset, max_hulls, threshold)
+    path = decomposition_cache_path(mesh, max_hulls, threshold, cache_dir, preset)
     if path.exists():
         with np.load(path, allow_pickle=False) as z:
             n = int(z["n"])
@@ -408,11 +446,12 @@ def convex_decomposition(mesh: trimesh.Trimesh, max_hulls: int = 8, threshold: f
     import coacd
 
     coacd.set_log_level("error")
-    parts = coacd.run_coacd(coacd.Mesh(mesh.vertices, mesh.faces), threshold=threshold,
-                            max_convex_hull=max_hulls, seed=0)
+    extra = {k: v for k, v in st.items() if k not in ("max_hulls", "threshold")}
+    parts = coacd.run_coacd(coacd.Mesh(mesh.vertices, mesh.faces), threshold=st["threshold"],
+                            max_convex_hull=st["max_hulls"], seed=0, **extra)
     hulls = [trimesh.Trimesh(v, f).convex_hull for v, f in parts]
-    cache_dir.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".tmp.npz")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(f".{os.getpid()}.tmp.npz")  # one per process: parallel runs never share it
     arrays = {"n": np.array(len(hulls))}
     for i, hm in enumerate(hulls):
         arrays[f"v{i}"], arrays[f"f{i}"] = hm.vertices, hm.faces
@@ -421,23 +460,89 @@ def convex_decomposition(mesh: trimesh.Trimesh, max_hulls: int = 8, threshold: f
     return hulls
 
 
+def _decompose_file(args) -> str:
+    """Worker of :func:`predecompose`: decompose (and cache) one mesh file; '' or the error."""
+    path, scale, preset, cache_dir = args
+    try:
+        convex_decomposition(_load_trimesh(Path(path), scale), cache_dir=cache_dir, preset=preset)
+    except Exception as exc:  # reported; loading the object later reports (and skips) it again
+        return f"{type(exc).__name__}: {exc}"
+    return ""
+
+
+def predecompose(meshes, preset: str = "default", n_workers: int = 0, cache_dir: Path | None = None,
+                 progress: bool = True) -> dict:
+    """Decompose, in parallel, those mesh files of ``meshes`` (``(path, scale)`` pairs) that have
+    no cache entry yet, so that loading them later costs no CoACD run.
+
+    Convex meshes need none and cached ones are skipped; the rest go to a pool of ``n_workers``
+    spawned processes (this one for 0 or 1) with a progress bar per mesh. A mesh that cannot be
+    read is left for the loader to report. Returns the paths by outcome: ``decomposed``,
+    ``cached``, ``convex``, ``unreadable`` and ``failed`` (path -> error), and the ``preset``.
+    """
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from multiprocessing import get_context
+
+    from .progress import bar
+
+    decomposition_settings(preset)  # an unknown preset fails here, before any work
+    out = {"preset": preset, "decomposed": [], "cached": [], "convex": [], "unreadable": [], "failed": {}}
+    todo = []
+    for path, scale in meshes:
+        try:
+            mesh = _load_trimesh(Path(path), scale)
+        except (MeshError, FileNotFoundError):
+            out["unreadable"].append(str(path))
+            continue
+        if not needs_decomposition(mesh):
+            out["convex"].append(str(path))
+        elif decomposition_cache_path(mesh, cache_dir=cache_dir, preset=preset).exists():
+            out["cached"].append(str(path))
+        else:
+            todo.append((str(path), float(scale), preset, cache_dir))
+    if not todo:
+        return out
+    results = []
+    pb = bar(total=len(todo), desc="convex decomposition", unit="mesh", progress=progress)
+    try:
+        if n_workers <= 1 or len(todo) == 1:
+            for job in todo:
+                results.append((job[0], _decompose_file(job)))
+                pb.update(1)
+        else:
+            with ProcessPoolExecutor(max_workers=min(n_workers, len(todo)), mp_context=get_context("spawn")) as ex:
+                futures = {ex.submit(_decompose_file, job): job[0] for job in todo}
+                for f in as_completed(futures):
+                    results.append((futures[f], f.result()))
+                    pb.update(1)
+    finally:
+        pb.close()
+    for path, err in sorted(results, key=lambda r: r[0]):
+        if err:
+            out["failed"][path] = err
+        else:
+            out["decomposed"].append(path)
+    return out
+
+
 def load_mesh_object(path: str | Path, mass: float | None = None, density: float = 500.0,
                      scale: float = 1.0, hull_paths: list[Path] | None = None,
-                     rng: np.random.Generator | None = None, name: str | None = None) -> ObjectModel:
+                     rng: np.random.Generator | None = None, name: str | None = None,
+                     decomposition: str = "default") -> ObjectModel:
     """Load a mesh file (OBJ/STL) as an object in its most probable resting pose.
 
     ``mass`` in kg (else from ``density`` in kg/m^3 and the mesh volume); ``scale``
     multiplies the coordinates (0.001 for a mesh in millimetres). Collision geoms
     are ``hull_paths`` when given (e.g. the YCB hulls), else a convex
-    decomposition. ``rng`` draws the resting pose by probability; without it the
-    most probable pose is used.
+    decomposition with the CoACD preset ``decomposition`` (:data:`DECOMPOSITION_PRESETS`).
+    ``rng`` draws the resting pose by probability; without it the most probable pose is used.
     """
     path = Path(path)
     mesh = _load_trimesh(path, scale)
     if hull_paths:
         hulls = _load_hulls([Path(hp) for hp in hull_paths], scale, path)
     else:
-        hulls = convex_decomposition(mesh)
+        hulls = convex_decomposition(mesh, preset=decomposition)
     solid = trimesh.util.concatenate(hulls)
     if mass is None:
         vol = float(mesh.volume) if mesh.is_volume else float(sum(hm.volume for hm in hulls))
@@ -489,15 +594,17 @@ def ycb_development(ycb_dir: Path | None = None) -> list[str]:
 
 
 def load_object_folder(folder: str | Path, mass: float | None = None, density: float = 500.0,
-                       scale: float = 1.0, rng: np.random.Generator | None = None) -> ObjectModel:
-    """Load a folder laid out like the YCB ones: ``mesh.stl`` plus ``hull_*.stl``."""
+                       scale: float = 1.0, rng: np.random.Generator | None = None,
+                       decomposition: str = "default") -> ObjectModel:
+    """Load a folder laid out like the YCB ones: ``mesh.stl`` plus ``hull_*.stl`` (without hull
+    files, ``mesh.stl`` is decomposed with the CoACD preset ``decomposition``)."""
     folder = Path(folder)
     mesh = folder / "mesh.stl"
     if not mesh.exists():
         raise FileNotFoundError(f"object folder {folder} has no mesh.stl")
     hulls = sorted(folder.glob("hull_*.stl"))
     return load_mesh_object(mesh, mass=mass, density=density, scale=scale, hull_paths=hulls or None,
-                            rng=rng, name=folder.name)
+                            rng=rng, name=folder.name, decomposition=decomposition)
 
 
 def load_ycb(name: str, ycb_dir: Path | None = None, rng: np.random.Generator | None = None) -> ObjectModel:

@@ -12,14 +12,17 @@ def _init():
     os.environ.setdefault("MUJOCO_GL", "egl")
 
 
-def pmap(fn, items, n_workers: int = 0, desc: str | None = None, progress: bool = True, chunksize: int = 1):
-    """``[fn(x) for x in items]``, on ``n_workers`` processes when more than one.
+def pmap(fn, items, n_workers: int = 0, desc: str | None = None, progress: bool = True, chunksize: int = 1,
+         unit: str = "it"):
+    """``[fn(x) for x in items]``, on ``n_workers`` processes when more than one, with a
+    progress bar counting ``unit`` (its rate shown).
 
     ``fn`` must be a module-level function (it is pickled to the workers).
     """
     items = list(items)
-    if n_workers <= 1:
-        return [fn(x) for x in bar(items, desc=desc, progress=progress)]
-    with ProcessPoolExecutor(max_workers=n_workers, mp_context=get_context("spawn"), initializer=_init) as ex:
+    if n_workers <= 1 or len(items) <= 1:
+        return [fn(x) for x in bar(items, desc=desc, progress=progress, unit=unit)]
+    with ProcessPoolExecutor(max_workers=min(n_workers, len(items)), mp_context=get_context("spawn"),
+                             initializer=_init) as ex:
         return list(bar(ex.map(fn, items, chunksize=chunksize), total=len(items), desc=desc,
-                         progress=progress))
+                         progress=progress, unit=unit))

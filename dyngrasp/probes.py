@@ -49,6 +49,26 @@ def heatmap_prism(phi0: float = 0.5) -> tuple[objects.ObjectModel, float]:
     return obj, phi0 - obj.long_axis_yaw
 
 
+def heatmap_prism_outline(cfg: GenConfig, phi0: float = 0.5) -> dict:
+    """Where the heat map's prism lies, in the heat map's frame (world axes, metres, relative
+    to the perceived centroid): the outline of the face it rests on and of its top ridge."""
+    from scipy.spatial import ConvexHull
+
+    obj, yaw = heatmap_prism(phi0)
+    sc, d = settled_scene(obj, (0.0, 0.0), yaw, cfg)
+    with DepthCamera(sc) as cam:
+        est = estimate_pose(cam.render(d), sc.config.camera)
+    b = d.body("object")
+    v = np.asarray(obj.mesh.vertices) @ np.asarray(b.xmat).reshape(3, 3).T + np.asarray(b.xpos)
+    low = v[v[:, 2] < v[:, 2].min() + 1e-3][:, :2]
+    hull = low[ConvexHull(low).vertices] if len(low) >= 3 else low
+    top = v[v[:, 2] > v[:, 2].max() - 1e-3][:, :2]
+    c = np.asarray(est.centroid[:2])
+    return {"resting_face_xy_m": (hull - c).tolist(), "ridge_xy_m": (top - c).tolist(),
+            "true_centroid_xy_m": (np.asarray(d.body("object").xipos[:2]) - c).tolist(),
+            "phi0": float(est.phi0), "side_m": HEATMAP_PRISM["side"], "length_m": HEATMAP_PRISM["length"]}
+
+
 def _heat_cell(args):
     cfg, cell, x, y, trials, seed, fixed = args
     obj, yaw = heatmap_prism(fixed["phi0"])

@@ -1,6 +1,10 @@
 """Colour renders for figures (offscreen; ``MUJOCO_GL=egl`` or ``osmesa``, never a display)."""
 from __future__ import annotations
 
+import json
+import shutil
+from pathlib import Path
+
 import mujoco
 import numpy as np
 
@@ -58,3 +62,54 @@ class ColorRenderer:
 
     def __exit__(self, *exc):
         self.close()
+
+
+# --------------------------------------------------------------------------- saved panels
+# Stages that render (Figures 2, 7, 9) save their images as plot data: one PNG per panel plus
+# an index.json of what each shows. The `figures` stage composes and labels them, so restyling
+# a figure never re-runs a simulation.
+
+PANEL_INDEX = "index.json"
+
+
+def save_panels(out_dir, panels: dict[str, tuple[np.ndarray, dict]]) -> Path:
+    """Write ``{name: (rgb image, metadata)}`` as ``<name>.png`` and one ``index.json``.
+
+    PNG bytes depend only on the pixels (no timestamp, no software tag); the folder is
+    emptied first so a re-run leaves no stale panel.
+    """
+    from PIL import Image
+
+    out = Path(out_dir)
+    if out.exists():
+        shutil.rmtree(out)
+    out.mkdir(parents=True)
+    index = {}
+    for name, (img, meta) in panels.items():
+        if not name or "/" in name or name.startswith("."):
+            raise ValueError(f"bad panel name {name!r}")
+        arr = np.asarray(img)
+        if arr.dtype != np.uint8 or arr.ndim != 3 or arr.shape[2] not in (3, 4):
+            raise ValueError(f"panel {name!r}: expected an RGB(A) uint8 image, got {arr.dtype} {arr.shape}")
+        Image.fromarray(arr).save(out / f"{name}.png", format="PNG", optimize=False)
+        index[name] = dict(meta)
+    (out / PANEL_INDEX).write_text(json.dumps(index, indent=2, sort_keys=True, default=float) + "\n")
+    return out
+
+
+def load_panels(out_dir) -> dict[str, tuple[np.ndarray, dict]]:
+    """The panels :func:`save_panels` wrote, in the index's order."""
+    from PIL import Image
+
+    out = Path(out_dir)
+    idx = out / PANEL_INDEX
+    if not idx.is_file():
+        raise FileNotFoundError(f"no rendered panels in {out} (missing {PANEL_INDEX}; run the stage that renders them)")
+    index = json.loads(idx.read_text())
+    return {name: (np.asarray(Image.open(out / f"{name}.png").convert("RGB")), meta) for name, meta in index.items()}
+
+
+def px_per_m(model: mujoco.MjModel, distance: float, height_px: int) -> float:
+    """Pixels per metre at the look-at point of a free camera ``distance`` away (for scale bars)."""
+    fovy = np.deg2rad(float(model.vis.global_.fovy))
+    return float(height_px / (2.0 * distance * np.tan(fovy / 2.0)))

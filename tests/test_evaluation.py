@@ -1,25 +1,23 @@
-"""Evaluation: Wilson intervals, deterministic trials, the same placements for all methods, the CLI."""
-import json
+"""Evaluation: Wilson intervals, deterministic trials, the same placements for all methods (the
+command line: tests/test_cli.py)."""
 from dataclasses import replace
 
 import numpy as np
 import pytest
 import torch
-import trimesh
 
-from dyngrasp import config, evaluation, training
-from dyngrasp.__main__ import main
+from dyngrasp import config, evaluation, metrics, results, training
 from dyngrasp.nets import DGQNN, GSNN
 
 
 def test_wilson_interval_known_values():
-    lo, hi = evaluation.wilson_interval(5, 10)
+    lo, hi = metrics.wilson_interval(5, 10)
     assert lo == pytest.approx(0.2366, abs=1e-4) and hi == pytest.approx(0.7634, abs=1e-4)
-    lo, hi = evaluation.wilson_interval(0, 10)
+    lo, hi = metrics.wilson_interval(0, 10)
     assert lo == 0.0 and hi == pytest.approx(0.2775, abs=1e-4)
-    lo, hi = evaluation.wilson_interval(20, 20)
+    lo, hi = metrics.wilson_interval(20, 20)
     assert hi == 1.0 and lo == pytest.approx(0.8389, abs=1e-4)
-    assert all(np.isnan(evaluation.wilson_interval(0, 0)))
+    assert all(np.isnan(metrics.wilson_interval(0, 0)))
 
 
 @pytest.fixture(scope="module")
@@ -65,44 +63,20 @@ def test_summary_has_rates_intervals_and_per_object_results(cfg):
     assert m["thin"]["n_trials"] == 2 and len(m["per_object"]) == 2
     lo, hi = m["thin"]["ci95"]
     assert 0.0 <= lo <= m["thin_success_rate"] <= hi <= 1.0
-    t3 = evaluation.table3(s)
-    assert "Liu et al. (2019), published" in set(t3["method"])
-    assert "| centroid |" in evaluation.table3_markdown(t3)
+    assert set(s["planning_time_s"]["centroid"]) >= {"median", "p95"}  # timings apart from the metrics
+    assert "planning_time_s" not in m and "planning_time_s" not in evaluation.headline(s, "centroid")
+    assert m["thin"]["q1_after_lift_mean"] >= 0.0
+    t3 = results.table3(s["methods"], s["planning_time_s"], cpu="test CPU")
+    assert "Liu et al. (2019)" in set(t3["method"])
+    md = results.table3_markdown(t3)
+    assert "| centroid heuristic | re-run here (test CPU) |" in md
+    assert "| Liu et al. (2019) | published (not re-run) | 0.23 | / | 3 s | 66.0 % |" in md
+    assert "3.0000" not in md
 
 
-def test_cli_evaluates_a_folder_and_skips_a_broken_mesh(tmp_path, checkpoints, capsys):
-    objs = tmp_path / "objs"
-    objs.mkdir()
-    trimesh.creation.box((0.05, 0.04, 0.03)).export(objs / "box.stl")
-    trimesh.creation.cylinder(radius=0.02, height=0.08, sections=24).export(objs / "rod.obj")
-    (objs / "broken.stl").write_text("this is not a mesh")
-    out = tmp_path / "results.json"
-    rc = main(["evaluate", "--objects", str(objs), "--trials", "1", "--out", str(out), "--checkpoints",
-               str(checkpoints), "--quiet", "--methods", "ours,centroid"])
-    assert rc == 0
-    captured = capsys.readouterr()
-    assert "skipped broken" in captured.err
-    res = json.loads(out.read_text())
-    assert 0.0 <= res["success_rate"] <= 1.0
-    assert {o["object"] for o in res["methods"]["ours"]["per_object"]} == {"box", "rod"}
-    assert res["skipped_objects"][0]["object"] == "broken"
-    assert len(res["trials"]) == 4  # 2 objects x 1 trial x 2 methods
-    assert "box" in captured.out and "rod" in captured.out
-
-
-def test_cli_rejects_bad_arguments(tmp_path, checkpoints, capsys):
-    out = tmp_path / "r.json"
-    assert main(["evaluate", "--objects", str(tmp_path / "nowhere"), "--out", str(out),
-                 "--checkpoints", str(checkpoints)]) == 2
-    assert "not found" in capsys.readouterr().err
-    assert main(["evaluate", "--objects", str(tmp_path), "--out", str(out), "--checkpoints", str(checkpoints),
-                 "--scale", "-1"]) == 2
-    assert main(["evaluate", "--objects", str(tmp_path), "--out", str(out), "--checkpoints",
-                 str(tmp_path / "no-ckpt")]) == 2
-    assert "checkpoint" in capsys.readouterr().err
-    assert main(["evaluate", "--objects", str(tmp_path), "--out", str(out), "--checkpoints", str(checkpoints),
-                 "--trials", "0"]) == 2
-    assert not out.exists()
+def test_seconds_keep_measured_precision():
+    assert results.seconds(3.0) == "3 s" and results.seconds(0.011463) == "0.011 s"
+    assert results.seconds(0.41) == "0.41 s" and results.seconds(float("nan")) == "/"
 
 
 def test_eval_params_are_validated():

@@ -19,6 +19,7 @@ TINY = {
     "00b_hand.ipynb": lambda tmp: {
         "params_file": str(REPO / "params.yaml"), "n_shapes": 2, "n_ycb": 1, "per_object": 1,
         "agreement_episodes": 2, "card_placements": 1, "card_actions": 2, "prism_actions": 2, "n_workers": 0,
+        "gallery_tries": 1, "plots_dir": str(tmp / "plots"),
         "fig_dir": str(tmp / "figures"), "metrics_file": str(tmp / "metrics" / "hand.json"),
     },
     "01_generate_data.ipynb": lambda tmp: {
@@ -88,6 +89,7 @@ def _eval_params(tmp):
             "gsnn_checkpoint": str(m / "gsnn.pt"), "dgqnn_checkpoint": str(m / "dgqnn.pt"),
             "dgqnn_round0_checkpoint": str(m / "dgqnn_paper_input.pt"), "study_top": 2, "study_random": 2,
             "ablation_dir": str(tmp / "no-ablation"), "benchmark_file": str(tmp / "none.json"),
+            "plots_dir": str(tmp / "plots"), "timings_file": str(tmp / "timings" / "evaluation.json"),
             "metrics_file": str(tmp / "metrics" / "evaluation.json"),
             "trials_file": str(tmp / "metrics" / "evaluation_trials.csv"), "fig_dir": str(tmp / "figures")}
 
@@ -114,7 +116,17 @@ def _q1_params(tmp):
             "curve_file": str(tmp / "metrics" / "q1_vs_mu.csv"), "fig_dir": str(tmp / "figures")}
 
 
+def _figures_params(tmp):
+    """The figures notebook draws the checkout's committed plot data into the test's folder."""
+    return {"params_file": str(REPO / "params.yaml"), "fig_dir": str(tmp / "figures"),
+            "plots_dir": str(REPO / "plots"), "metrics_dir": str(REPO / "metrics"),
+            "timings_dir": str(REPO / "timings"), "reports_dir": str(REPO / "reports"),
+            "results_file": str(tmp / "RESULTS.md"), "stages_file": str(tmp / "stages.json"),
+            "results_root": str(REPO)}
+
+
 TINY["04_evaluate.ipynb"] = _eval_params
+TINY["06_figures.ipynb"] = _figures_params
 TINY["05_q1_comparison.ipynb"] = _q1_params
 
 
@@ -143,8 +155,11 @@ def test_notebook_executes(nb, tmp_path):
         m = json.loads((tmp_path / "metrics" / "world.json").read_text())
         assert m["n_actuators"] == 6
         assert m["perception"]["n_objects"] == 7
-        for f in ("fig2_gestures.png", "world_depth.png", "perception_errors.png"):
+        for f in ("world_depth.png", "perception_errors.png"):
             assert (tmp_path / "figures" / f).stat().st_size > 10_000
+        from dyngrasp.render import load_panels
+        assert {m["gesture"] for _, m in load_panels(tmp_path / "plots" / "fig2_hand").values()} == {
+            "medium_wrap", "power", "precision"}
     if nb.name == "00b_hand.ipynb":
         m = json.loads((tmp_path / "metrics" / "hand.json").read_text())
         for k in ("plausible_success_fraction", "label_agreement_slow", "card_best_action_placement_fraction",
@@ -153,13 +168,18 @@ def test_notebook_executes(nb, tmp_path):
         assert set(m["aperture_m"]) == {"medium_wrap", "power", "precision"}
         for f in ("hand_preshape.png", "arm_guarded_descent.png"):
             assert (tmp_path / "figures" / f).stat().st_size > 10_000
+        from dyngrasp.render import load_panels
+        assert len(load_panels(tmp_path / "plots" / "fig2_grasps")) == 9  # 3 gestures x box, sphere, cylinder
     if nb.name == "01_generate_data.ipynb":
         m = json.loads((tmp_path / "metrics" / "data.json").read_text())
         assert m["n_grasps"] == 12 and m["n_gesture_images"] == 10
         for k in ("success_fraction", "card_lift_fraction", "heatmap_best_cell_cm", "failure_reasons"):
             assert k in m
-        for f in ("fig4c_quality_distribution.png", "fig4e_heatmap.png", "card_pickup.png"):
-            assert (tmp_path / "figures" / f).is_file()
+        assert (tmp_path / "figures" / "card_pickup.png").is_file()
+        for f in ("fig4c_quality.csv", "fig4e_heatmap.csv", "fig4e_prism.json"):
+            assert (tmp_path / "plots" / f).is_file()
+        t = json.loads((tmp_path / "timings" / "data.json").read_text())
+        assert t["episodes_per_s_per_worker"] > 0 and "episodes_per_s_per_worker" not in m
     if nb.name == "02_train_gsnn.ipynb":
         m = json.loads((tmp_path / "metrics" / "gsnn.json").read_text())
         assert 0 <= m["test_accuracy"] <= 1 and (tmp_path / "models" / "gsnn.pt").is_file()
@@ -167,7 +187,8 @@ def test_notebook_executes(nb, tmp_path):
         m = json.loads((tmp_path / "metrics" / "dgqnn.json").read_text())
         assert {"test_accuracy", "roc_auc", "levers", "onpolicy_rounds", "n_parameters_ensemble"} <= set(m)
         assert m["members"] == 2 and m["n_parameters_ensemble"] == 2 * m["n_parameters"]
-        assert (tmp_path / "figures" / "fig6_training_curves.png").is_file()
+        assert (tmp_path / "figures" / "dgqnn_reliability.png").is_file()
+        assert "wall_time_s" not in m and json.loads((tmp_path / "timings" / "dgqnn.json").read_text())["wall_time_s"] > 0
         for f in ("dgqnn.pt", "dgqnn_round0.pt", "ablation/paper_input.pt", "ablation/onpolicy_round1.pt"):
             assert (tmp_path / "models" / f).is_file()
         from dyngrasp import dataset
@@ -180,3 +201,12 @@ def test_notebook_executes(nb, tmp_path):
     if nb.name == "04_evaluate.ipynb":
         m = json.loads((tmp_path / "metrics" / "evaluation.json").read_text())
         assert "gesture_rule_agreement" in m and "lever_ablation" in m
+        assert (tmp_path / "plots" / "fig7" / "index.json").is_file()
+        assert "planning_time_s" not in m
+    if nb.name == "05_q1_comparison.ipynb":
+        assert (tmp_path / "plots" / "fig9" / "index.json").is_file()
+    if nb.name == "06_figures.ipynb":
+        for f in ("fig2_gestures.png", "fig4c_quality_distribution.png", "fig4e_heatmap.png",
+                  "fig6_training_curves.png", "fig7_grasps.png", "fig9_q1_comparison.png", "table3.png", "table3.md"):
+            assert (tmp_path / "figures" / f).is_file(), f
+        assert (tmp_path / "RESULTS.md").read_text() == (REPO / "RESULTS.md").read_text()

@@ -1,4 +1,4 @@
-"""End-to-end: `dvc repro` of the whole pipeline on tiny parameters, in a temporary copy."""
+"""End-to-end: `dvc repro` of the whole pipeline on the smoke profile, in a temporary copy."""
 import json
 import os
 import shutil
@@ -12,53 +12,25 @@ import yaml
 REPO = Path(__file__).resolve().parents[1]
 
 
-def _project_files() -> list[str]:
-    out = subprocess.run(["git", "ls-files", "--cached", "--others", "--exclude-standard", "-z"],
-                         cwd=REPO, check=True, capture_output=True, text=True).stdout
-    return [f for f in out.split("\0") if f and (REPO / f).is_file()]
-
-
 @pytest.mark.slow
 def test_dvc_repro_tiny(tmp_path):
     if shutil.which("git") is None:
         pytest.skip("git not installed")
-    copy = tmp_path / "repo"
-    for f in _project_files():
-        dst = copy / f
-        dst.parent.mkdir(parents=True, exist_ok=True)
-        shutil.copy2(REPO / f, dst)
-    # tiny parameters
-    params = yaml.safe_load((copy / "params.yaml").read_text())
-    params["world"]["n_perception_objects"] = 4
-    params["world"]["settle_s"] = 0.2
-    params["data"].update(n_grasp_objects=6, grasps_per_object=2, n_gesture_images=12, n_workers=2,
-                          objects_per_shard=3, heatmap_step_m=0.03, heatmap_trials=1, card_trials=4)
-    params["evaluate"].update(trials=1, max_objects=1, static_samples=20, static_anneal=10, n_workers=2,
-                              methods=["ours", "random", "static"])
-    params["q1"].update(prism_trials=1, mu=[0.3, 0.8])
-    params["train"]["gsnn"].update(epochs=2)
-    params["train"]["dgqnn"].update(epochs=2, members=2)
-    params["train"]["dgqnn_table2"].update(epochs=1)
-    params["train"]["onpolicy"].update(rounds=1, n_objects=2, grasps_per_object=2, n_top=1)
-    params["planner_benchmark"].update(plans=2, objects=1, static_plans=1)
-    params["hand_study"].update(n_shapes=1, n_ycb=1, per_object=1, agreement_episodes=2, card_placements=1,
-                                card_actions=2, prism_actions=2, n_workers=0)
-    (copy / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
-    for p in ("dvc.lock",):
-        (copy / p).unlink(missing_ok=True)
+    from dyngrasp import profiles
+
+    copy = profiles.prepare("smoke", tmp_path / "repo", REPO)  # the smoke profile, as `make repro PROFILE=smoke`
     env = dict(os.environ)
     venv_bin = str(Path(sys.executable).parent)
     env["PATH"] = venv_bin + os.pathsep + env.get("PATH", "")
     env["PYTHONPATH"] = str(copy)  # the copy's library, not the checkout's
     env.setdefault("MUJOCO_GL", "egl")
-    subprocess.run(["git", "init", "-q"], cwd=copy, check=True)
     r = subprocess.run([os.path.join(venv_bin, "dvc"), "repro"], cwd=copy, env=env,
                        capture_output=True, text=True, timeout=1200)
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     lock = yaml.safe_load((copy / "dvc.lock").read_text())
     assert {"world", "hand", "generate_data", "train_gsnn", "train_dgqnn", "planner_benchmark", "evaluate",
-            "q1_comparison"} <= set(lock["stages"])
-    b = json.loads((copy / "metrics" / "planner_benchmark.json").read_text())
+            "q1_comparison", "figures"} <= set(lock["stages"])
+    b = json.loads((copy / "timings" / "planner_benchmark.json").read_text())
     assert {"median_s", "p95_s", "breakdown", "static_median_s"} <= set(b) and b["dgqnn_members"] == 2
     h = json.loads((copy / "metrics" / "hand.json").read_text())
     assert h["label_agreement_n"] == 2 and 0.0 <= h["plausible_success_fraction"] <= 1.0
@@ -66,8 +38,13 @@ def test_dvc_repro_tiny(tmp_path):
     assert ev["ycb_trials"] == 1 and 0.0 <= ev["ycb_success_rate"] <= 1.0
     q = json.loads((copy / "metrics" / "q1.json").read_text())
     assert q["q1_ours_mean"] >= 0.0 and "static_force_closure_rate" in q
-    for f in ("fig7_grasps.png", "table3.png", "table3.md", "fig9_q1_comparison.png"):
+    for f in ("fig7_grasps.png", "table3.png", "table3.md", "fig9_q1_comparison.png", "fig2_gestures.png",
+              "fig4e_heatmap.png", "fig6_training_curves.png"):
         assert (copy / "figures" / f).is_file(), f
+    # RESULTS.md is generated from the run's metric files, and every number in it equals its key
+    from test_results import check_results
+
+    assert check_results((copy / "RESULTS.md").read_text(), copy) >= 10
     d = json.loads((copy / "metrics" / "data.json").read_text())
     assert d["n_grasps"] == 12 and d["n_gesture_images"] == 12
     m = json.loads((copy / "metrics" / "world.json").read_text())
@@ -77,3 +54,10 @@ def test_dvc_repro_tiny(tmp_path):
     r = subprocess.run([os.path.join(venv_bin, "dvc"), "status"], cwd=copy, env=env,
                        capture_output=True, text=True)
     assert "up to date" in r.stdout, r.stdout
+    # a re-run with the same parameters leaves the result metrics (and their hashes in dvc.lock) unchanged
+    before = {f.name: f.read_bytes() for f in (copy / "metrics").glob("*.json")}
+    r = subprocess.run([os.path.join(venv_bin, "dvc"), "repro", "-f", "-s", "train_gsnn"], cwd=copy, env=env,
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
+    after = {f.name: f.read_bytes() for f in (copy / "metrics").glob("*.json")}
+    assert after == before, [k for k in before if before[k] != after.get(k)]

@@ -1,0 +1,59 @@
+"""Parameter profiles: merged overrides, validated, run in a copy of the project."""
+import pytest
+import yaml
+
+from dyngrasp import profiles
+from dyngrasp.config import ParamsError
+
+
+def test_profiles_are_smoke_default_paper():
+    assert set(profiles.available()) == {"default", "smoke", "paper"}
+
+
+def test_each_profile_validates_and_differs_where_it_says():
+    default = profiles.params_for("default")
+    smoke, paper = profiles.params_for("smoke"), profiles.params_for("paper")
+    assert smoke["data"]["n_grasp_objects"] < default["data"]["n_grasp_objects"] < paper["data"]["n_grasp_objects"]
+    assert paper["data"]["n_grasp_objects"] * paper["data"]["grasps_per_object"] == 300_000  # the paper's scale
+    assert paper["data"]["n_gesture_images"] == 60_000
+    assert paper["data"]["heatmap_step_m"] == 0.002 and paper["data"]["heatmap_trials"] == 20
+    # untouched keys keep the default
+    assert paper["scene"] == default["scene"] and smoke["episode"] == default["episode"]
+
+
+def test_an_override_of_an_unknown_key_is_an_error():
+    with pytest.raises(ParamsError, match="data.n_grasps"):
+        profiles.merge({"data": {"n_grasp_objects": 1}}, {"data": {"n_grasps": 2}})
+    with pytest.raises(ParamsError, match="unknown profile"):
+        profiles.params_for("huge")
+
+
+def test_a_bad_override_value_is_rejected(tmp_path, repo_root):
+    (tmp_path / "profiles").mkdir()
+    (tmp_path / "params.yaml").write_text((repo_root / "params.yaml").read_text())
+    (tmp_path / "profiles" / "bad.yaml").write_text("data: {n_grasp_objects: -3}\n")
+    with pytest.raises(ParamsError):
+        profiles.params_for("bad", tmp_path)
+
+
+def test_prepare_copies_the_project_with_the_profile_params(tmp_path, repo_root):
+    dest = profiles.prepare("smoke", tmp_path / "smoke", repo_root)
+    p = yaml.safe_load((dest / "params.yaml").read_text())
+    assert p == profiles.params_for("smoke")
+    assert (dest / "dvc.yaml").is_file() and (dest / ".git").exists() and not (dest / "dvc.lock").exists()
+    assert (dest / "models" / "gsnn.pt").is_file()  # committed checkpoints travel with the copy
+
+
+def test_paper_estimate_scales_generation_and_training():
+    default, paper = profiles.params_for("default"), profiles.params_for("paper")
+    stage_s = {"01_generate_data": 1000.0, "02_train_gsnn": 100.0, "03_train_dgqnn": 600.0, "04_evaluate": 800.0}
+    data_t = {"grasp_worker_s": 2000.0, "grasp_rows": 20000, "gesture_worker_s": 1500.0, "gesture_rows": 15000,
+              "episodes_per_s_per_worker": 10.0, "grasp_generation_this_run_s": 0.0,
+              "gesture_generation_this_run_s": 0.0}
+    est = profiles.estimate_paper_s(stage_s, data_t, default, paper)
+    assert est["04_evaluate"] == 800.0
+    assert est["02_train_gsnn"] == pytest.approx(400.0)
+    assert est["03_train_dgqnn"] == pytest.approx(600.0 * 15)
+    # 300k grasps at 0.1 worker-s each + 60k images at 0.1 + 961 x 20 heat-map episodes at 0.1, on 2 workers
+    heat0 = 13 * 13 * 10 / 10.0 / 2
+    assert est["01_generate_data"] == pytest.approx(1000.0 - heat0 + (30000 + 6000 + 1922) / 2)

@@ -1,0 +1,167 @@
+"""RESULTS.md against the metric files, the README's summary against RESULTS.md, the paper's
+numbers in one place, timings apart from the result metrics."""
+import json
+import re
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from dyngrasp import published, results
+
+REPO = Path(__file__).resolve().parents[1]
+NUMBER = re.compile(r"-?\d[\d,]*\.?\d*")
+
+
+def _table(md: str) -> list[dict]:
+    """The first Markdown table of ``md`` as dicts by column."""
+    lines, started = [], False
+    for ln in md.splitlines():
+        if ln.startswith("|"):
+            started = True
+            if ln.startswith("| "):
+                lines.append(ln)
+        elif started:
+            break
+    head = [c.strip() for c in lines[0].strip().strip("|").split("|")]
+    return [dict(zip(head, (c.strip() for c in ln.strip().strip("|").split("|")))) for ln in lines[1:]
+            if not set(ln) <= set("|- ")]
+
+
+def _numbers(text: str) -> list[tuple[float, int]]:
+    """Numbers in a cell with their decimals, before any '(n=...)' or parenthesised remark
+    that follows the value."""
+    text = re.sub(r"\(n=\d+\)", "", text)
+    text = re.sub(r"\((analytic|static planner)\)", "", text)
+    out = []
+    for m in NUMBER.finditer(text):
+        s = m.group().replace(",", "")
+        out.append((float(s), len(s.split(".")[1]) if "." in s else 0))
+    return out
+
+
+def _scale(cell: str) -> float:
+    if cell.rstrip().endswith("%") or " % " in cell:
+        return 100.0
+    if re.search(r"\bms\b", cell):
+        return 1000.0
+    if re.search(r"\bmin\b", cell):
+        return 1 / 60
+    return 1.0
+
+
+def _flat(v):
+    return [float(x) for x in v] if isinstance(v, list) else [float(v)]
+
+
+def check_results(md: str, root: Path) -> int:
+    """Assert every reproduced number in ``md`` equals its metric key under ``root``; returns
+    how many numbers were checked."""
+    rows = _table(md)
+    assert rows, "RESULTS.md has no table"
+    checked = 0
+    for r in rows:
+        src = r["source (file: key)"].strip("`")
+        if src == "-":
+            assert not _numbers(r["reproduced"]) or "not" in r["reproduced"], r
+            continue
+        values = []
+        for part in src.split("; "):
+            f, key = part.split(": ")
+            data = json.loads((root / f).read_text())
+            assert results.lookup(data, key) is not None or key.split(".")[-1] in json.dumps(data), \
+                f"{f} has no key {key}"
+            v = results.lookup(data, key)
+            if v is not None:  # null: not measured in this run (the row says so)
+                values += _flat(v)
+        shown = _numbers(r["reproduced"])
+        if not shown:
+            assert "not" in r["reproduced"] or "no " in r["reproduced"], r
+            continue
+        assert len(shown) >= len(values), (r["claim"], shown, values)
+        scale = _scale(r["reproduced"])
+        for (num, decimals), v in zip(shown, values):
+            tol = 0.5 * 10 ** -decimals + 1e-9
+            assert abs(num - v * scale) <= tol, f"{r['claim']}: RESULTS.md shows {num}, {src} holds {v}"
+            checked += 1
+    return checked
+
+
+def test_every_number_in_results_equals_its_metric_key():
+    md = (REPO / "RESULTS.md").read_text()
+    assert check_results(md, REPO) >= 15
+    claims = {r["claim"] for r in _table(md)}
+    for c in results.SUMMARY_CLAIMS:
+        assert c in claims, c
+
+
+def test_the_check_catches_a_stale_number(tmp_path):
+    md = (REPO / "RESULTS.md").read_text()
+    row = next(r for r in _table(md) if r["claim"] == "Grasp success, YCB test50")
+    stale = md.replace(f"| {row['reproduced']} |", "| 12.3 % (n=1) |", 1)
+    with pytest.raises(AssertionError):
+        check_results(stale, REPO)
+
+
+def test_results_are_current_with_the_metric_files():
+    """RESULTS.md's table is what dyngrasp.results makes from the committed files."""
+    md = (REPO / "RESULTS.md").read_text()
+    assert results.markdown_table(results.rows(REPO)) in md
+
+
+def test_readme_summary_agrees_with_results():
+    readme = (REPO / "README.md").read_text()
+    block = results.readme_summary((REPO / "RESULTS.md").read_text())
+    assert block in readme, "README's results summary is stale: python -m dyngrasp.results --readme"
+    assert readme.index(results.README_BEGIN) < readme.index("## Set-up"), "the README opens with the results"
+
+
+def test_verdicts_follow_the_numbers(tmp_path):
+    (tmp_path / "metrics").mkdir()
+    ev = {"ycb_success_rate": 0.95, "ycb_ci95": [0.93, 0.97], "ycb_trials": 400,
+          "unseen_success_rate": 0.5, "unseen_ci95": [0.4, 0.6], "unseen_trials": 100,
+          "thin_success_rate": 0.9, "thin_ci95": [0.8, 1.0], "thin_trials": 20}
+    (tmp_path / "metrics" / "evaluation.json").write_text(json.dumps(ev))
+    rs = {r.claim: r for r in results.rows(tmp_path)}
+    assert rs["Grasp success, YCB test50"].verdict == "reached"
+    assert rs["Grasp success, unseen objects"].verdict.startswith("not reached: 43.4 points")
+    assert rs["Grasp success, thin objects"].verdict.startswith("not excluded")
+    assert rs["GSNN test accuracy"].reproduced == "not measured"
+
+
+def test_published_numbers_live_in_one_file():
+    assert published.value("ycb_success_rate") == 0.92 and published.value("q1_ours") == 0.31
+    assert {r["method"] for r in published.table3_rows()} >= {"Liu et al. (2019), published"}
+    with pytest.raises(KeyError):
+        published.value("no_such_claim")
+    typed = re.compile(r"0\.934|93\.4|0\.92\b|0\.41\b|0\.31\b|0\.23\b|\(-2\.8, 1\)")
+    for nb in sorted((REPO / "notebooks").glob("*.ipynb")):
+        src = "".join("".join(c["source"]) for c in json.loads(nb.read_text())["cells"] if c["cell_type"] == "code")
+        assert not typed.findall(src), f"{nb.name} types a published number: {typed.findall(src)}"
+
+
+TIMING_KEY = re.compile(r"(wall|time_s$|_per_s|per_s_|planning_time|samples_per|train_s$|_ms$)")
+
+
+def _keys(d, prefix=""):
+    if isinstance(d, dict):
+        for k, v in d.items():
+            yield prefix + k
+            yield from _keys(v, prefix + k + ".")
+
+
+def test_result_metric_files_hold_no_wall_times():
+    for f in sorted((REPO / "metrics").glob("*.json")):
+        bad = [k for k in _keys(json.loads(f.read_text())) if TIMING_KEY.search(k.split(".")[-1])]
+        assert not bad, f"{f.name} holds wall times (they belong in timings/): {bad[:5]}"
+    for f in ("data.json", "gsnn.json", "dgqnn.json", "evaluation.json", "planner_benchmark.json"):
+        assert "cpu" in json.loads((REPO / "timings" / f).read_text())
+
+
+def test_checkpoints_are_tracked_by_git():
+    out = subprocess.run(["git", "ls-files", "models"], cwd=REPO, capture_output=True, text=True).stdout.split()
+    if not out:
+        pytest.skip("not a git checkout")
+    assert {"models/gsnn.pt", "models/dgqnn.pt"} <= set(out)
+    for f in out:
+        assert (REPO / f).stat().st_size < 1_000_000, f
