@@ -16,7 +16,7 @@ PROFILE ?= default
 # only when it answers within 5 s, so an install where it cannot be reached neither waits on it
 # nor fails (a local wheel folder in pip's configuration then provides the wheel).
 TORCH_INDEX := https://download.pytorch.org/whl/cpu
-TORCH_INDEX_OK = $(shell $(PYTHON) -c 'import urllib.request as u; u.urlopen("$(TORCH_INDEX)/", timeout=5)' >/dev/null 2>&1 && echo yes)
+TORCH_INDEX_OK = $(shell timeout 6 $(PYTHON) -c 'import urllib.request as u; u.urlopen("$(TORCH_INDEX)/", timeout=5)' >/dev/null 2>&1 && echo yes)
 PIP_INDEX = $(if $(TORCH_INDEX_OK),--extra-index-url $(TORCH_INDEX),)
 
 .PHONY: repro test venv lock clean-venv

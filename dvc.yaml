@@ -30,7 +30,7 @@ stages:
       - dyngrasp/perception.py
       - dyngrasp/world.py
       - dyngrasp/render.py
-      - dyngrasp/figures.py
+      - dyngrasp/plotting.py
       - dyngrasp/metrics.py
       - dyngrasp/published.py
       - dyngrasp/published.yaml
@@ -92,7 +92,7 @@ stages:
       - dyngrasp/parallel.py
       - dyngrasp/progress.py
       - dyngrasp/render.py
-      - dyngrasp/figures.py
+      - dyngrasp/plotting.py
       - dyngrasp/metrics.py
       - dyngrasp/published.py
       - dyngrasp/published.yaml
@@ -155,7 +155,7 @@ stages:
       - dyngrasp/parallel.py
       - dyngrasp/progress.py
       - dyngrasp/render.py
-      - dyngrasp/figures.py
+      - dyngrasp/plotting.py
       - dyngrasp/metrics.py
       - dyngrasp/published.py
       - dyngrasp/published.yaml
@@ -225,7 +225,7 @@ stages:
       - dyngrasp/training.py
       - dyngrasp/progress.py
       - dyngrasp/gestures.py
-      - dyngrasp/figures.py
+      - dyngrasp/plotting.py
       - dyngrasp/metrics.py
       - dyngrasp/published.py
       - dyngrasp/published.yaml
@@ -275,7 +275,6 @@ stages:
     deps:
       - notebooks/03_train_dgqnn.ipynb
       - data/grasps
-      - metrics/gsnn_history.csv
       - assets/hand
       - dyngrasp/onpolicy.py
       - dyngrasp/planner.py
@@ -296,7 +295,7 @@ stages:
       - dyngrasp/training.py
       - dyngrasp/progress.py
       - dyngrasp/gestures.py
-      - dyngrasp/figures.py
+      - dyngrasp/plotting.py
       - dyngrasp/metrics.py
       - dyngrasp/published.py
       - dyngrasp/published.yaml
@@ -414,7 +413,6 @@ stages:
       - models/dgqnn.pt
       - models/dgqnn_round0.pt
       - models/ablation
-      - timings/planner_benchmark.json
       - assets/ycb
       - assets/hand
       - dyngrasp/paths.py
@@ -439,8 +437,7 @@ stages:
       - dyngrasp/quality.py
       - dyngrasp/baselines.py
       - dyngrasp/evaluation.py
-      - dyngrasp/figures.py
-      - dyngrasp/results.py
+      - dyngrasp/plotting.py
       - dyngrasp/metrics.py
       - dyngrasp/published.py
       - dyngrasp/published.yaml
@@ -516,7 +513,7 @@ stages:
       - dyngrasp/baselines.py
       - dyngrasp/evaluation.py
       - dyngrasp/comparison.py
-      - dyngrasp/figures.py
+      - dyngrasp/plotting.py
       - dyngrasp/metrics.py
       - dyngrasp/published.py
       - dyngrasp/published.yaml
@@ -556,6 +553,7 @@ stages:
     deps:
       - notebooks/06_figures.ipynb
       - dyngrasp/figures.py
+      - dyngrasp/plotting.py
       - dyngrasp/results.py
       - dyngrasp/profiles.py
       - dyngrasp/published.py
@@ -594,6 +592,7 @@ stages:
       - timings/dgqnn.json
       - timings/evaluation.json
       - timings/planner_benchmark.json
+      - timings/profiles  # written by `make repro PROFILE=...` (the profiles' measured run times)
       - reports/00_world.ipynb
       - reports/00b_hand.ipynb
       - reports/01_generate_data.ipynb

@@ -4,7 +4,7 @@ GraspIt!-style baseline, measured in the same run on the same placements.
     python benchmarks/planner.py [--plans 30] [--objects 6] [--static-plans 1] [--out timings/planner_benchmark.json]
 
 Prints the median time per plan with its breakdown (image processing, gesture selection,
-action selection), the target (10 ms on this CPU; the paper: 0.41 s), the static planner's
+action selection), the target (10 ms on this CPU; the paper's time is in dyngrasp/published.yaml), the static planner's
 median, and the ratio static / ours. The checkpoints of ``dvc repro`` are used when present
 (models/), else untrained networks of the same size (the time does not depend on the weights).
 With ``--out`` the figures are also written as JSON (the ``planner_benchmark`` stage of
@@ -96,7 +96,7 @@ def main(argv=None) -> None:
     ours = float(np.median([t["total"] for t in rows["ours"]]))
     st = float(np.median(static_t))
     print(f"target {1000 * TARGET_S:.0f} ms: {'met' if ours < TARGET_S else 'NOT met'} "
-          f"(ours / target = {ours / TARGET_S:.2f}); paper 0.41 s: ours is {PAPER_S / ours:.0f}x faster")
+          f"(ours / target = {ours / TARGET_S:.2f}); paper {PAPER_S:g} s: ours is {PAPER_S / ours:.0f}x faster")
     print(f"static baseline median per plan over {len(static_t)} plans: {st:.3f} s; static / ours = {st / ours:.0f}x")
     if args.out is not None:
         r = rows["ours"]

@@ -18,7 +18,7 @@ import time
 import numpy as np
 import torch
 
-from dyngrasp import nets, training
+from dyngrasp import training
 
 
 def rate(samples, epochs, threads, batch=100):

@@ -1,10 +1,10 @@
-"""The paper's figures, drawn from saved plot data; saving figures reproducibly.
+"""The paper's figures (2, 4C, 4E, 6, 7, 9 and Table 3), drawn from saved plot data.
 
 Every stage that computes a paper-figure analogue saves its plot data (CSV/JSON under
 ``metrics/`` or ``plots/``, rendered images as PNG panels, see :func:`dyngrasp.render.save_panels`);
-the ``figures`` stage (``notebooks/06_figures.ipynb``) draws them with the functions here, so
-restyling a figure never re-runs a simulation. The stage notebooks call the same functions to
-show a figure inline.
+the ``figures`` stage (``notebooks/06_figures.ipynb``) draws them with the functions here. No
+stage before it imports this module, so restyling a figure re-runs the ``figures`` stage only,
+never a simulation. Saving and the small shared plots are in :mod:`dyngrasp.plotting`.
 
 Conventions: 150 dpi or more, labelled axes with units, rate axes from 0, the paper's value
 marked where it has one (from :mod:`dyngrasp.published`).
@@ -12,46 +12,19 @@ marked where it has one (from :mod:`dyngrasp.published`).
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
 from . import published
+from .plotting import heatmap_grid, scale_bar
 
-MIN_DPI = 150
 GESTURE_ORDER = ("medium_wrap", "power", "precision")
-
-
-def save_figure(fig, path: str | Path, dpi: int = MIN_DPI) -> Path:
-    """Write ``fig`` as a PNG whose bytes depend only on its content (at least 150 dpi)."""
-    if dpi < MIN_DPI:
-        raise ValueError(f"figures are saved at {MIN_DPI} dpi or more, got {dpi}")
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=dpi, metadata={"Software": None}, bbox_inches="tight", pad_inches=0.05)
-    return path
-
-
-def close(fig) -> None:
-    plt.close(fig)
 
 
 def _label(g: str) -> str:
     return g.replace("_", " ")
-
-
-def _scale_bar(ax, px_per_m: float | None, length_m: float = 0.05, color: str = "w") -> None:
-    """A ``length_m`` scale bar in the lower left of an image axis."""
-    if not px_per_m or not math.isfinite(px_per_m):
-        return
-    h = ax.get_ylim()[0]
-    n = length_m * px_per_m
-    x0, y0 = 0.06 * ax.get_xlim()[1], 0.92 * h
-    ax.plot([x0, x0 + n], [y0, y0], color=color, lw=3, solid_capstyle="butt")
-    ax.text(x0 + n / 2, y0 - 0.03 * h, f"{100 * length_m:.0f} cm", color=color, ha="center", va="bottom",
-            fontsize=7)
 
 
 # --------------------------------------------------------------------------- Figure 2
@@ -68,7 +41,7 @@ def fig2(hand_panels: dict, grasp_panels: dict | None = None):
         if empty:
             img, meta = empty[0]
             ax.imshow(img)
-            _scale_bar(ax, meta.get("px_per_m"))
+            scale_bar(ax, meta.get("px_per_m"))
         ax.set_xticks([]); ax.set_yticks([])
         ax.set_ylabel(_label(g), fontsize=11)
         if i == 0:
@@ -82,7 +55,7 @@ def fig2(hand_panels: dict, grasp_panels: dict | None = None):
                 continue
             img, m = hit
             ax.imshow(img)
-            _scale_bar(ax, m.get("px_per_m"))
+            scale_bar(ax, m.get("px_per_m"))
             ext = m.get("extents_m") or []
             sizes = " x ".join(f"{100 * e:.1f}" for e in ext) + " cm" if ext else ""
             outcome = (f"held after lift and pushes (try {m.get('tries_used')})" if m.get("success")
@@ -94,19 +67,6 @@ def fig2(hand_panels: dict, grasp_panels: dict | None = None):
 
 
 # --------------------------------------------------------------------------- Figure 4
-
-def quality_histogram(df: pd.DataFrame, kinds, threshold: float, bins=np.linspace(-1, 1, 41)) -> pd.DataFrame:
-    """Plot data of Figure 4C: counts of Q per object type (and ``all``) in fixed bins, with the
-    success threshold on Q."""
-    rows = []
-    for kind in list(kinds) + ["all"]:
-        q = df["Q"] if kind == "all" else df.loc[df["object_type"] == kind, "Q"]
-        counts, edges = np.histogram(q, bins=bins)
-        rows += [{"object_type": kind, "bin_lo": float(a), "bin_hi": float(b), "count": int(c),
-                  "threshold": float(threshold)}
-                 for a, b, c in zip(edges[:-1], edges[1:], counts)]
-    return pd.DataFrame(rows)
-
 
 def fig4c(hist: pd.DataFrame):
     """Figure 4C: how rare good grasps are (Q of uniformly sampled actions per type)."""
@@ -133,15 +93,9 @@ def fig4c(hist: pd.DataFrame):
     return fig
 
 
-def heatmap_grid(cells: pd.DataFrame) -> pd.DataFrame:
-    """Success rate per cell (rows y, columns x, metres) from per-cell trial counts."""
-    c = cells.assign(rate=cells["successes"] / cells["trials"])
-    return c.pivot(index="y_m", columns="x_m", values="rate").sort_index().sort_index(axis=1)
-
-
 def fig4e(cells: pd.DataFrame, prism: dict):
     """Figure 4E: success rate over the x-y grid, with the prism's outline, the perceived
-    centroid, this run's best cell and the paper's best cell (-2.8, 1) cm."""
+    centroid, this run's best cell and the paper's best cell (dyngrasp/published.yaml)."""
     grid = heatmap_grid(cells)
     xs, ys = 100 * grid.columns.to_numpy(), 100 * grid.index.to_numpy()
     step = float(np.diff(xs).min()) if len(xs) > 1 else 1.0
@@ -161,7 +115,7 @@ def fig4e(cells: pd.DataFrame, prism: dict):
     ax.plot(px, py, "w*", ms=14, mec="k", label=f"paper's best cell ({px:.1f}, {py:.1f}) cm")
     ax.set_xlim(min(ext[0], face[:, 0].min() - 0.5), max(ext[1], face[:, 0].max() + 0.5))
     ax.set_ylim(min(ext[2], face[:, 1].min() - 0.5), max(ext[3], face[:, 1].max() + 0.5))
-    ax.set_xlabel("x of the hand reference point [cm] (world axes, from the perceived centroid)")
+    ax.set_xlabel("x [cm] (hand reference point from the perceived centroid)")
     ax.set_ylabel("y [cm]")
     ax.set_aspect("equal")
     trials = int(cells["trials"].max())
@@ -227,7 +181,10 @@ def fig7(panels: dict, trials: pd.DataFrame):
     """Figure 7: one successful grasp per gesture (precision included) and a thin object,
     closed and lifted (A-C), and the analogue of 7D: Q1 of the executed grasps per gesture on
     the YCB objects, ours (after the lift) against the static planner (as planned)."""
-    picks = list(dict.fromkeys(m["pick"] for _, m in panels.values()))
+    order = [*GESTURE_ORDER, "card"]
+    letters = dict(zip(order, "ABCE"))  # D is the Q1 panel
+    picks = sorted(dict.fromkeys(m["pick"] for _, m in panels.values()),
+                   key=lambda p: order.index(p) if p in order else len(order))
     n = max(len(picks), 1)
     fig = plt.figure(figsize=(3.3 * (n + 1.6), 6.0))
     gs = fig.add_gridspec(2, n + 2, width_ratios=[1] * n + [0.8, 0.8])
@@ -237,14 +194,17 @@ def fig7(panels: dict, trials: pd.DataFrame):
             ax.set_xticks([]); ax.set_yticks([])
             hit = panels.get(f"{pick}_{phase}")
             if hit is None:
+                ax.text(0.5, 0.5, "not lifted: nothing to show", ha="center", va="center", transform=ax.transAxes,
+                        fontsize=8, color="0.4")
                 continue
             img, m = hit
             ax.imshow(img)
-            _scale_bar(ax, m.get("px_per_m"))
+            scale_bar(ax, m.get("px_per_m"))
             if i == 0:
-                state = "held" if m.get("success") else f"failed: {m.get('failure', '')}"
-                ax.set_title(f"{chr(65 + j)}: {_label(m.get('gesture', ''))}\n{m.get('object', '')} ({state})",
-                             fontsize=8)
+                state = "held" if m.get("success") else f"best attempt, failed: {m.get('failure', '')}"
+                what = (f"thin object ({_label(m.get('gesture', ''))})" if pick == "card"
+                        else _label(m.get("gesture", "")))
+                ax.set_title(f"{letters.get(pick, '?')}: {what}\n{m.get('object', '')} ({state})", fontsize=8)
             else:
                 ax.set_title(f"lifted 30 cm; Q1 {m.get('q1_after_lift', float('nan')):.2f}, "
                              f"{m.get('n_contacts', 0)} contacts", fontsize=7)
@@ -262,7 +222,8 @@ def fig7(panels: dict, trials: pd.DataFrame):
         data.append(d.to_numpy()); labels.append(f"static\nplanned\n(n={len(d)})")
     if data:
         ax.boxplot(data, tick_labels=labels, showmeans=True)
-    ax.axhline(float(published.value("q1_ours")), color="r", ls=":", lw=1, label="paper: mean Q1 0.31 (YCB)")
+    paper_q1 = float(published.value("q1_ours"))
+    ax.axhline(paper_q1, color="r", ls=":", lw=1, label=f"paper: mean Q1 {paper_q1:g} (YCB)")
     ax.set_ylabel("Ferrari-Canny Q1 per trial (0: not held)")
     ax.set_ylim(bottom=0)
     ax.tick_params(axis="x", labelsize=7)
@@ -311,8 +272,8 @@ def fig9(curve: pd.DataFrame, panels: dict, dynamic_q1: float | None, n_dynamic:
         what = "B: static plan (kinematic closure)" if name == "static" else "C: ours after the lift"
         a.set_title(f"{what}\nQ1 {m.get('q1', 0.0):.3f}, {m.get('n_contacts', 0)} contacts, {friction}\n"
                     f"red: inward contact normals", fontsize=8)
-    fig.suptitle("Figure 9 analogue: dynamic against static grasps of a triangular prism")
     fig.tight_layout()
+    fig.suptitle("Figure 9 analogue: dynamic against static grasps of a triangular prism", y=1.08)
     return fig
 
 
@@ -320,9 +281,9 @@ def fig9(curve: pd.DataFrame, panels: dict, dynamic_q1: float | None, n_dynamic:
 
 def table3_figure(cells: list[list[str]], columns) -> plt.Figure:
     """Table 3 as an image (published and re-run rows in different shades)."""
-    fig, ax = plt.subplots(figsize=(15, 0.42 * (len(cells) + 1) + 0.4))
+    fig, ax = plt.subplots(figsize=(15, 0.3 * (len(cells) + 1)))
     ax.set_axis_off()
-    tab = ax.table(cellText=cells, colLabels=list(columns), loc="center", cellLoc="left")
+    tab = ax.table(cellText=cells, colLabels=list(columns), cellLoc="left", bbox=[0, 0, 1, 1])
     tab.auto_set_font_size(False)
     tab.set_fontsize(8)
     tab.auto_set_column_width(list(range(len(columns))))
@@ -332,39 +293,4 @@ def table3_figure(cells: list[list[str]], columns) -> plt.Figure:
         elif "published" in cells[r - 1][1]:
             cell.set_facecolor("#fff3d6")
     ax.set_title("Table 3 analogue (shaded: the paper's published rows, not re-run)", fontsize=10)
-    return fig
-
-
-def panel_grid(panels: dict, ncols: int | None = None, title: str = "", label=None):
-    """Rendered panels side by side (for a stage notebook's inline view), each with its
-    scale bar when its metadata has ``px_per_m``; ``label(name, meta)`` gives each title."""
-    items = list(panels.items())
-    ncols = ncols or max(len(items), 1)
-    nrows = max(math.ceil(len(items) / ncols), 1)
-    fig, axes = plt.subplots(nrows, ncols, figsize=(3.3 * ncols, 2.8 * nrows), squeeze=False)
-    for ax in axes.ravel():
-        ax.set_axis_off()
-    for ax, (name, (img, meta)) in zip(axes.ravel(), items):
-        ax.imshow(img)
-        _scale_bar(ax, meta.get("px_per_m"))
-        ax.set_title(label(name, meta) if label else name, fontsize=8)
-    if title:
-        fig.suptitle(title)
-    fig.tight_layout()
-    return fig
-
-
-def reliability(curves: dict, title: str = ""):
-    """Reliability diagram: observed success rate against the predicted score, per model
-    (``curves``: label -> ``training.calibration`` table)."""
-    fig, ax = plt.subplots(figsize=(4.8, 4.2))
-    ax.plot([0, 1], [0, 1], "k--", lw=1, label="perfectly calibrated")
-    for (label, c), style in zip(curves.items(), ("o-", "s--", "^-.")):
-        ok = c["n"] > 0
-        ax.plot(c.loc[ok, "mean_predicted"], c.loc[ok, "observed"], style, label=label)
-    ax.set(xlabel="predicted score", ylabel="observed success rate", xlim=(0, 1), ylim=(0, 1))
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
-    if title:
-        ax.set_title(title, fontsize=9)
     return fig

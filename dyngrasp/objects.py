@@ -480,10 +480,7 @@ def predecompose(meshes, preset: str = "default", n_workers: int = 0, cache_dir:
     read is left for the loader to report. Returns the paths by outcome: ``decomposed``,
     ``cached``, ``convex``, ``unreadable`` and ``failed`` (path -> error), and the ``preset``.
     """
-    from concurrent.futures import ProcessPoolExecutor, as_completed
-    from multiprocessing import get_context
-
-    from .progress import bar
+    from .parallel import pmap
 
     decomposition_settings(preset)  # an unknown preset fails here, before any work
     out = {"preset": preset, "decomposed": [], "cached": [], "convex": [], "unreadable": [], "failed": {}}
@@ -502,21 +499,8 @@ def predecompose(meshes, preset: str = "default", n_workers: int = 0, cache_dir:
             todo.append((str(path), float(scale), preset, cache_dir))
     if not todo:
         return out
-    results = []
-    pb = bar(total=len(todo), desc="convex decomposition", unit="mesh", progress=progress)
-    try:
-        if n_workers <= 1 or len(todo) == 1:
-            for job in todo:
-                results.append((job[0], _decompose_file(job)))
-                pb.update(1)
-        else:
-            with ProcessPoolExecutor(max_workers=min(n_workers, len(todo)), mp_context=get_context("spawn")) as ex:
-                futures = {ex.submit(_decompose_file, job): job[0] for job in todo}
-                for f in as_completed(futures):
-                    results.append((futures[f], f.result()))
-                    pb.update(1)
-    finally:
-        pb.close()
+    errors = pmap(_decompose_file, todo, n_workers, desc="convex decomposition", progress=progress, unit="mesh")
+    results = [(job[0], err) for job, err in zip(todo, errors)]
     for path, err in sorted(results, key=lambda r: r[0]):
         if err:
             out["failed"][path] = err

@@ -71,20 +71,42 @@ def project_files(root: str | Path = REPO_ROOT) -> list[str]:
     return [f for f in out.split("\0") if f and (Path(root) / f).is_file()]
 
 
-def prepare(name: str, dest: str | Path, root: str | Path = REPO_ROOT, keep_lock: bool = False) -> Path:
-    """A copy of the project in ``dest`` with profile ``name``'s ``params.yaml`` (and no ``dvc.lock``
-    unless ``keep_lock``), a git repository of its own so that DVC runs there."""
+def stage_outputs(root: str | Path = REPO_ROOT) -> list[str]:
+    """Every path ``dvc.yaml`` declares as a stage output (outs, metrics, plots)."""
+    stages = yaml.safe_load((Path(root) / "dvc.yaml").read_text())["stages"]
+    out = []
+    for st in stages.values():
+        for kind in ("outs", "metrics", "plots"):
+            for o in st.get(kind, []) or []:
+                out.append(next(iter(o)) if isinstance(o, dict) else str(o))
+    return out
+
+
+def prepare(name: str, dest: str | Path, root: str | Path = REPO_ROOT) -> Path:
+    """A copy of the project in ``dest`` with profile ``name``'s ``params.yaml``, a git repository
+    of its own so that DVC runs there.
+
+    A new copy gets no ``dvc.lock`` (every stage runs). An existing one keeps its own
+    ``dvc.lock`` and stage outputs: only the sources are refreshed, so ``dvc repro`` there
+    resumes, re-running what the refreshed sources changed.
+    """
     root, dest = Path(root), Path(dest)
     params = params_for(name, root)
+    resume = (dest / "dvc.lock").is_file()
+    outs = [o.rstrip("/") for o in stage_outputs(root)]
+
+    def is_output(f: str) -> bool:
+        return f == "dvc.lock" or any(f == o or f.startswith(o + "/") for o in outs)
+
     for f in project_files(root):
-        if f.startswith(RUNS_DIR + "/"):
+        if f.startswith(RUNS_DIR + "/") or (resume and is_output(f)):
             continue
         d = dest / f
         d.parent.mkdir(parents=True, exist_ok=True)
         shutil.copy2(root / f, d)
     (dest / "params.yaml").write_text(f"# profile {name}: params.yaml merged with {PROFILES_DIR}/{name}.yaml\n"
                                       + yaml.safe_dump(params, sort_keys=False))
-    if not keep_lock:
+    if not resume:
         (dest / "dvc.lock").unlink(missing_ok=True)
     if not (dest / ".git").exists():
         subprocess.run(["git", "init", "-q"], cwd=dest, check=True)
@@ -97,7 +119,7 @@ def run(name: str, root: str | Path = REPO_ROOT, dvc: str | None = None) -> int:
     if name == DEFAULT:
         dest = root
     else:
-        dest = prepare(name, root / RUNS_DIR / name, root, keep_lock=(root / RUNS_DIR / name / "dvc.lock").exists())
+        dest = prepare(name, root / RUNS_DIR / name, root)
     dvc = dvc or shutil.which("dvc") or str(Path(sys.executable).with_name("dvc"))
     env = dict(os.environ, PYTHONPATH=str(dest))  # the copy's library
     t0 = time.perf_counter()

@@ -24,6 +24,7 @@ README_END = "<!-- end of results summary -->"
 SUMMARY_CLAIMS = ("Grasp success, unseen objects", "Grasp success, YCB test50", "Grasp success, thin objects",
                   "GSNN test accuracy", "Planning time per grasp", "Q1, ours, YCB test50")
 
+FIGURES_REPORT = "06_figures"
 COLUMNS = ("claim", "paper", "reproduced", "95 % CI", "verdict", "source (file: key)", "regenerate")
 
 
@@ -176,7 +177,7 @@ def data_rows(s: Sources) -> list[Row]:
     px, py = (100 * v for v in published.value("heatmap_best_cell_m"))
     if cell:
         d_paper, d_c = math.hypot(cell[0] - px, cell[1] - py), math.hypot(*cell)
-        near = d_paper is not None and step and d_paper <= 1.5 * 100 * step
+        near = d_paper <= 1.5 * 100 * step and d_paper < d_c  # near the paper's cell, not just the centroid
         verdict = (f"reached: within {d_paper:.1f} cm of the paper's cell" if near else
                    f"not reached: {d_paper:.1f} cm from the paper's cell; " +
                    ("like the paper, away from the centroid" if d_c and d_c > 1.0 else "at the centroid"))
@@ -289,6 +290,8 @@ def stage_times(root: str | Path = ".") -> dict[str, float]:
     root = Path(root)
     out = {}
     for nb in sorted((root / "reports").glob("*.ipynb")):
+        if nb.stem == FIGURES_REPORT:
+            continue  # the stage that writes this table (its own report is not finished yet)
         d = timings.notebook_duration_s(nb)
         if d is not None:
             out[nb.stem] = d
@@ -320,7 +323,12 @@ def readme_summary(results_md: str) -> str:
         cells = [c.strip() for c in ln.strip().strip("|").split("|")]
         return "| " + " | ".join(cells[i] for i in cols) + " |"
 
-    return "\n".join([README_BEGIN, cut(head), "|" + "---|" * len(cols), *map(cut, keep), README_END])
+    out = [README_BEGIN, cut(head), "|" + "---|" * len(cols), *map(cut, keep)]
+    runs = [ln for ln in results_md.split("## Run times", 1)[-1].splitlines() if ln.startswith("|")] \
+        if "## Run times" in results_md else []
+    if runs:
+        out += ["", "Run time of `dvc repro` per profile on this machine (README \"Profiles\"):", "", *runs]
+    return "\n".join(out + [README_END])
 
 
 def update_readme(readme: str | Path = "README.md", results: str | Path = "RESULTS.md") -> bool:

@@ -19,3 +19,19 @@ def rng():
 @pytest.fixture(scope="session")
 def repo_root() -> Path:
     return REPO
+
+
+@pytest.fixture(scope="session")
+def checkpoints(tmp_path_factory):
+    """Untrained GSNN and DGQNN checkpoints (the plumbing of planning needs no trained weights)."""
+    import torch
+
+    from dyngrasp import training
+    from dyngrasp.nets import DGQNN, GSNN
+
+    d = tmp_path_factory.mktemp("ckpt")
+    torch.manual_seed(0)
+    cfg = training.TrainConfig(lr=0.01, batch_size=8, epochs=1, momentum=0.0, dropout=0.5)
+    training.save_checkpoint(d / "gsnn.pt", GSNN(), cfg)
+    training.save_checkpoint(d / "dgqnn.pt", DGQNN(), cfg)
+    return d

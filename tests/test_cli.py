@@ -9,24 +9,12 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-import torch
 import trimesh
 
 from dyngrasp import __main__ as cli
-from dyngrasp import config, evaluation, objects, training
+from dyngrasp import config, evaluation, objects
 from dyngrasp.__main__ import main
-from dyngrasp.nets import DGQNN, GSNN
 from dyngrasp.paths import YCB_DIR
-
-
-@pytest.fixture(scope="module")
-def checkpoints(tmp_path_factory):
-    d = tmp_path_factory.mktemp("ckpt")
-    torch.manual_seed(0)
-    cfg = training.TrainConfig(lr=0.01, batch_size=8, epochs=1, momentum=0.0, dropout=0.5)
-    training.save_checkpoint(d / "gsnn.pt", GSNN(), cfg)
-    training.save_checkpoint(d / "dgqnn.pt", DGQNN(), cfg)
-    return d
 
 
 @pytest.fixture
@@ -430,3 +418,16 @@ def test_cli_rejects_bad_arguments(tmp_path, checkpoints, capsys):
         main(["evaluate", "--objects", str(empty), "--decomposition", "slow"])
     assert exc.value.code == 2
     assert not out.exists()
+
+
+def test_a_fresh_clone_evaluates_with_the_committed_checkpoints(tmp_path, capsys):
+    """No --checkpoints: the trained networks committed under models/ plan a real grasp."""
+    if not (cli.REPO_ROOT / "models" / "gsnn.pt").is_file():
+        pytest.skip("no committed checkpoints in this tree")
+    out = tmp_path / "r.json"
+    argv = ["evaluate", "--objects", str(YCB_DIR / "mug"), "--trials", "1", "--workers", "0", "--quiet",
+            "--out", str(out)]
+    assert main(argv) == 0
+    res = json.loads(out.read_text())
+    assert res["by_method"]["ours"]["n_trials"] == 1 and res["objects"][0]["mass_source"] == "objects.json"
+    assert "mug" in capsys.readouterr().out

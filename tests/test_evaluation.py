@@ -7,7 +7,7 @@ import pytest
 import torch
 
 from dyngrasp import config, evaluation, metrics, results, training
-from dyngrasp.nets import DGQNN, GSNN
+from dyngrasp.nets import DGQNN
 
 
 def test_wilson_interval_known_values():
@@ -18,16 +18,6 @@ def test_wilson_interval_known_values():
     lo, hi = metrics.wilson_interval(20, 20)
     assert hi == 1.0 and lo == pytest.approx(0.8389, abs=1e-4)
     assert all(np.isnan(metrics.wilson_interval(0, 0)))
-
-
-@pytest.fixture(scope="module")
-def checkpoints(tmp_path_factory):
-    d = tmp_path_factory.mktemp("ckpt")
-    torch.manual_seed(0)
-    cfg = training.TrainConfig(lr=0.01, batch_size=8, epochs=1, momentum=0.0, dropout=0.5)
-    training.save_checkpoint(d / "gsnn.pt", GSNN(), cfg)
-    training.save_checkpoint(d / "dgqnn.pt", DGQNN(), cfg)
-    return d
 
 
 @pytest.fixture(scope="module")

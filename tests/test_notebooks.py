@@ -51,10 +51,7 @@ def _train_params(tmp, net):
               "history_file": str(tmp / "metrics" / f"{net}_history.csv")}
     if net == "gsnn":
         return common | {"data_dir": str(root / "gestures")}
-    hist = tmp / "metrics" / "gsnn_history.csv"
-    hist.parent.mkdir(parents=True, exist_ok=True)
-    hist.write_text("epoch,train_loss,val_loss,val_accuracy\n1,1.0,1.0,0.5\n2,0.9,0.9,0.6\n")
-    return common | {"data_dir": str(root / "grasps"), "gsnn_history_file": str(hist), "table2_epochs": 1,
+    return common | {"data_dir": str(root / "grasps"), "table2_epochs": 1,
                      "members": 2, "onpolicy_rounds": 1, "onpolicy_objects": 2, "onpolicy_n_top": 1, "n_workers": 0,
                      "onpolicy_dir": str(tmp / "data" / "onpolicy"),
                      "round0_model_file": str(tmp / "models" / "dgqnn_round0.pt"),
@@ -88,7 +85,7 @@ def _eval_params(tmp):
             "methods": "ours,ours_cem,ours_round0,random,centroid,static", "static_samples": 20, "static_anneal": 10,
             "gsnn_checkpoint": str(m / "gsnn.pt"), "dgqnn_checkpoint": str(m / "dgqnn.pt"),
             "dgqnn_round0_checkpoint": str(m / "dgqnn_paper_input.pt"), "study_top": 2, "study_random": 2,
-            "ablation_dir": str(tmp / "no-ablation"), "benchmark_file": str(tmp / "none.json"),
+            "ablation_dir": str(tmp / "no-ablation"),
             "plots_dir": str(tmp / "plots"), "timings_file": str(tmp / "timings" / "evaluation.json"),
             "metrics_file": str(tmp / "metrics" / "evaluation.json"),
             "trials_file": str(tmp / "metrics" / "evaluation_trials.csv"), "fig_dir": str(tmp / "figures")}

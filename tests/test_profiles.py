@@ -57,3 +57,15 @@ def test_paper_estimate_scales_generation_and_training():
     # 300k grasps at 0.1 worker-s each + 60k images at 0.1 + 961 x 20 heat-map episodes at 0.1, on 2 workers
     heat0 = 13 * 13 * 10 / 10.0 / 2
     assert est["01_generate_data"] == pytest.approx(1000.0 - heat0 + (30000 + 6000 + 1922) / 2)
+
+
+def test_an_existing_run_keeps_its_lock_and_outputs(tmp_path, repo_root):
+    dest = profiles.prepare("smoke", tmp_path / "smoke", repo_root)
+    (dest / "dvc.lock").write_text("schema: '2.0'\nstages: {}\n")
+    (dest / "metrics" / "gsnn.json").write_text('{"test_accuracy": 0.5}\n')  # this run's own output
+    (dest / "notebooks" / "02_train_gsnn.ipynb").write_text("stale")
+    profiles.prepare("smoke", dest, repo_root)
+    assert (dest / "dvc.lock").read_text().startswith("schema")  # resumable
+    assert (dest / "metrics" / "gsnn.json").read_text() == '{"test_accuracy": 0.5}\n'
+    assert (dest / "notebooks" / "02_train_gsnn.ipynb").read_text() != "stale"  # sources refreshed
+    assert "metrics/gsnn.json" in profiles.stage_outputs(repo_root)

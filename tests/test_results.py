@@ -92,7 +92,7 @@ def test_every_number_in_results_equals_its_metric_key():
     assert check_results(md, REPO) >= 15
     claims = {r["claim"] for r in _table(md)}
     for c in results.SUMMARY_CLAIMS:
-        assert c in claims, c
+        assert any(k == c or k.startswith(c + " (") for k in claims), c
 
 
 def test_the_check_catches_a_stale_number(tmp_path):
@@ -134,13 +134,19 @@ def test_published_numbers_live_in_one_file():
     assert {r["method"] for r in published.table3_rows()} >= {"Liu et al. (2019), published"}
     with pytest.raises(KeyError):
         published.value("no_such_claim")
-    typed = re.compile(r"0\.934|93\.4|0\.92\b|0\.41\b|0\.31\b|0\.23\b|\(-2\.8, 1\)")
+    typed = re.compile(r"0\.934|93\.4|0\.92\b|0\.41\b|0\.31\b|0\.23\b|0\.99\b|\(-2\.8, 1\)|60[,_]000|300[,_]000")
     for nb in sorted((REPO / "notebooks").glob("*.ipynb")):
         src = "".join("".join(c["source"]) for c in json.loads(nb.read_text())["cells"] if c["cell_type"] == "code")
         assert not typed.findall(src), f"{nb.name} types a published number: {typed.findall(src)}"
+    # the library: the distinctive published values only (layout fractions like 0.92 are not claims)
+    claims = re.compile(r"0\.934|93\.4|\(-2\.8, 1\)|60[,_]000|300[,_]000|0\.41 s|Q1 0\.31|0\.99\b")
+    for f in ("figures.py", "results.py", "plotting.py", "evaluation.py", "comparison.py"):
+        src = (REPO / "dyngrasp" / f).read_text()
+        assert not claims.findall(src), f"dyngrasp/{f} types a published number: {claims.findall(src)}"
 
 
-TIMING_KEY = re.compile(r"(wall|time_s$|_per_s|per_s_|planning_time|samples_per|train_s$|_ms$)")
+# wall-time keys (simulated durations, "sim_", are results: deterministic)
+TIMING_KEY = re.compile(r"(wall|(?<!sim_)time_s$|_per_s|per_s_|planning_time|samples_per|train_s$|_ms$|^median_s$|^p95_s$)")
 
 
 def _keys(d, prefix=""):
@@ -159,9 +165,9 @@ def test_result_metric_files_hold_no_wall_times():
 
 
 def test_checkpoints_are_tracked_by_git():
-    out = subprocess.run(["git", "ls-files", "models"], cwd=REPO, capture_output=True, text=True).stdout.split()
-    if not out:
+    if subprocess.run(["git", "rev-parse", "--git-dir"], cwd=REPO, capture_output=True).returncode != 0:
         pytest.skip("not a git checkout")
+    out = subprocess.run(["git", "ls-files", "models"], cwd=REPO, capture_output=True, text=True).stdout.split()
     assert {"models/gsnn.pt", "models/dgqnn.pt"} <= set(out)
     for f in out:
         assert (REPO / f).stat().st_size < 1_000_000, f
