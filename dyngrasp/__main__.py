@@ -73,16 +73,6 @@ def missing_checkpoint_message(path: Path) -> str:
             "--checkpoints DIR, a folder holding gsnn.pt and dgqnn.pt")
 
 
-def _run_trials(jobs: list, workers: int, progress: bool) -> list[dict]:
-    """The rows of :func:`evaluation.run_trial` over ``jobs`` (as :func:`evaluation.evaluate` runs
-    them), on ``workers`` processes, with a progress bar counting trials."""
-    from . import evaluation
-    from .parallel import pmap
-
-    return [r for trial in pmap(evaluation.run_trial, jobs, workers, desc="evaluation", progress=progress,
-                                unit="trial") for r in trial]
-
-
 def _evaluate(args) -> int:
     os.environ.setdefault("MUJOCO_GL", "egl")  # before anything imports mujoco; inherited by the workers
     from dataclasses import replace
@@ -134,15 +124,13 @@ def _evaluate(args) -> int:
     for path, err in pre["failed"].items():
         print(f"convex decomposition of {path} failed: {err}", file=sys.stderr)
 
-    set_index = len(evaluation.SETS)  # what evaluation.evaluate gives its one set {"files": sources}
     decomposed = dict(evaluation.decomposition_meshes(sources))
-    jobs, skipped, info = [], [], {}
-    for k, src in enumerate(sources):
-        try:
-            obj = src.build(cfg.seed)  # fail early (and cheaply) on a broken mesh
-        except (objects.MeshError, FileNotFoundError, ValueError) as exc:
-            skipped.append({"test_set": "files", "object": src.name, "error": f"{type(exc).__name__}: {exc}"})
-            continue
+    jobs, skipped, built = evaluation.trial_jobs({"files": sources}, cfg)  # as evaluation.evaluate runs them
+    info = {}
+    for src in sources:
+        obj = built.get(("files", src.name))
+        if obj is None:
+            continue  # skipped: a broken mesh
         mesh_file = str(Path(src.path) / "mesh.stl") if Path(src.path).is_dir() else str(Path(src.path))
         collision = ("hull files" if mesh_file not in decomposed else
                      "convex mesh" if mesh_file in pre["convex"] else f"CoACD ({src.decomposition})")
@@ -150,10 +138,9 @@ def _evaluate(args) -> int:
                           "mass_source": src.mass_source, "collision": collision, "n_hulls": len(obj.geoms)}
         if src.mass_source == "density x volume":
             info[src.name]["density_kg_m3"] = src.density
-        jobs.extend((src, cfg, set_index, k, t) for t in range(cfg.trials))
     for s in skipped:
         print(f"skipped {s['object']}: {s['error']}", file=sys.stderr)
-    df = pd.DataFrame(_run_trials(jobs, workers, progress=not args.quiet))
+    df = pd.DataFrame(evaluation.run_trials(jobs, workers, progress=not args.quiet))
     if len(df):
         df["mass_source"] = df["object"].map(lambda n: info[n]["mass_source"])
     summary = evaluation.summarize(df, skipped) if len(df) else {"methods": {}, "skipped_objects": skipped}

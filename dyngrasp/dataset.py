@@ -219,15 +219,37 @@ def physics_state(scene, data) -> np.ndarray:
     return state
 
 
-def _object_rows(cfg: GenConfig, i: int) -> list[dict]:
-    """All rows of object ``i``: one per grasp (grasp set) or one image (gesture set)."""
+@dataclass(frozen=True)
+class PlacedSample:
+    """Object ``i`` of a generated set: drawn, placed, settled and seen by the camera."""
+
+    obj: object
+    scene: object
+    data: object
+    depth: np.ndarray  # native depth image with its noise [m]
+    pooled: np.ndarray
+    canonical: np.ndarray
+    est: object  # pose estimate, None when nothing was perceived
+    sigma: float  # depth-noise std [m]
+    label: str  # the gesture rule's label from the true extents
+
+
+def place_sample(cfg: GenConfig, i: int) -> PlacedSample:
+    """Object ``i`` of ``cfg``'s set, all of it drawn from ``default_rng([seed, i])``: the same
+    object, placement and noise whatever the number of workers (and in every kind of set)."""
     rng = np.random.default_rng([cfg.seed, i])
     obj = draw_object(cfg, i, rng)
     xy, yaw = random_placement(rng, cfg.workspace_half)
     sc, data = settled_scene(obj, xy, yaw, cfg)
-    _, pooled, canonical, est, sigma = perceive_scene(sc, data, rng, cfg.depth_noise)
-    label = gesture_label(obj.extents)
-    base = object_record(obj, i, label, data, pooled, canonical, est, sigma, cfg.seed)
+    depth, pooled, canonical, est, sigma = perceive_scene(sc, data, rng, cfg.depth_noise)
+    return PlacedSample(obj, sc, data, depth, pooled, canonical, est, sigma, gesture_label(obj.extents))
+
+
+def _object_rows(cfg: GenConfig, i: int) -> list[dict]:
+    """All rows of object ``i``: one per grasp (grasp set) or one image (gesture set)."""
+    ps = place_sample(cfg, i)
+    obj, sc, data, est, label = ps.obj, ps.scene, ps.data, ps.est, ps.label
+    base = object_record(obj, i, label, data, ps.pooled, ps.canonical, est, ps.sigma, cfg.seed)
     if cfg.kind == "gesture":
         return [{"sample": i, **base}]
     state = physics_state(sc, data)
@@ -473,7 +495,8 @@ def network_images(df: pd.DataFrame, view_cell_m: float) -> np.ndarray:
 
 
 __all__ = ["ActionSpace", "GenConfig", "generate", "load", "verify", "gesture_label", "depth_images",
-           "canonical_maps", "network_images", "draw_object", "perceive_scene", "settled_scene", "physics_state",
+           "canonical_maps", "network_images", "draw_object", "perceive_scene", "place_sample", "PlacedSample",
+           "settled_scene", "physics_state",
            "object_record", "grasp_row", "file_sha256",
            "summary", "timings"]
 

@@ -379,19 +379,31 @@ def evaluate(sources_by_set: dict[str, list[ObjectSource]], cfg: EvalConfig, n_w
     An object that cannot be built (a broken mesh) is reported in the skipped list, never
     stops the run.
     """
-    jobs, skipped = [], []
+    jobs, skipped, _ = trial_jobs(sources_by_set, cfg)
+    return pd.DataFrame(run_trials(jobs, n_workers, progress)), skipped
+
+
+def trial_jobs(sources_by_set: dict[str, list[ObjectSource]], cfg: EvalConfig):
+    """The trials :func:`evaluate` runs: (jobs, skipped objects with their error, the built
+    objects by (set, name)). Each object is built once here, so a broken mesh fails early and
+    cheaply and never stops the run."""
+    jobs, skipped, built = [], [], {}
     for s, (which, sources) in enumerate(sources_by_set.items()):
         set_index = SETS.index(which) if which in SETS else len(SETS) + s
         for k, src in enumerate(sources):
             try:
-                src.build(cfg.seed)  # fail early (and cheaply) on a broken mesh
+                built[(which, src.name)] = src.build(cfg.seed)
             except (objects.MeshError, FileNotFoundError, ValueError) as exc:
                 skipped.append({"test_set": which, "object": src.name, "error": f"{type(exc).__name__}: {exc}"})
                 continue
             jobs.extend((src, cfg, set_index, k, t) for t in range(cfg.trials))
-    rows = [r for trial in pmap(run_trial, jobs, n_workers, desc="evaluation", progress=progress,
-                                                    unit="trial") for r in trial]
-    return pd.DataFrame(rows), skipped
+    return jobs, skipped, built
+
+
+def run_trials(jobs: list, n_workers: int = 0, progress: bool = True) -> list[dict]:
+    """The rows of :func:`run_trial` over ``jobs`` on ``n_workers`` processes, a bar counting trials."""
+    return [r for trial in pmap(run_trial, jobs, n_workers, desc="evaluation", progress=progress, unit="trial")
+            for r in trial]
 
 
 def _rate(df: pd.DataFrame) -> dict:

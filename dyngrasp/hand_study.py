@@ -547,21 +547,6 @@ def gallery_frames(cfg: GenConfig, seed: int, row, camera: dict | None = None):
     return r, frames[reached[-1]]
 
 
-def _plain(v):
-    """A JSON-friendly copy of a table value."""
-    if isinstance(v, dict):
-        return {str(a): _plain(b) for a, b in v.items()}
-    if isinstance(v, (list, tuple, np.ndarray)):
-        return [_plain(b) for b in v]
-    if isinstance(v, (bool, np.bool_)):
-        return bool(v)
-    if isinstance(v, (int, np.integer)):
-        return int(v)
-    if isinstance(v, (float, np.floating)):
-        return float(v)
-    return v
-
-
 GALLERY_META = ("gesture", "shape", "success", "Q", "q", "failure", "lifted", "tries_used", "sizes", "extents_m",
                 "mass_kg", "rule_gesture", "px_per_m")
 
@@ -570,6 +555,7 @@ def save_gallery(df: pd.DataFrame, frames, out_dir):
     """Save the gallery as panels ``<gesture>_<shape>.png`` plus their index (via
     :func:`dyngrasp.render.save_panels`). ``frames``: the images in ``df``'s row order, or a
     dict by panel name or by row index."""
+    from .metrics import clean
     from .render import save_panels
 
     panels = {}
@@ -579,5 +565,5 @@ def save_gallery(df: pd.DataFrame, frames, out_dir):
             img = frames[name] if name in frames else frames[idx]
         else:
             img = frames[i]
-        panels[name] = (np.asarray(img), {c: _plain(row[c]) for c in GALLERY_META if c in row.index})
+        panels[name] = (np.asarray(img), {c: clean(row[c]) for c in GALLERY_META if c in row.index})
     return save_panels(out_dir, panels)

@@ -8,20 +8,24 @@ from pathlib import Path
 import numpy as np
 
 
-def _clean(x, digits: int):
+def clean(x, digits: int | None = None):
+    """A JSON-ready copy of ``x``: numpy scalars and arrays as Python values, non-finite floats
+    as None, floats rounded to ``digits`` (None: not rounded)."""
     if isinstance(x, dict):
-        return {str(k): _clean(v, digits) for k, v in x.items()}
+        return {str(k): clean(v, digits) for k, v in x.items()}
     if isinstance(x, (list, tuple)):
-        return [_clean(v, digits) for v in x]
+        return [clean(v, digits) for v in x]
+    if isinstance(x, np.ndarray):
+        return clean(x.tolist(), digits)
+    if isinstance(x, (bool, np.bool_)):
+        return bool(x)
     if isinstance(x, (np.integer,)):
         return int(x)
     if isinstance(x, (float, np.floating)):
         x = float(x)
         if not math.isfinite(x):
             return None
-        return round(x, digits)
-    if isinstance(x, np.ndarray):
-        return _clean(x.tolist(), digits)
+        return x if digits is None else round(x, digits)
     return x
 
 
@@ -29,7 +33,7 @@ def write_metrics(path: str | Path, metrics: dict, digits: int = 6) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(_clean(metrics, digits), indent=2, sort_keys=True) + "\n")
+    tmp.write_text(json.dumps(clean(metrics, digits), indent=2, sort_keys=True) + "\n")
     tmp.replace(path)
     return path
 

@@ -25,11 +25,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .dataset import (GenConfig, draw_object, file_sha256, generate, gesture_label, grasp_row, object_record,
-                      perceive_scene, physics_state, settled_scene)
+from .dataset import GenConfig, file_sha256, generate, grasp_row, object_record, physics_state, place_sample
 from .episode import Randomization, run_episode
 from .planner import Planner, PlannerConfig, PlanningError
-from .world import random_placement
 
 ID_OFFSET = 1_000_000
 """Object ids of round r start at r * ID_OFFSET (the uniform set's ids are below it)."""
@@ -75,15 +73,11 @@ def _planner(cfg: GenConfig) -> Planner:
 def policy_rows(cfg: GenConfig, i: int) -> list[dict]:
     """The rows of object ``i`` of an on-policy round (module level: workers pickle it)."""
     pol = cfg.policy
-    rng = np.random.default_rng([cfg.seed, i])
-    obj = draw_object(cfg, i, rng)
-    xy, yaw = random_placement(rng, cfg.workspace_half)
-    sc, data = settled_scene(obj, xy, yaw, cfg)
-    depth, pooled, canonical, _, sigma = perceive_scene(sc, data, rng, cfg.depth_noise)
-    label = gesture_label(obj.extents)
+    ps = place_sample(cfg, i)
+    obj, sc, data, label = ps.obj, ps.scene, ps.data, ps.label
     pl = _planner(cfg)
     try:  # the planner's own view of the same depth image
-        images, est, gesture, _, occ, _ = pl.observe(depth, gesture=label)
+        images, est, gesture, _, occ, _ = pl.observe(ps.depth, gesture=label)
         cand, _ = pl.candidates(np.random.default_rng([cfg.seed, i, 0]), est, gesture, occ)
     except PlanningError:
         return []  # nothing perceived, or nothing in C: the planner would not grasp it either
@@ -96,7 +90,8 @@ def policy_rows(cfg: GenConfig, i: int) -> list[dict]:
     picks = [("top", int(k), r) for r, k in enumerate(order[:n_top])] + \
             [("explore", int(k), r) for r, k in enumerate(explore)]
     oid = pol["id_offset"] + i
-    base = {**object_record(obj, oid, label, data, pooled, canonical, est, sigma, cfg.seed), "round": pol["round"]}
+    base = {**object_record(obj, oid, label, data, ps.pooled, ps.canonical, est, ps.sigma, cfg.seed),
+            "round": pol["round"]}
     state = physics_state(sc, data)
     rows = []
     for j, (policy, k, rank) in enumerate(picks):

@@ -235,7 +235,7 @@ def test_workers_default_to_the_cores(tmp_path, checkpoints, monkeypatch):
         seen["decomposition"] = n_workers
         return {"preset": preset, "decomposed": [], "cached": [], "convex": [], "unreadable": [], "failed": {}}
 
-    monkeypatch.setattr(cli, "_run_trials", fake_trials)
+    monkeypatch.setattr(evaluation, "run_trials", fake_trials)
     monkeypatch.setattr(objects, "predecompose", fake_pre)
     out = tmp_path / "r.json"
     argv = ["evaluate", "--objects", str(YCB_DIR / "mug"), "--trials", "1", "--quiet", "--checkpoints",
