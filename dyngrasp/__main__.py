@@ -50,10 +50,9 @@ CHECKPOINT_STAGES = {"gsnn.pt": "train_gsnn", "dgqnn.pt": "train_dgqnn", "dgqnn_
 
 def default_workers() -> int:
     """The number of cores this process may run on (all of the machine's where unknown)."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except (AttributeError, OSError):
-        return os.cpu_count() or 1
+    from .timings import available_cores
+
+    return available_cores()
 
 
 def _error(message: str) -> int:

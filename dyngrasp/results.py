@@ -278,13 +278,6 @@ def markdown_table(rs: list[Row]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def stage_rows(stage_times: dict) -> str:
-    lines = ["| stage | wall time |", "|---|---|"]
-    for stage, t in stage_times.items():
-        lines.append(f"| {stage} | {t / 60:.1f} min |")
-    return "\n".join(lines) + "\n"
-
-
 def stage_times(root: str | Path = ".") -> dict[str, float]:
     """Wall time of each notebook stage of the last run (papermill's record in ``reports/``)."""
     root = Path(root)
