@@ -545,6 +545,74 @@ stages:
           cache: false
           x: mu
           y: q1_static
+  hardware_twin:
+    # the real-robot notebook on the MuJoCo twin: calibration, protocol, safety, the sim-to-real rehearsal
+    cmd: >-
+      papermill notebooks/07_hardware.ipynb reports/07_hardware.ipynb -k python3 --no-progress-bar
+      -p params_file params.yaml
+      -p backend twin
+      -p placements ${hardware_twin.placements}
+      -p seed ${hardware_twin.seed}
+      -p n_workers ${hardware_twin.n_workers}
+      -p calibration_poses ${hardware_twin.calibration_poses}
+      -p gsnn_checkpoint ${evaluate.gsnn_checkpoint}
+      -p dgqnn_checkpoint ${evaluate.dgqnn_checkpoint}
+    deps:
+      - notebooks/07_hardware.ipynb
+      - models/gsnn.pt
+      - models/dgqnn.pt
+      - metrics/evaluation.json
+      - assets/hand
+      - assets/ycb
+      - assets/hardware
+      - dyngrasp/hardware
+      - dyngrasp/arm.py
+      - dyngrasp/config.py
+      - dyngrasp/dataset.py
+      - dyngrasp/episode.py
+      - dyngrasp/evaluation.py
+      - dyngrasp/gestures.py
+      - dyngrasp/hand.py
+      - dyngrasp/metrics.py
+      - dyngrasp/nets.py
+      - dyngrasp/objects.py
+      - dyngrasp/parallel.py
+      - dyngrasp/paths.py
+      - dyngrasp/perception.py
+      - dyngrasp/planner.py
+      - dyngrasp/plotting.py
+      - dyngrasp/probes.py
+      - dyngrasp/progress.py
+      - dyngrasp/published.py
+      - dyngrasp/quality.py
+      - dyngrasp/render.py
+      - dyngrasp/scene.py
+      - dyngrasp/testsets.py
+      - dyngrasp/training.py
+      - dyngrasp/world.py
+      - dyngrasp/published.yaml
+    params:
+      - seed
+      - scene
+      - world.settle_s
+      - episode
+      - action_space
+      - evaluate.gsnn_checkpoint
+      - evaluate.dgqnn_checkpoint
+      - evaluate.n_candidates
+      - hardware_twin
+    outs:
+      - reports/07_hardware.ipynb:
+          cache: false
+      - figures/hardware_twin_views.png:
+          cache: false
+      - figures/hardware_twin_robustness.png:
+          cache: false
+      - metrics/hardware_twin_trials.csv:
+          cache: false
+    metrics:
+      - metrics/hardware_twin.json:
+          cache: false
   figures:
     # the paper's figures and Table 3 from the saved plot data, and RESULTS.md (no simulation here)
     cmd: >-
@@ -587,6 +655,7 @@ stages:
       - metrics/evaluation_trials.csv
       - metrics/q1.json
       - metrics/q1_vs_mu.csv
+      - metrics/hardware_twin.json
       - timings/data.json
       - timings/gsnn.json
       - timings/dgqnn.json
@@ -600,6 +669,7 @@ stages:
       - reports/03_train_dgqnn.ipynb
       - reports/04_evaluate.ipynb
       - reports/05_q1_comparison.ipynb
+      - reports/07_hardware.ipynb
     params:
       - data
     outs:

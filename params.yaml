@@ -124,3 +124,31 @@ q1:                          # Ferrari-Canny Q1 comparison (paper 4.3, Figure 9)
   mu: [0.1, 0.2, 0.3, 0.4, 0.5, 0.55, 0.6, 0.7, 0.8, 1.0, 1.2]
   prism_trials: 20           # placements of the Figure 9 prism for the dynamic grasp
   seed: 13
+
+hardware_twin:               # notebooks/07_hardware.ipynb on the twin (dyngrasp.hardware); SI units
+  objects: [b_colored_wood_blocks, b_marbles, c_toy_airplane, e_lego_duplo, a_lego_duplo, d_cups]  # YCB development objects (outside test50)
+  placements: 8              # per object and condition (48 trials per condition)
+  seed: 31
+  n_workers: 2
+  rig:                       # where the twin's devices truly are (table frame)
+    camera_position_m: [0.10, 0.0, 0.60]   # a RealSense D435 9.5 deg off the vertical
+    camera_target_m: [0.0, 0.0, 0.0]
+    base_position_m: [-0.45, 0.0, 0.0]     # the Kinova's base beside the table
+    base_yaw_deg: 0.0
+  safety:
+    workspace_min_m: [-0.40, -0.40, 0.0]   # the palm centre stays above the table top ...
+    workspace_max_m: [0.40, 0.40, 0.60]
+    floor_clearance_m: 0.01                # ... at least 1 cm above it
+    speed_cap_m_s: 0.15                    # Gen3 maximum: 0.5 m/s
+  protocol:
+    approach_speed_m_s: 0.05
+    hold_s: 2.0
+    lift_height_m: 0.30                    # paper: 30 cm
+  calibration_poses: 15      # hand-eye poses of the calibration (turned up to 60 deg, tilted up to 30 deg)
+  levels:                    # each perturbation alone; the first level is the nominal rig
+    calibration_mm: [0, 2, 5, 10]
+    calibration_deg: [0, 1, 2, 4]
+    depth_noise_mm: [0, 1, 2, 4]
+    arm_latency: [0, 50, 100, 200]       # ms
+    arm_pose_error_mm: [0, 2, 5, 10]
+    hand_strength: [1.0, 0.8, 0.6, 0.4]

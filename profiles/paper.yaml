@@ -6,3 +6,4 @@ data: {n_grasp_objects: 30000, grasps_per_object: 10, n_gesture_images: 60000, h
        heatmap_trials: 20}
 train:
   onpolicy: {n_objects: 9000}
+hardware_twin: {placements: 10}  # tighter intervals on the twin's rehearsal (the paper: six objects, qualitative)

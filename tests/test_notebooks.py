@@ -122,6 +122,19 @@ def _figures_params(tmp):
             "results_root": str(REPO)}
 
 
+def _hardware_params(tmp):
+    """The twin on one object, one placement, two perturbations of two levels (the committed checkpoints)."""
+    return {"params_file": str(REPO / "params.yaml"), "placements": 1, "n_workers": 0, "calibration_poses": 15,
+            "objects": "d_cups", "levels": json.dumps({"calibration_mm": [0, 10], "hand_strength": [1.0, 0.4]}),
+            "gsnn_checkpoint": str(REPO / "models" / "gsnn.pt"), "dgqnn_checkpoint": str(REPO / "models" / "dgqnn.pt"),
+            "run_dir": str(tmp / "runs"), "metrics_file": str(tmp / "metrics" / "hardware_twin.json"),
+            "trials_file": str(tmp / "metrics" / "hardware_twin_trials.csv"),
+            "figure_file": str(tmp / "figures" / "hardware_twin_robustness.png"),
+            "views_file": str(tmp / "figures" / "hardware_twin_views.png"),
+            "evaluation_metrics": str(REPO / "metrics" / "evaluation.json")}
+
+
+TINY["07_hardware.ipynb"] = _hardware_params
 TINY["04_evaluate.ipynb"] = _eval_params
 TINY["06_figures.ipynb"] = _figures_params
 TINY["05_q1_comparison.ipynb"] = _q1_params
@@ -195,6 +208,17 @@ def test_notebook_executes(nb, tmp_path):
     if nb.name == "02_train_gsnn.ipynb":
         m = json.loads((tmp_path / "metrics" / "gsnn.json").read_text())
         assert m["view_cell_m"] == 0.006 and set(m["input_ablation_test_accuracy"]) == {"pooled_depth", "canonical"}
+    if nb.name == "07_hardware.ipynb":
+        m = json.loads((tmp_path / "metrics" / "hardware_twin.json").read_text())
+        assert 0 <= m["success_rate"] <= 1 and m["n_trials"] == 1
+        assert set(m["robustness"]) == {"calibration_mm", "hand_strength"}
+        assert set(m["robustness"]["hand_strength"]) == {"1", "0.4"}
+        for f in ("hardware_twin_robustness.png", "hardware_twin_views.png"):
+            assert (tmp_path / "figures" / f).stat().st_size > 10_000
+        cal = json.loads((tmp_path / "runs" / "twin" / "calibration.json").read_text())
+        assert cal["version"] == 1 and cal["date"] and cal["residuals"]["hand_eye_mm"] < 3
+        steps = [json.loads(x)["step"] for x in (tmp_path / "runs" / "twin" / "grasp" / "log.jsonl").read_text().splitlines()]
+        assert steps[:4] == ["park", "capture", "plan", "preshape"] and "retreat" in steps
     if nb.name == "04_evaluate.ipynb":
         m = json.loads((tmp_path / "metrics" / "evaluation.json").read_text())
         assert "gesture_rule_agreement" in m and "lever_ablation" in m
