@@ -139,7 +139,8 @@ def run(name: str, root: str | Path = REPO_ROOT, dvc: str | None = None) -> int:
 def estimate_paper_s(stage_s: dict[str, float], data_t: dict, default: dict, paper: dict) -> dict[str, float]:
     """Estimated wall time of each stage at ``paper``'s parameters on this machine, from the
     default run's stage times ``stage_s`` (papermill durations) and its data rates ``data_t``
-    (``timings/data.json``): generation scales with the episodes, training with the rows."""
+    (``timings/data.json``): generation scales with the episodes, training with the rows, the
+    hardware twin's rehearsal with its objects x placements."""
     d0, d1 = default["data"], paper["data"]
     workers = max(int(d1.get("n_workers", 1)), 1)
     grasp_row_s = data_t["grasp_worker_s"] / max(data_t["grasp_rows"], 1)
@@ -165,6 +166,10 @@ def estimate_paper_s(stage_s: dict[str, float], data_t: dict, default: dict, pap
         out["02_train_gsnn"] *= d1["n_gesture_images"] / d0["n_gesture_images"]
     if "03_train_dgqnn" in out:
         out["03_train_dgqnn"] *= grasps1 / grasps0
+    h0, h1 = default.get("hardware_twin"), paper.get("hardware_twin")
+    for stage in [k for k in out if "hardware" in k]:
+        if h0 and h1:  # the rehearsal's trials dominate: they scale with objects x placements
+            out[stage] *= (len(h1["objects"]) * h1["placements"]) / (len(h0["objects"]) * h0["placements"])
     return out
 
 

@@ -46,12 +46,15 @@ def test_prepare_copies_the_project_with_the_profile_params(tmp_path, repo_root)
 
 def test_paper_estimate_scales_generation_and_training():
     default, paper = profiles.params_for("default"), profiles.params_for("paper")
-    stage_s = {"01_generate_data": 1000.0, "02_train_gsnn": 100.0, "03_train_dgqnn": 600.0, "04_evaluate": 800.0}
+    stage_s = {"01_generate_data": 1000.0, "02_train_gsnn": 100.0, "03_train_dgqnn": 600.0, "04_evaluate": 800.0,
+               "07_hardware": 500.0}
     data_t = {"grasp_worker_s": 2000.0, "grasp_rows": 20000, "gesture_worker_s": 1500.0, "gesture_rows": 15000,
               "episodes_per_s_per_worker": 10.0, "grasp_generation_this_run_s": 0.0,
               "gesture_generation_this_run_s": 0.0}
     est = profiles.estimate_paper_s(stage_s, data_t, default, paper)
     assert est["04_evaluate"] == 800.0
+    h0, h1 = default["hardware_twin"], paper["hardware_twin"]
+    assert est["07_hardware"] == pytest.approx(500.0 * h1["placements"] / h0["placements"])  # same objects
     assert est["02_train_gsnn"] == pytest.approx(400.0)
     assert est["03_train_dgqnn"] == pytest.approx(600.0 * 15)
     # 300k grasps at 0.1 worker-s each + 60k images at 0.1 + 961 x 20 heat-map episodes at 0.1, on 2 workers
