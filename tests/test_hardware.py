@@ -628,3 +628,18 @@ def test_the_twin_of_a_labs_rig_from_its_calibration():
     assert np.allclose(g.T_table_camera(), cal.T_table_camera) and np.allclose(g.T_table_base(), cal.T_table_base)
     assert g.intrinsics == cal.intrinsics
     hash(g)  # frozen and hashable (it is part of the study's configuration)
+
+
+def test_an_interrupted_rehearsal_resumes_from_its_finished_trials(eval_cfg, tmp_path):
+    cal = true_calibration()
+    first = robustness.run_study(STUDY, eval_cfg, cal, cache_dir=tmp_path, progress=False)
+    assert len(list(tmp_path.glob("*/*.json"))) == len(first) == 2
+    nominal, shifted = next(tmp_path.glob("*/nominal_0_0.json")), next(tmp_path.glob("*/calibration_mm=5_0_0.json"))
+    shifted.unlink()  # as if the run had been killed before the last trial
+    nominal.write_text(nominal.read_text().replace('"held": ', '"held_cached": true, "held": '))
+    again = robustness.run_study(STUDY, eval_cfg, cal, cache_dir=tmp_path, progress=False)
+    assert again["held_cached"].iloc[0] == True  # noqa: E712 (read from the cache, not re-run)
+    assert again.drop(columns="held_cached").equals(first)  # the missing trial re-ran to the same row
+    other = robustness.run_study(STUDY, eval_cfg, true_calibration(RigGeometry(base_position=(-0.46, 0, 0))),
+                                 cache_dir=tmp_path, progress=False)
+    assert len(list(tmp_path.glob("*/"))) == 2 and len(other) == 2  # another calibration: its own cache

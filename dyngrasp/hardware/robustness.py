@@ -206,6 +206,69 @@ def jobs(study: TwinStudyConfig, eval_cfg, cal: Calibration, log_root=None) -> l
     return out
 
 
+def study_key(study: TwinStudyConfig, eval_cfg, cal: Calibration) -> str:
+    """A digest of everything a trial's row depends on: the study, the evaluation's configuration,
+    the checkpoints' bytes and the calibration (the cache of :func:`run_study` is keyed by it)."""
+    import hashlib
+
+    from ..dataset import file_sha256
+
+    h = hashlib.sha256()
+    h.update(repr(study).encode())
+    h.update(repr(eval_cfg).encode())
+    for f in (eval_cfg.gsnn_checkpoint, eval_cfg.dgqnn_checkpoint):
+        h.update(file_sha256(f).encode())
+    h.update(np.round(cal.T_table_camera, 12).tobytes() + np.round(cal.T_table_base, 12).tobytes())
+    h.update(repr(cal.intrinsics).encode())
+    return h.hexdigest()[:16]
+
+
+def _cached_trial(job_and_file) -> dict:
+    job, path = job_and_file
+    row = run_trial(job)
+    if path is not None:
+        import json
+        import os
+        from pathlib import Path
+
+        p = Path(path)
+        tmp = p.with_name(f".{p.name}.{os.getpid()}.tmp")
+        tmp.write_text(json.dumps(metrics.clean(row)))
+        os.replace(tmp, p)  # atomic: an interrupted run never leaves half a row
+    return row
+
+
+def run_study(study: TwinStudyConfig, eval_cfg, cal: Calibration, n_workers: int = 0, cache_dir=None,
+              log_root=None, progress: bool = True) -> pd.DataFrame:
+    """Every trial of the study, one row each, in condition / object / placement order.
+
+    With ``cache_dir`` each finished trial's row is kept there (under :func:`study_key`), so an
+    interrupted run resumes where it stopped and a changed study starts afresh. The rows do not
+    depend on the number of workers.
+    """
+    import json
+    from pathlib import Path
+
+    from ..parallel import pmap
+
+    js = jobs(study, eval_cfg, cal, log_root)
+    files = [None] * len(js)
+    rows: list = [None] * len(js)
+    if cache_dir is not None:
+        d = Path(cache_dir) / study_key(study, eval_cfg, cal)
+        d.mkdir(parents=True, exist_ok=True)
+        for i, (_, _, _, cond, k, t, _) in enumerate(js):
+            files[i] = d / f"{cond.name}_{k}_{t}.json"
+            if files[i].exists():
+                rows[i] = json.loads(files[i].read_text())
+    todo = [i for i, r in enumerate(rows) if r is None]
+    done = pmap(_cached_trial, [(js[i], files[i]) for i in todo], n_workers=n_workers, desc="twin trials",
+                progress=progress, unit="trial")
+    for i, r in zip(todo, done):
+        rows[i] = r
+    return pd.DataFrame(rows)
+
+
 def summarize(df: pd.DataFrame, study: TwinStudyConfig) -> dict:
     """``success_rate`` (nominal twin), ``robustness`` (success per perturbation and level), the
     evaluation's success on the same placements, outcome counts."""
