@@ -35,7 +35,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import episode
+from .. import episode, metrics
+from ..episode import EpisodeConfig
+from ..scene import HAND_PARK_POS
 from . import transforms as tf
 from .calibration import Calibration
 from .interfaces import Arm, DepthCamera, Hand
@@ -48,8 +50,8 @@ STEPS = ("capture", "plan", "preshape", "pregrasp", "approach", "close", "lift",
 
 @dataclass(frozen=True)
 class ProtocolConfig:
-    pregrasp_height: float = 0.10  # m above the grasp pose (the planner's and the episode's)
-    lift_height: float = 0.30  # m (paper: 30 cm)
+    pregrasp_height: float = EpisodeConfig().pregrasp_height  # m above the grasp pose (the planner's and the episode's)
+    lift_height: float = EpisodeConfig().lift_height  # m (paper: 30 cm)
     approach_speed: float = 0.05  # m/s, the guarded approach
     transit_speed: float | None = None  # m/s; None: the safety cap
     close_fingers_s: float = 0.25
@@ -58,7 +60,7 @@ class ProtocolConfig:
     hold_s: float = 2.0  # held this long at the top before the report
     open_s: float = 0.5
     place_clearance: float = 0.01  # m above the grasp height when the object is put back
-    park_position: tuple = (-0.32, 0.0, 0.25)  # m, table frame: out of the camera's view, palm down
+    park_position: tuple = tuple(float(v) for v in HAND_PARK_POS)  # m, table frame: the scene's park, out of the camera's view
 
     def __post_init__(self):
         for k in ("pregrasp_height", "lift_height", "approach_speed", "close_fingers_s", "close_thumb_s",
@@ -85,7 +87,7 @@ class RunLog:
         ev = {"step": step, "t_wall_s": round(time.monotonic() - self.t0, 4)}
         if self.clock is not None:
             ev["t_device_s"] = round(float(self.clock()), 4)
-        ev.update({k: _jsonable(v) for k, v in fields.items()})
+        ev.update(metrics.clean(fields, 6))
         self.events.append(ev)
         if self.path is not None:
             with self.path.open("a") as fh:
@@ -94,18 +96,6 @@ class RunLog:
 
     def steps(self) -> list[str]:
         return [e["step"] for e in self.events]
-
-
-def _jsonable(v):
-    if isinstance(v, np.ndarray):
-        return np.round(v, 6).tolist()
-    if isinstance(v, (np.floating, np.integer)):
-        return v.item()
-    if isinstance(v, (list, tuple)):
-        return [_jsonable(x) for x in v]
-    if isinstance(v, dict):
-        return {k: _jsonable(x) for k, x in v.items()}
-    return v
 
 
 @dataclass

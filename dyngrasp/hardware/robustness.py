@@ -24,6 +24,7 @@ from ..episode import run_episode
 from ..evaluation import planners
 from ..perception import DepthCamera
 from ..planner import PlanningError
+from ..world import random_placement
 from . import transforms as tf
 from .calibration import Calibration
 from .protocol import Devices, ProtocolConfig, RunLog, run_grasp
@@ -145,9 +146,8 @@ def placement(study: "TwinStudyConfig", eval_cfg, k: int, t: int):
     """Object ``k`` of the study and its placement ``t``: (object, xy [m], yaw [rad])."""
     names = testsets.test_set_names(testsets.DEVELOPMENT_SET)
     obj = testsets.test_object(testsets.DEVELOPMENT_SET, names.index(study.objects[k]))
-    rng = trial_rng(study.seed, k, t, 0)
-    half = eval_cfg.gen.workspace_half
-    return obj, rng.uniform(-half, half, 2), float(rng.uniform(-np.pi, np.pi))
+    xy, yaw = random_placement(trial_rng(study.seed, k, t, 0), eval_cfg.gen.workspace_half)
+    return obj, xy, yaw
 
 
 def trial_rng(seed: int, k: int, t: int, stream: int) -> np.random.Generator:

@@ -22,6 +22,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..arm import DEFAULT_ARM
+from ..planner import ArmReach
 from . import transforms as tf
 
 
@@ -35,10 +37,10 @@ class SafetyConfig:
     workspace_max: tuple = (0.40, 0.40, 0.60)
     floor_clearance: float = 0.01  # m: the palm centre at least this far above the table top
     speed_cap: float = 0.15  # m/s, every Cartesian move
-    arm_max_speed: float = 0.5  # m/s, Kinova Gen3 maximum Cartesian speed (a cap above it is refused)
-    reach: float = 0.90  # m from the base (Gen3: 902 mm)
-    min_reach: float = 0.15
-    guard_force: float = 8.0  # N, the guarded approach stops above it
+    arm_max_speed: float = DEFAULT_ARM.max_speed  # m/s, Kinova Gen3 maximum Cartesian speed (a cap above it is refused)
+    reach: float = ArmReach().reach  # m from the base (Gen3: 902 mm), the planner's reach
+    min_reach: float = ArmReach().min_reach
+    guard_force: float = DEFAULT_ARM.guard_force  # N, the guarded approach stops above it (the episode's)
     max_force: float = 30.0  # N: any measured wrist force above it stops the run
 
     def __post_init__(self):

@@ -25,6 +25,7 @@ import numpy as np
 from scipy.ndimage import maximum_filter, minimum_filter
 
 from .. import arm as arm_mod
+from ..planner import ArmReach
 from .. import hand as hand_mod
 from . import transforms as tf
 from .interfaces import (HAND_ACTUATORS, Arm, ArmState, DepthCamera, DepthFrame, Hand, HandReading,
@@ -83,7 +84,7 @@ class RigGeometry:
     camera_position: tuple = (0.10, 0.0, 0.60)  # m: above the table, 9.5 deg off the vertical
     camera_target: tuple = (0.0, 0.0, 0.0)
     intrinsics: Intrinsics = D435_COLOR_640
-    base_position: tuple = (-0.45, 0.0, 0.0)  # m: the arm's base beside the table
+    base_position: tuple = tuple(ArmReach().base)  # m: the arm's base beside the table (the planner's)
     base_yaw: float = 0.0  # rad
     T_camera: tuple | None = None  # 4 x 4 (nested tuples), overrides the camera's position and target
     T_base: tuple | None = None  # 4 x 4, overrides the base's position and yaw
