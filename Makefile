@@ -19,7 +19,7 @@ TORCH_INDEX := https://download.pytorch.org/whl/cpu
 TORCH_INDEX_OK = $(shell timeout 6 $(PYTHON) -c 'import urllib.request as u; u.urlopen("$(TORCH_INDEX)/", timeout=5)' >/dev/null 2>&1 && echo yes)
 PIP_INDEX = $(if $(TORCH_INDEX_OK),--extra-index-url $(TORCH_INDEX),)
 
-.PHONY: repro test venv lock clean-venv
+.PHONY: repro test venv gpu lock clean-venv
 
 venv: $(STAMP)
 
@@ -43,6 +43,15 @@ endif
 
 test: $(STAMP)
 	$(BIN)/python -m pytest
+
+# The optional gpu extra (dyngrasp.gpu): MuJoCo Warp with hashes, into the same venv. Neither
+# `make repro` nor `make test` needs it; with it, tests/test_gpu.py runs instead of skipping.
+GPU_STAMP := $(VENV)/.dyngrasp-gpu-installed
+gpu: $(GPU_STAMP)
+$(GPU_STAMP): $(STAMP) environment-gpu.lock
+	$(BIN)/python -m pip install --quiet --require-hashes --no-deps -r environment-gpu.lock
+	$(BIN)/python -m pip check
+	touch $(GPU_STAMP)
 
 # Regenerate environment.lock from requirements.in (see README).
 lock:

@@ -21,6 +21,7 @@ stages:
       - dyngrasp/dataset.py
       - dyngrasp/episode.py
       - dyngrasp/parallel.py
+      - dyngrasp/executors.py
       - dyngrasp/progress.py
       - dyngrasp/gestures.py
       - dyngrasp/hand.py
@@ -90,6 +91,7 @@ stages:
       - dyngrasp/dataset.py
       - dyngrasp/probes.py
       - dyngrasp/parallel.py
+      - dyngrasp/executors.py
       - dyngrasp/progress.py
       - dyngrasp/render.py
       - dyngrasp/plotting.py
@@ -135,6 +137,9 @@ stages:
       -p n_gesture_images ${data.n_gesture_images}
       -y "gesture_balance: ${data.gesture_balance}"
       -p n_workers ${data.n_workers}
+      -p executor_kind ${executor.kind}
+      -p executor_address "${executor.address}"
+      -p executor_retries ${executor.retries}
       -p heatmap_step_m ${data.heatmap_step_m}
       -p heatmap_trials ${data.heatmap_trials}
       -p card_trials ${data.card_trials}
@@ -153,6 +158,7 @@ stages:
       - dyngrasp/dataset.py
       - dyngrasp/probes.py
       - dyngrasp/parallel.py
+      - dyngrasp/executors.py
       - dyngrasp/progress.py
       - dyngrasp/render.py
       - dyngrasp/plotting.py
@@ -212,6 +218,8 @@ stages:
       - notebooks/02_train_gsnn.ipynb
       - data/gestures
       - dyngrasp/paths.py
+      - dyngrasp/executors.py
+      - dyngrasp/parallel.py
       - dyngrasp/config.py
       - dyngrasp/dataset.py
       - dyngrasp/episode.py
@@ -272,6 +280,9 @@ stages:
       -p onpolicy_objects ${train.onpolicy.n_objects}
       -p onpolicy_n_top ${train.onpolicy.n_top}
       -p n_workers ${data.n_workers}
+      -p executor_kind ${executor.kind}
+      -p executor_address "${executor.address}"
+      -p executor_retries ${executor.retries}
     deps:
       - notebooks/03_train_dgqnn.ipynb
       - data/grasps
@@ -280,6 +291,7 @@ stages:
       - dyngrasp/planner.py
       - dyngrasp/probes.py
       - dyngrasp/parallel.py
+      - dyngrasp/executors.py
       - dyngrasp/render.py
       - dyngrasp/paths.py
       - dyngrasp/config.py
@@ -380,6 +392,7 @@ stages:
       - dyngrasp/published.yaml
       - dyngrasp/timings.py
       - dyngrasp/parallel.py
+      - dyngrasp/executors.py
       - dyngrasp/paths.py
       - dyngrasp/progress.py
       - dyngrasp/render.py
@@ -396,6 +409,9 @@ stages:
       -p trials ${evaluate.trials}
       -p seed ${evaluate.seed}
       -p n_workers ${evaluate.n_workers}
+      -p executor_kind ${executor.kind}
+      -p executor_address "${executor.address}"
+      -p executor_retries ${executor.retries}
       -p n_candidates ${evaluate.n_candidates}
       -p cem_iterations ${evaluate.cem_iterations}
       -p static_samples ${evaluate.static_samples}
@@ -429,6 +445,7 @@ stages:
       - dyngrasp/dataset.py
       - dyngrasp/probes.py
       - dyngrasp/parallel.py
+      - dyngrasp/executors.py
       - dyngrasp/progress.py
       - dyngrasp/render.py
       - dyngrasp/nets.py
@@ -504,6 +521,7 @@ stages:
       - dyngrasp/dataset.py
       - dyngrasp/probes.py
       - dyngrasp/parallel.py
+      - dyngrasp/executors.py
       - dyngrasp/progress.py
       - dyngrasp/render.py
       - dyngrasp/nets.py
@@ -577,6 +595,7 @@ stages:
       - dyngrasp/nets.py
       - dyngrasp/objects.py
       - dyngrasp/parallel.py
+      - dyngrasp/executors.py
       - dyngrasp/paths.py
       - dyngrasp/perception.py
       - dyngrasp/planner.py
@@ -621,6 +640,9 @@ stages:
     deps:
       - notebooks/06_figures.ipynb
       - dyngrasp/figures.py
+      - dyngrasp/executors.py
+      - dyngrasp/parallel.py
+      - dyngrasp/progress.py
       - dyngrasp/plotting.py
       - dyngrasp/results.py
       - dyngrasp/profiles.py
@@ -645,6 +667,9 @@ stages:
       - plots/fig4e_prism.json
       - plots/fig7
       - plots/fig9
+      - metrics/gpu_equivalence.json
+      - timings/gpu_equivalence.json
+      - timings/scaling.json
       - metrics/data.json
       - metrics/gsnn.json
       - metrics/gsnn_history.csv

@@ -59,6 +59,11 @@ action_space:                # the paper's sampling space; x, y, z in m (paper: 
   dphi: [-1.57, 1.57]        # phi = phi0 + dphi
   q: [0.2, 1.0]              # below 0.2 the hand barely closes
 
+executor:                    # where the datasets' shards and the evaluation's trials run (dyngrasp.executors);
+  kind: local                # the data do not depend on it. local: this machine's processes (n_workers of
+  address: ""                # the stage); dask: the scheduler at address (tcp://host:8786, README "Dask"),
+  retries: 2                 # or a LocalCluster of n_workers when address is "". Retries per failing shard
+
 data:
   n_grasp_objects: 2000      # grasp dataset: objects x grasps_per_object rows (paper: ~300,000)
   grasps_per_object: 10

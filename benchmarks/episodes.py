@@ -33,7 +33,7 @@ def _job(args):
     steps = 0
     rows = 0
     for i in range(lo, hi):
-        for r in dataset._object_rows(cfg, i):
+        for r in dataset.object_rows_uniform(cfg, i):
             steps += r["n_steps"]
             rows += 1
     return rows, steps, time.perf_counter() - t

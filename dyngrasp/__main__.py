@@ -29,7 +29,8 @@ cached apart from the default ones); the preset used is printed and in the resul
 (``decomposition``).
 
 Workers and checkpoints. ``--workers`` processes (default: the cores this process may use; 0:
-this process) run the trials, the progress bar counting trials per second. ``--checkpoints``
+this process) run the trials, the progress bar counting trials per second; ``--scheduler
+tcp://host:8786`` runs them on that Dask cluster instead (README "Dask"). ``--checkpoints``
 (default ``models/``) holds ``gsnn.pt`` and ``dgqnn.pt``. The simulation, scene and
 action-space settings come from ``params.yaml`` (``--params``). Bad arguments (a missing
 folder, no objects, unknown names, ``--test50`` without objects.json, non-positive numbers, a
@@ -85,6 +86,13 @@ def _evaluate(args) -> int:
     workers = default_workers() if args.workers is None else args.workers
     if workers < 0:
         return _error(f"--workers must be 0 (this process) or a positive number of processes, got {workers}")
+    from .executors import ExecutorConfig
+
+    try:
+        executor = (ExecutorConfig("dask", address=args.scheduler) if args.scheduler else
+                    ExecutorConfig("local", workers))
+    except ValueError as exc:
+        return _error(f"--scheduler: {exc}")
     for name, v in (("--scale", args.scale), ("--density", args.density), ("--mass", args.mass)):
         if v is not None and not v > 0:
             return _error(f"{name} must be positive, got {v}")
@@ -139,7 +147,7 @@ def _evaluate(args) -> int:
             info[src.name]["density_kg_m3"] = src.density
     for s in skipped:
         print(f"skipped {s['object']}: {s['error']}", file=sys.stderr)
-    df = pd.DataFrame(evaluation.run_trials(jobs, workers, progress=not args.quiet))
+    df = pd.DataFrame(evaluation.run_trials(jobs, workers, progress=not args.quiet, executor=executor))
     if len(df):
         df["mass_source"] = df["object"].map(lambda n: info[n]["mass_source"])
     summary = evaluation.summarize(df, skipped) if len(df) else {"methods": {}, "skipped_objects": skipped}
@@ -199,6 +207,8 @@ def main(argv=None) -> int:
     ev.add_argument("--workers", type=int, default=None,
                     help=f"processes (default: the cores this process may use, {default_workers()} here; "
                          "0: this one)")
+    ev.add_argument("--scheduler", default="", metavar="ADDRESS",
+                    help="run the trials on the Dask scheduler at ADDRESS (tcp://host:8786) instead of --workers")
     ev.add_argument("--quiet", action="store_true", help="no progress bars")
     args = ap.parse_args(argv)
     if args.command == "evaluate":

@@ -7,6 +7,7 @@ from typing import Any
 
 import yaml
 
+from .executors import ExecutorConfig
 from .objects import DEFAULT_SIZE_RANGES, TRAINING_TYPES
 from .paths import REPO_ROOT
 from .perception import VIEW_CELLS_M
@@ -174,6 +175,8 @@ def validate(params: dict, src: str = "params") -> None:
         _validate_evaluate(ev, src)
     if params.get("q1") is not None:
         _validate_q1(params["q1"], src)
+    if params.get("executor") is not None:
+        executor_config(params, 1, src)
     wd = _section(params, "world", src)
     check_count(wd.get("n_perception_objects"), "world.n_perception_objects", 1, src=src)
     check_count(wd.get("perception_seed"), "world.perception_seed", 0, src=src)
@@ -229,6 +232,25 @@ def eval_config(params: dict):
                                             pregrasp_height=gen.episode.pregrasp_height),
                       cem_iterations=int(ev["cem_iterations"]), static_samples=int(ev["static_samples"]),
                       static_anneal=int(ev["static_anneal"]), gen=gen)
+
+
+EXECUTOR_KEYS = ("kind", "address", "retries")
+
+
+def executor_config(params: dict, workers: int, src: str = "params") -> ExecutorConfig:
+    """Where a stage's shards run: params ``executor`` (kind, address, retries; absent: this
+    machine's processes) with the stage's own ``n_workers``."""
+    ex = params.get("executor") or {}
+    if not isinstance(ex, dict):
+        raise ParamsError(f"{src}: executor must be a section")
+    unknown = sorted(set(ex) - set(EXECUTOR_KEYS))
+    if unknown:
+        raise ParamsError(f"{src}: executor has unknown keys {unknown}; expected {', '.join(EXECUTOR_KEYS)}")
+    try:
+        return ExecutorConfig(kind=ex.get("kind", "local"), workers=workers, address=ex.get("address") or "",
+                              retries=ex.get("retries", 2))
+    except ValueError as exc:
+        raise ParamsError(f"{src}: executor: {exc}") from exc
 
 
 def scene_config(params: dict) -> SceneConfig:

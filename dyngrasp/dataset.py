@@ -9,8 +9,9 @@ Layout of a dataset folder::
 
 Object ``i`` draws everything from ``numpy.random.default_rng([seed, i])`` and grasp ``j``
 of it from ``default_rng([seed, i, j + 1])``: a row depends only on the seed and its
-indices, never on the number of workers or on which shards were already done. A shard is
-written to a temporary file and renamed into place, so a run killed at any point (Ctrl-C,
+indices, never on the number of workers, on the executor (this machine's processes or a Dask
+cluster, :mod:`dyngrasp.executors`) or on which shards were already done. Workers compute
+shards; this process writes each one as it arrives, to a temporary file renamed into place, so a run killed at any point (Ctrl-C,
 ``kill -9``) leaves only whole shards; a re-run skips them and produces the remaining ones,
 and the final dataset is byte-identical to an uninterrupted run.
 """
@@ -21,9 +22,8 @@ import json
 import os
 import shutil
 import time
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import asdict, dataclass, field
-from multiprocessing import get_context
+from functools import partial
 from pathlib import Path
 
 import mujoco
@@ -33,8 +33,8 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from . import objects, perception
-from .progress import bar as progress_bar
 from .config import check_range
+from .executors import ExecutorConfig, run_shards
 from .gestures import GESTURES
 from .episode import ACTION_NAMES, EpisodeConfig, Randomization, run_episode
 from .scene import SceneConfig, build_scene
@@ -44,6 +44,7 @@ DATASET_VERSION = 2  # 2: canonical height maps, class-balanced gesture sets
 ROD_ASPECT = 2.0  # longest extent at least this many times the middle one
 ROD_SECTION_ASPECT = 1.5  # and a compact cross-section: middle at most 1.5x the smallest
 POWER_MIN_LONGEST = 0.04  # the paper's 4 cm
+BACKENDS = ("cpu", "mjwarp")
 
 
 # --------------------------------------------------------------------------- labels
@@ -114,10 +115,15 @@ class GenConfig:
     scene: SceneConfig = field(default_factory=SceneConfig)
     balance_gestures: bool = False  # gesture set: object i is drawn until its label is GESTURES[i % 3]
     policy: dict | None = None  # grasp set: who chooses the actions (None: uniform; see dyngrasp.onpolicy)
+    # who simulates the episodes: "cpu" (MuJoCo, bit-reproducible) or "mjwarp" (batched MuJoCo Warp,
+    # float32, dyngrasp.gpu.generate): in the hash, so the two never share a folder
+    backend: str = "cpu"
 
     def __post_init__(self):
         if self.kind not in ("grasp", "gesture"):
             raise ValueError(f"dataset kind must be 'grasp' or 'gesture', got {self.kind!r}")
+        if self.backend not in BACKENDS:
+            raise ValueError(f"dataset backend must be one of {', '.join(BACKENDS)}, got {self.backend!r}")
         for name in ("n_objects", "grasps_per_object", "objects_per_shard"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
@@ -145,6 +151,8 @@ class GenConfig:
         d = asdict(self)
         if d["policy"] is None:
             del d["policy"]  # uniform data: the hash of datasets made before policies existed
+        if d["backend"] == "cpu":
+            del d["backend"]  # and before backends existed
         d["object_types"] = list(self.object_types)
         d["version"] = DATASET_VERSION
         return json.loads(json.dumps(d, default=float))
@@ -245,7 +253,7 @@ def place_sample(cfg: GenConfig, i: int) -> PlacedSample:
     return PlacedSample(obj, sc, data, depth, pooled, canonical, est, sigma, gesture_label(obj.extents))
 
 
-def _object_rows(cfg: GenConfig, i: int) -> list[dict]:
+def object_rows_uniform(cfg: GenConfig, i: int) -> list[dict]:
     """All rows of object ``i``: one per grasp (grasp set) or one image (gesture set)."""
     ps = place_sample(cfg, i)
     obj, sc, data, est, label = ps.obj, ps.scene, ps.data, ps.est, ps.label
@@ -320,13 +328,15 @@ def file_sha256(path: str | Path) -> str:
     return h.hexdigest()
 
 
-def generate_shard(cfg: GenConfig, out: Path, s: int, object_rows=None) -> tuple[int, int]:
-    """Generate shard ``s`` into ``out`` (atomically). Returns (shard index, number of rows).
+def compute_shard(cfg: GenConfig, s: int, object_rows=None) -> tuple[int, pa.Table, dict]:
+    """The rows of shard ``s`` as an Arrow table, with its wall-clock timing: (s, table, timing).
 
     ``object_rows(cfg, i)`` makes the rows of object ``i`` (default: uniform actions, or the
-    gesture set's one image); it must be a module-level function (workers pickle it)."""
+    gesture set's one image); it must be a module-level function (workers pickle it). Nothing
+    is written: the process that owns the dataset folder writes it (:func:`write_shard`), so
+    workers need no shared file system."""
     os.environ.setdefault("MUJOCO_GL", "egl")
-    object_rows = object_rows or _object_rows
+    object_rows = object_rows or object_rows_uniform
     lo, hi = s * cfg.objects_per_shard, min((s + 1) * cfg.objects_per_shard, cfg.n_objects)
     rows = []
     t0 = time.perf_counter()
@@ -335,18 +345,29 @@ def generate_shard(cfg: GenConfig, out: Path, s: int, object_rows=None) -> tuple
     wall = time.perf_counter() - t0
     # wall-clock times differ from run to run: they go to a side file, not into the data
     episode_wall = float(sum(r.pop("wall_time_s", 0.0) for r in rows))
-    table = _to_table(rows)
-    final = _shard_path(out, s)
-    tmp = final.with_name(f".{final.name}.{os.getpid()}.tmp")
-    pq.write_table(table, tmp, compression="zstd", write_statistics=False)
     timing = {"shard": s, "objects": hi - lo, "rows": len(rows), "wall_s": wall,
               "episode_wall_s": episode_wall,
               "sim_s": float(sum(r.get("sim_time_s", 0.0) for r in rows))}
+    return s, _to_table(rows), timing
+
+
+def write_shard(out: Path, s: int, table: pa.Table, timing: dict) -> int:
+    """Write shard ``s`` into ``out`` atomically (a temporary file renamed into place, so a kill
+    leaves the whole shard or none of it); its timing goes beside the data. Returns its rows."""
+    final = _shard_path(Path(out), s)
+    tmp = final.with_name(f".{final.name}.{os.getpid()}.tmp")
+    pq.write_table(table, tmp, compression="zstd", write_statistics=False)
     tdir = timing_dir(out)
     tdir.mkdir(parents=True, exist_ok=True)
     (tdir / f"timing-{s:05d}.json").write_text(json.dumps(timing))
     os.replace(tmp, final)
-    return s, len(rows)
+    return table.num_rows
+
+
+def generate_shard(cfg: GenConfig, out: Path, s: int, object_rows=None) -> tuple[int, int]:
+    """Compute and write shard ``s`` into ``out``: (shard index, number of rows)."""
+    s, table, timing = compute_shard(cfg, s, object_rows)
+    return s, write_shard(out, s, table, timing)
 
 
 def timing_dir(out: str | Path) -> Path:
@@ -360,21 +381,24 @@ def timings(out: str | Path) -> pd.DataFrame:
     return pd.DataFrame([json.loads(p.read_text()) for p in sorted(timing_dir(out).glob("timing-*.json"))])
 
 
-def _worker_init():
-    os.environ.setdefault("MUJOCO_GL", "egl")
-
-
 def generate(cfg: GenConfig, out: str | Path, n_workers: int = 0, progress: bool = True,
-             object_rows=None) -> dict:
+             object_rows=None, executor: ExecutorConfig | None = None, client=None) -> dict:
     """Generate (or resume) the dataset ``cfg`` into folder ``out``; returns the manifest.
 
-    ``n_workers``: 0 or 1 runs in this process; more uses a process pool (spawned workers).
-    ``object_rows``: see :func:`generate_shard` (what it does must be fixed by ``cfg``, whose
+    ``executor`` says where the shards are computed (:mod:`dyngrasp.executors`: this machine's
+    processes or a Dask cluster); without it, ``n_workers`` local processes (0 or 1: this
+    process). ``client``: an open ``distributed.Client`` to reuse. Shards stream back to this
+    process as they finish and are written at once, so a run killed at any point (this process
+    or a worker) keeps every finished shard; the bytes do not depend on the executor.
+    ``object_rows``: see :func:`compute_shard` (what it does must be fixed by ``cfg``, whose
     hash guards the folder).
     """
     out = Path(out)
     if isinstance(n_workers, bool) or not isinstance(n_workers, (int, np.integer)) or n_workers < 0:
         raise ValueError(f"n_workers must be a non-negative integer, got {n_workers!r}")
+    executor = executor or ExecutorConfig("local", int(n_workers))
+    if cfg.backend != "cpu" and object_rows is None:
+        raise ValueError(f"a {cfg.backend} dataset is generated by dyngrasp.gpu.generate (the gpu extra)")
     cfg_json = cfg.to_json()
     digest = cfg.hash()
     out.mkdir(parents=True, exist_ok=True)
@@ -398,26 +422,9 @@ def generate(cfg: GenConfig, out: str | Path, n_workers: int = 0, progress: bool
         p.unlink()  # leftovers of a killed run
     cfg_file.write_text(json.dumps({"hash": digest, "config": cfg_json}, indent=2, sort_keys=True))
     todo = [s for s in range(cfg.n_shards) if not _shard_path(out, s).exists()]
-    per_shard = lambda s: (min((s + 1) * cfg.objects_per_shard, cfg.n_objects) - s * cfg.objects_per_shard)  # noqa: E731
-    done_objects = cfg.n_objects - sum(per_shard(s) for s in todo)
-    bar = progress_bar(total=cfg.n_objects, initial=done_objects, desc=f"{cfg.kind} dataset", unit="obj",
-                       progress=progress, smoothing=0.1)
-    try:
-        if n_workers <= 1:
-            for s in todo:
-                generate_shard(cfg, out, s, object_rows)
-                bar.update(per_shard(s))
-        else:
-            ctx = get_context("spawn")
-            with ProcessPoolExecutor(max_workers=n_workers, mp_context=ctx, initializer=_worker_init) as ex:
-                pending = {ex.submit(generate_shard, cfg, out, s, object_rows) for s in todo}
-                while pending:
-                    finished, pending = wait(pending, return_when=FIRST_COMPLETED)
-                    for f in finished:
-                        s, _ = f.result()
-                        bar.update(per_shard(s))
-    finally:
-        bar.close()
+    run_shards(partial(compute_shard, cfg, object_rows=object_rows), todo, executor, desc=f"{cfg.kind} dataset",
+               progress=progress, client=client, on_result=lambda _, r: write_shard(out, *r),
+               done=cfg.n_shards - len(todo))
     return _write_manifest(cfg, out, digest)
 
 

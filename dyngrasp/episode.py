@@ -310,20 +310,34 @@ def run_episode(scene: Scene, initial_state: np.ndarray, centroid, gesture: str,
         _restore(m, saved)
 
 
-def _apply_randomization(m, rnd: Randomization):
-    saved = (m.geom_friction.copy(), m.body_mass.copy(), m.body_inertia.copy(),
-             m.actuator_forcerange.copy())
-    m.geom_friction[:, 0] *= rnd.friction_scale
+def randomized_fields(m, rnd: Randomization) -> dict[str, np.ndarray]:
+    """The model fields an episode's randomisation changes, with their randomised values: every
+    geom's sliding friction, the object's mass and inertia, the six hand actuators' force limits
+    (the arm's limits are the arm's)."""
+    friction = m.geom_friction.copy()
+    friction[:, 0] *= rnd.friction_scale
     ob = m.body("object").id
-    m.body_mass[ob] *= rnd.mass_scale
-    m.body_inertia[ob] *= rnd.mass_scale
-    for name in hand.ACTUATORS:  # the hand's motors; the arm's limits are the arm's
-        m.actuator_forcerange[m.actuator(name).id] *= rnd.actuator_scale
+    mass, inertia = m.body_mass.copy(), m.body_inertia.copy()
+    mass[ob] *= rnd.mass_scale
+    inertia[ob] *= rnd.mass_scale
+    forcerange = m.actuator_forcerange.copy()
+    for name in hand.ACTUATORS:
+        forcerange[m.actuator(name).id] *= rnd.actuator_scale
+    return {"geom_friction": friction, "body_mass": mass, "body_inertia": inertia,
+            "actuator_forcerange": forcerange}
+
+
+def _apply_randomization(m, rnd: Randomization):
+    fields = randomized_fields(m, rnd)
+    saved = {k: getattr(m, k).copy() for k in fields}
+    for k, v in fields.items():
+        getattr(m, k)[:] = v
     return saved
 
 
 def _restore(m, saved):
-    m.geom_friction[:], m.body_mass[:], m.body_inertia[:], m.actuator_forcerange[:] = saved
+    for k, v in saved.items():
+        getattr(m, k)[:] = v
 
 
 def _run(scene, m, initial_state, centroid, gesture, a, rng, cfg, dt, recorder, t_wall):

@@ -42,6 +42,7 @@ import pandas as pd
 from . import objects, quality
 from .dataset import GenConfig, gesture_label, physics_state, settled_scene
 from .episode import EpisodeConfig, run_episode
+from .executors import ExecutorConfig, run_shards
 from .parallel import pmap
 from .perception import DepthCamera
 from .planner import Planner, PlannerConfig, PlanningError
@@ -373,14 +374,16 @@ def run_trial(args) -> list[dict]:
 # --------------------------------------------------------------------------- runs
 
 def evaluate(sources_by_set: dict[str, list[ObjectSource]], cfg: EvalConfig, n_workers: int = 0,
-             progress: bool = True) -> tuple[pd.DataFrame, list[dict]]:
+             progress: bool = True, executor: ExecutorConfig | None = None,
+             client=None) -> tuple[pd.DataFrame, list[dict]]:
     """Run every trial; returns (one row per trial and method, skipped objects with their error).
 
     An object that cannot be built (a broken mesh) is reported in the skipped list, never
-    stops the run.
+    stops the run. ``executor``: where the trials run (default: ``n_workers`` local processes);
+    the rows do not depend on it.
     """
     jobs, skipped, _ = trial_jobs(sources_by_set, cfg)
-    return pd.DataFrame(run_trials(jobs, n_workers, progress)), skipped
+    return pd.DataFrame(run_trials(jobs, n_workers, progress, executor, client)), skipped
 
 
 def trial_jobs(sources_by_set: dict[str, list[ObjectSource]], cfg: EvalConfig):
@@ -400,10 +403,14 @@ def trial_jobs(sources_by_set: dict[str, list[ObjectSource]], cfg: EvalConfig):
     return jobs, skipped, built
 
 
-def run_trials(jobs: list, n_workers: int = 0, progress: bool = True) -> list[dict]:
-    """The rows of :func:`run_trial` over ``jobs`` on ``n_workers`` processes, a bar counting trials."""
-    return [r for trial in pmap(run_trial, jobs, n_workers, desc="evaluation", progress=progress, unit="trial")
-            for r in trial]
+def run_trials(jobs: list, n_workers: int = 0, progress: bool = True, executor: ExecutorConfig | None = None,
+               client=None) -> list[dict]:
+    """The rows of :func:`run_trial` over ``jobs``, in order, on ``executor`` (default: ``n_workers``
+    local processes; a Dask cluster: :mod:`dyngrasp.executors`), a bar counting trials. A trial
+    that keeps failing is reported (:class:`~dyngrasp.executors.ShardError`), never skipped."""
+    executor = executor or ExecutorConfig("local", int(n_workers))
+    return [r for trial in run_shards(run_trial, jobs, executor, desc="evaluation", progress=progress, unit="trial",
+                                      client=client) for r in trial]
 
 
 def _rate(df: pd.DataFrame) -> dict:

@@ -11,6 +11,9 @@ evaluation trials) and returns the results in input order, whatever ran them:
   is printed when the client connects. A failing item is retried ``retries`` times; a worker
   that dies mid-item has its item rescheduled on another (Dask's ``allowed-failures``).
 
+:func:`slurm_cluster` (``python -m dyngrasp.executors slurm``) starts workers as SLURM jobs
+with ``dask-jobqueue`` and prints the scheduler address to put in ``params.yaml``.
+
 Items that still fail are never skipped: :class:`ShardError` lists every one with its error,
 after the others have finished (their results are kept by the caller's own files, e.g. the
 dataset's atomic shard files, so a re-run resumes). Each item must build everything it needs
@@ -19,10 +22,11 @@ dataset's atomic shard files, so a re-run resumes). Each item must build everyth
 from __future__ import annotations
 
 import os
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+import sys
+from concurrent.futures import FIRST_COMPLETED, wait
 from dataclasses import dataclass
-from multiprocessing import get_context
 
+from .parallel import pool
 from .progress import bar as progress_bar
 
 KINDS = ("local", "dask")
@@ -60,25 +64,22 @@ class ShardError(RuntimeError):
         super().__init__(f"{len(failures)} item(s) failed after their retries: {lines}{more}")
 
 
-def _init():
-    os.environ.setdefault("MUJOCO_GL", "egl")
-
-
-def _local(fn, items, cfg: ExecutorConfig, tick) -> list:
-    results, failures = [None] * len(items), []
+def _local(fn, items, cfg: ExecutorConfig, take) -> list:
+    failures = []
     if cfg.workers <= 1 or len(items) <= 1:
         for i, x in enumerate(items):
             for attempt in range(cfg.retries + 1):
                 try:
-                    results[i] = fn(x)
-                    break
+                    r = fn(x)
                 except Exception as exc:  # noqa: BLE001 (reported below, never skipped)
                     if attempt == cfg.retries:
                         failures.append((i, f"{type(exc).__name__}: {exc}"))
-            tick()
-        return results, failures
-    with ProcessPoolExecutor(max_workers=min(cfg.workers, len(items)), mp_context=get_context("spawn"),
-                             initializer=_init) as ex:
+                        take(i, None, False)
+                else:
+                    take(i, r, True)
+                    break
+        return failures
+    with pool(min(cfg.workers, len(items))) as ex:
         tries = {i: 0 for i in range(len(items))}
         pending = {ex.submit(fn, x): i for i, x in enumerate(items)}
         while pending:
@@ -87,15 +88,14 @@ def _local(fn, items, cfg: ExecutorConfig, tick) -> list:
                 i = pending.pop(f)
                 exc = f.exception()
                 if exc is None:
-                    results[i] = f.result()
-                    tick()
+                    take(i, f.result(), True)
                 elif tries[i] < cfg.retries:
                     tries[i] += 1
                     pending[ex.submit(fn, items[i])] = i
                 else:
                     failures.append((i, f"{type(exc).__name__}: {exc}"))
-                    tick()
-    return results, failures
+                    take(i, None, False)
+    return failures
 
 
 def dask_client(cfg: ExecutorConfig, quiet: bool = False):
@@ -103,7 +103,7 @@ def dask_client(cfg: ExecutorConfig, quiet: bool = False):
     import dask
     from distributed import Client, LocalCluster
 
-    _init()  # spawned workers inherit the rendering backend
+    os.environ.setdefault("MUJOCO_GL", "egl")  # a LocalCluster's spawned workers inherit it
     if cfg.address:
         client = Client(cfg.address)
     else:
@@ -119,7 +119,24 @@ def dask_client(cfg: ExecutorConfig, quiet: bool = False):
     return client
 
 
-def _dask(fn, items, cfg: ExecutorConfig, tick, client=None) -> list:
+def connect(cfg: ExecutorConfig, quiet: bool = False):
+    """What a run that makes several :func:`run_shards` calls holds open: a ``distributed.Client``
+    for kind "dask" (a LocalCluster is started once, its dashboard printed), None for "local".
+    Close it with :func:`disconnect`."""
+    return dask_client(cfg, quiet) if cfg.kind == "dask" else None
+
+
+def disconnect(client) -> None:
+    """Close a client of :func:`connect` and the LocalCluster it started (None: nothing)."""
+    if client is None:
+        return
+    cluster = getattr(client, "cluster", None)
+    client.close()
+    if cluster is not None:
+        cluster.close()
+
+
+def _dask(fn, items, cfg: ExecutorConfig, take, client=None) -> list:
     from distributed import as_completed
 
     own = client is None
@@ -127,38 +144,118 @@ def _dask(fn, items, cfg: ExecutorConfig, tick, client=None) -> list:
     try:
         futures = client.map(fn, items, retries=cfg.retries, pure=False)
         index = {f.key: i for i, f in enumerate(futures)}
-        results, failures = [None] * len(items), []
+        failures = []
         for f in as_completed(futures):
             i = index[f.key]
             if f.status == "finished":
-                results[i] = f.result()
+                take(i, f.result(), True)
             else:
                 exc = f.exception()
                 failures.append((i, f"{type(exc).__name__}: {exc}"))
-            tick()
-        return results, failures
+                take(i, None, False)
+            f.release()  # a streamed result is not kept on the cluster either
+        return failures
     finally:
         if own:
-            cluster = getattr(client, "cluster", None)
-            client.close()
-            if cluster is not None:
-                cluster.close()
+            disconnect(client)
 
 
 def run_shards(fn, items, cfg: ExecutorConfig = ExecutorConfig(), desc: str | None = None, progress: bool = True,
-               unit: str = "shard", client=None) -> list:
+               unit: str = "shard", client=None, on_result=None, done: int = 0) -> list | None:
     """``[fn(x) for x in items]`` on ``cfg``'s executor, in input order, with a progress bar over
     completed items; :class:`ShardError` if any item failed after its retries. ``client``: an
-    open ``distributed.Client`` to reuse (kind "dask")."""
+    open ``distributed.Client`` to reuse (kind "dask").
+
+    ``on_result(i, result)``, if given, is called in this process as each item finishes (in
+    completion order), and the results are not kept: a long run streams them to disk and holds
+    none in memory; ``run_shards`` then returns None. ``done``: items finished by an earlier run,
+    shown as already complete on the bar."""
     items = list(items)
-    b = progress_bar(total=len(items), desc=desc, progress=progress, unit=unit)
+    results = None if on_result else [None] * len(items)
+    b = progress_bar(total=len(items) + done, initial=done, desc=desc, progress=progress, unit=unit)
+
+    def take(i, r, ok):
+        if ok:
+            if on_result:
+                on_result(i, r)
+            else:
+                results[i] = r
+        b.update(1)
+
     try:
         if cfg.kind == "dask":
-            results, failures = _dask(fn, items, cfg, lambda: b.update(1), client)
+            failures = _dask(fn, items, cfg, take, client)
         else:
-            results, failures = _local(fn, items, cfg, lambda: b.update(1))
+            failures = _local(fn, items, cfg, take)
     finally:
         b.close()
     if failures:
         raise ShardError(sorted(failures))
     return results
+
+
+def slurm_cluster(jobs: int, cores: int, memory: str, walltime: str, queue: str = "", account: str = "",
+                  venv: str = "", log_dir: str = "logs/dask", dashboard: str = ":8787"):
+    """A ``dask_jobqueue.SLURMCluster`` of ``jobs`` SLURM jobs, each ``cores`` single-threaded worker
+    processes (one episode uses one core; MuJoCo is single-threaded) sharing ``memory``, for
+    ``walltime`` (``HH:MM:SS``). Each job renders headless (``MUJOCO_GL=egl``) and activates
+    ``venv`` (the project's ``.venv`` on the cluster's shared file system). The jobs are submitted
+    (``sbatch``) by ``cluster.scale(jobs=...)``; the caller does that, keeps the cluster alive and
+    gives its ``scheduler_address`` to the pipeline (params ``executor.address``)."""
+    from dask_jobqueue import SLURMCluster
+
+    for k, v in (("jobs", jobs), ("cores", cores)):
+        if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+            raise ValueError(f"SLURM {k} must be a positive integer, got {v!r}")
+    parts = walltime.split(":")
+    if len(parts) != 3 or not all(p.isdigit() for p in parts):
+        raise ValueError(f"SLURM walltime must be HH:MM:SS, got {walltime!r}")
+    # headless rendering; no statistical profiler (a tenth of the throughput, see dask_client)
+    prologue = ["export MUJOCO_GL=egl", "export DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED=False"] + \
+        ([f"source {venv}/bin/activate"] if venv else [])
+    return SLURMCluster(cores=cores, processes=cores, memory=memory, walltime=walltime, queue=queue or None,
+                        account=account or None, job_script_prologue=prologue, log_directory=log_dir,
+                        scheduler_options={"dashboard_address": dashboard})
+
+
+def main(argv=None) -> int:
+    """``python -m dyngrasp.executors slurm ...``: start a SLURM cluster, print its address, keep it
+    up until interrupted (``--dry-run``: print the job script and exit)."""
+    import argparse
+    import time
+
+    ap = argparse.ArgumentParser(prog="python -m dyngrasp.executors", description=main.__doc__)
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    sl = sub.add_parser("slurm", help="Dask workers as SLURM jobs (dask-jobqueue)")
+    sl.add_argument("--jobs", type=int, required=True, help="SLURM jobs (nodes) to submit")
+    sl.add_argument("--cores", type=int, required=True, help="worker processes per job (= cores per task)")
+    sl.add_argument("--memory", required=True, help="memory per job, e.g. 32GB")
+    sl.add_argument("--walltime", required=True, help="per job, HH:MM:SS")
+    sl.add_argument("--queue", default="", help="SLURM partition")
+    sl.add_argument("--account", default="")
+    sl.add_argument("--venv", default=os.path.dirname(os.path.dirname(os.path.abspath(sys.executable))),
+                    help="virtual environment the jobs activate (default: this one)")
+    sl.add_argument("--dry-run", action="store_true", help="print the job script and exit")
+    args = ap.parse_args(argv)
+    try:
+        cluster = slurm_cluster(args.jobs, args.cores, args.memory, args.walltime, args.queue, args.account,
+                                args.venv)
+    except ValueError as exc:
+        ap.error(str(exc))
+    try:
+        if args.dry_run:
+            print(cluster.job_script())
+            return 0
+        cluster.scale(jobs=args.jobs)
+        print(f"scheduler {cluster.scheduler_address} (put it in params.yaml executor.address); "
+              f"dashboard {cluster.dashboard_link}; Ctrl-C stops the cluster", flush=True)
+        while True:
+            time.sleep(60)
+    except KeyboardInterrupt:
+        return 0
+    finally:
+        cluster.close()
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

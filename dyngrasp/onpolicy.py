@@ -103,11 +103,14 @@ def policy_rows(cfg: GenConfig, i: int) -> list[dict]:
     return rows
 
 
-def generate_round(cfg: GenConfig, out: str | Path, n_workers: int = 0, progress: bool = True) -> dict:
-    """Generate (or resume) an on-policy round into ``out``; returns its manifest."""
+def generate_round(cfg: GenConfig, out: str | Path, n_workers: int = 0, progress: bool = True,
+                   executor=None) -> dict:
+    """Generate (or resume) an on-policy round into ``out``; returns its manifest.
+    ``executor``: where (:class:`dyngrasp.executors.ExecutorConfig`; default ``n_workers`` local
+    processes)."""
     if not cfg.policy:
         raise ValueError("generate_round needs a GenConfig with a policy (round_config)")
-    return generate(cfg, out, n_workers=n_workers, progress=progress, object_rows=policy_rows)
+    return generate(cfg, out, n_workers=n_workers, progress=progress, object_rows=policy_rows, executor=executor)
 
 
 __all__ = ["round_config", "generate_round", "policy_rows", "ID_OFFSET", "file_sha256"]

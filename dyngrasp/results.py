@@ -280,10 +280,41 @@ def real_robot_row(root: Path, s: Sources | None = None) -> Row:
                "dvc repro hardware_twin")
 
 
+def scale_rows(s: Sources) -> list[Row]:
+    """Beyond the paper: Dask's overhead (benchmarks/scaling.py) and the MJWarp backend's agreement
+    with the CPU labels and its GPU throughput (benchmarks/gpu_equivalence.py)."""
+    rows = []
+    f = "timings/scaling.json"
+    o, w = s.get(f, "dask_overhead"), s.get(f, "workers")
+    rows.append(Row(f"Dask overhead per dataset shard ({w} workers, LocalCluster on {s.get(f, 'cpu') or 'this CPU'})",
+                    "beyond the paper (target < 5 %)", f"{100 * o:+.1f} %" if _ok(o) else "not measured", "",
+                    ("reached" if o < 0.05 else "not reached") if _ok(o) else "not measured",
+                    f"{f}: dask_overhead" if _ok(o) else "", "python benchmarks/scaling.py"))
+    g = "metrics/gpu_equivalence.json"
+    n = s.get(g, "n_episodes")
+    device = s.get(g, "device")
+    for key, label, shown in (
+            ("success_agreement", "same success label", lambda v: f"{_pct(v)} (n={n})"),
+            ("q_correlation", "Pearson correlation of Q", lambda v: f"r = {v:.3f} (n={n})")):
+        v = s.get(g, key)
+        rows.append(Row(f"MJWarp vs CPU episodes, {label} (Warp device {device})", "beyond the paper",
+                        shown(v) if _ok(v) else "not measured", "",
+                        "measured: float32 batches against the float64 CPU episode" if _ok(v) else "not measured",
+                        f"{g}: {key}" if _ok(v) else "", "python benchmarks/gpu_equivalence.py"))
+    gt = "timings/gpu_equivalence.json"
+    t = s.get(gt, "paper_grasps_s_gpu")
+    rows.append(Row(f"The paper's {published.value('n_grasps'):,} grasps on one GPU (MJWarp"
+                    f"{', ' + s.get(gt, 'gpu') if _ok(t) else ''})", "goal: under 10 min on one H100",
+                    f"{t / 60:.1f} min" if _ok(t) else "not measured: no GPU was available", "",
+                    ("reached" if t < 600 else "not reached") if _ok(t) else "not measured",
+                    f"{gt}: paper_grasps_s_gpu" if _ok(t) else "", "python benchmarks/gpu_equivalence.py"))
+    return rows
+
+
 def rows(root: str | Path = ".") -> list[Row]:
     s = Sources(root)
     return (success_rows(s) + network_rows(s) + data_rows(s) + planning_rows(s) + q1_rows(s)
-            + [real_robot_row(Path(root), s)])
+            + [real_robot_row(Path(root), s)] + scale_rows(s))
 
 
 def markdown_table(rs: list[Row]) -> str:

@@ -227,8 +227,9 @@ def test_workers_default_to_the_cores(tmp_path, checkpoints, monkeypatch):
 
     seen = {}
 
-    def fake_trials(jobs, workers, progress):
-        seen["trials"] = workers
+    def fake_trials(jobs, workers, progress, executor=None):
+        seen["trials"] = executor.workers
+        assert executor.kind == "local" and workers == executor.workers
         return [r for j in jobs for r in fake_run_trial(j)]
 
     def fake_pre(meshes, preset="default", n_workers=0, cache_dir=None, progress=True):
@@ -255,10 +256,10 @@ def test_progress_bar_counts_trials(tmp_path, checkpoints, monkeypatch, capsys):
     printed = capsys.readouterr().out  # not a terminal: the summary line of progress.bar
     assert "evaluation: 3 trial in" in printed and "per second" in printed
     seen = []
-    from dyngrasp import parallel
+    from dyngrasp import executors
 
-    real = parallel.bar  # the CLI runs its trials through parallel.pmap, as evaluation.evaluate does
-    monkeypatch.setattr(parallel, "bar", lambda *a, **kw: seen.append(kw) or real(*a, **kw))
+    real = executors.progress_bar  # the CLI runs its trials through executors.run_shards, as evaluation.evaluate does
+    monkeypatch.setattr(executors, "progress_bar", lambda *a, **kw: seen.append(kw) or real(*a, **kw))
     assert main(argv) == 0
     assert seen[-1]["unit"] == "trial" and seen[-1]["desc"] == "evaluation"
 
@@ -406,6 +407,7 @@ def test_cli_rejects_bad_arguments(tmp_path, checkpoints, capsys):
         (["--objects", str(YCB_DIR / "mug"), "--trials", "0"], "--trials must be a positive"),
         (["--objects", str(YCB_DIR / "mug"), "--trials", "-2"], "--trials must be a positive"),
         (["--objects", str(YCB_DIR / "mug"), "--workers", "-1"], "--workers must be"),
+        (["--objects", str(YCB_DIR / "mug"), "--scheduler", "node7:8786"], "--scheduler: Dask scheduler address"),
         (["--objects", str(YCB_DIR / "mug"), "--methods", "magic"], "unknown evaluation method"),
         (["--objects", str(empty), "--test50"], "--test50 needs an objects.json"),
     ]

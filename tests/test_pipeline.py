@@ -61,3 +61,18 @@ def test_dvc_repro_tiny(tmp_path):
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
     after = {f.name: f.read_bytes() for f in (copy / "metrics").glob("*.json")}
     assert after == before, [k for k in before if before[k] != after.get(k)]
+    # the same stage pointed at a Dask LocalCluster by the executor param writes the same dataset bytes
+    manifests = {k: (copy / "data" / k / "manifest.json").read_bytes() for k in ("grasps", "gestures")}
+    params = yaml.safe_load((copy / "params.yaml").read_text())
+    params["executor"]["kind"] = "dask"
+    (copy / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
+    r = subprocess.run([os.path.join(venv_bin, "dvc"), "repro", "-s", "generate_data"], cwd=copy, env=env,
+                       capture_output=True, text=True, timeout=900)
+    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
+    assert "Dask: 2 workers, dashboard" in (copy / "reports" / "01_generate_data.ipynb").read_text()
+    from dyngrasp import dataset
+
+    for k, before_man in manifests.items():
+        assert (copy / "data" / k / "manifest.json").read_bytes() == before_man, k
+        assert dataset.verify(copy / "data" / k), k
+    assert json.loads((copy / "metrics" / "data.json").read_text()) == json.loads(before["data.json"])

@@ -156,9 +156,15 @@ def _keys(d, prefix=""):
             yield from _keys(v, prefix + k + ".")
 
 
+# issue 14's metric contract names the GPU rate in the equivalence file (null without a GPU); every
+# other rate, that one included, is in timings/gpu_equivalence.json
+CONTRACT_KEYS = {("gpu_equivalence.json", "gpu_episodes_per_s")}
+
+
 def test_result_metric_files_hold_no_wall_times():
     for f in sorted((REPO / "metrics").glob("*.json")):
-        bad = [k for k in _keys(json.loads(f.read_text())) if TIMING_KEY.search(k.split(".")[-1])]
+        bad = [k for k in _keys(json.loads(f.read_text())) if TIMING_KEY.search(k.split(".")[-1])
+               and (f.name, k) not in CONTRACT_KEYS]
         assert not bad, f"{f.name} holds wall times (they belong in timings/): {bad[:5]}"
     for f in ("data.json", "gsnn.json", "dgqnn.json", "evaluation.json", "planner_benchmark.json"):
         assert "cpu" in json.loads((REPO / "timings" / f).read_text())
