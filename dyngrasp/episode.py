@@ -340,13 +340,20 @@ def _restore(m, saved):
         getattr(m, k)[:] = v
 
 
+def draw_push_forces(rng: np.random.Generator, cfg: EpisodeConfig) -> np.ndarray:
+    """The episode's ``n_pushes`` push forces (N, n x 3): directions uniform on the sphere,
+    magnitudes uniform in [0, push_force_max]; the first draws of an episode's ``rng``."""
+    forces = rng.normal(size=(cfg.n_pushes, 3))
+    forces /= np.linalg.norm(forces, axis=1, keepdims=True)
+    forces *= rng.uniform(0.0, cfg.push_force_max, size=(cfg.n_pushes, 1))
+    return forces
+
+
 def _run(scene, m, initial_state, centroid, gesture, a, rng, cfg, dt, recorder, t_wall):
     d = mujoco.MjData(m)
     mujoco.mj_setState(m, d, initial_state, mujoco.mjtState.mjSTATE_PHYSICS)
     mujoco.mj_forward(m, d)
-    forces = rng.normal(size=(cfg.n_pushes, 3))
-    forces /= np.linalg.norm(forces, axis=1, keepdims=True)
-    forces *= rng.uniform(0.0, cfg.push_force_max, size=(cfg.n_pushes, 1))
+    forces = draw_push_forces(rng, cfg)
     pos, quat = wrist_pose(centroid, a)
     steps = 0
     mon = _Monitor(m, cfg)

@@ -40,6 +40,7 @@ import numpy as np
 import pandas as pd
 
 from . import objects, quality
+from .config import EVAL_METHODS, EVAL_SETS
 from .dataset import GenConfig, gesture_label, physics_state, settled_scene
 from .episode import EpisodeConfig, run_episode
 from .executors import ExecutorConfig, run_shards
@@ -49,8 +50,7 @@ from .planner import Planner, PlannerConfig, PlanningError
 from .metrics import wilson_interval
 from .probes import Placed
 
-METHODS = ("ours", "ours_cem", "ours_round0", "random", "centroid", "static")
-SETS = ("unseen", "ycb", "thin")
+METHODS, SETS = EVAL_METHODS, EVAL_SETS  # their home is config (params validation)
 # --------------------------------------------------------------------------- objects
 
 @dataclass(frozen=True)

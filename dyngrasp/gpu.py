@@ -35,8 +35,8 @@ import numpy as np
 from . import arm as arm_mod
 from . import gestures, hand
 from .episode import (CHECK_EVERY, EpisodeConfig, EpisodeResult, Randomization, SUCCESS_VARIANCE_CM2,
-                      check_action, is_hand_body, preshape, pregrasp_collides, quality_from_variance,
-                      randomized_fields, wrist_pose)
+                      check_action, draw_push_forces, is_hand_body, preshape, pregrasp_collides,
+                      quality_from_variance, randomized_fields, wrist_pose)
 from .scene import set_wrist_pose
 
 BATCHED_FIELDS = ("geom_friction", "body_mass", "body_inertia", "actuator_forcerange")
@@ -85,11 +85,7 @@ class _Prepared:
         d = mujoco.MjData(m)
         mujoco.mj_setState(m, d, initial_state, mujoco.mjtState.mjSTATE_PHYSICS)
         mujoco.mj_forward(m, d)
-        # the push forces first, from the grasp's generator, as run_episode draws them
-        forces = rng.normal(size=(cfg.n_pushes, 3))
-        forces /= np.linalg.norm(forces, axis=1, keepdims=True)
-        forces *= rng.uniform(0.0, cfg.push_force_max, size=(cfg.n_pushes, 1))
-        self.forces = forces
+        self.forces = draw_push_forces(rng, cfg)  # first, from the grasp's generator, as run_episode
         self.obj_z0 = float(d.body("object").xipos[2])
         pos, quat = wrist_pose(centroid, a)
         pre = pos + np.array([0.0, 0.0, cfg.pregrasp_height])

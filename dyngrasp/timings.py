@@ -13,8 +13,6 @@ from pathlib import Path
 
 from .metrics import write_metrics
 
-TIMINGS_DIR = Path("timings")
-
 
 @lru_cache(maxsize=1)
 def cpu_name() -> str:
