@@ -42,8 +42,8 @@ from dyngrasp import published  # noqa: E402
 from dyngrasp.timings import write_timings  # noqa: E402
 
 PAPER_GRASPS = int(published.value("n_grasps"))  # the paper's dataset size
-KEEP = ("sample", "object_id", "object_type", "gesture", "grasp", "success", "Q", "x_cm2", "failure", "lifted",
-        "n_steps", "max_penetration_m")
+ID_KEYS = ("sample", "object_id", "object_type", "gesture", "grasp")  # the same in both rows
+LABEL_KEYS = ("success", "Q", "x_cm2", "failure", "lifted", "n_steps", "max_penetration_m")  # compared
 
 
 def _pair(cfg, i: int, device: str, cache: Path) -> dict:
@@ -56,9 +56,7 @@ def _pair(cfg, i: int, device: str, cache: Path) -> dict:
     t = time.perf_counter()
     warp = gpu.object_rows(cfg, i, device=device)
     t_warp = time.perf_counter() - t
-    rows = [{**{k: c[k] for k in KEEP}, **{f"warp_{k}": w[k] for k in KEEP if k not in ("sample", "object_id",
-                                                                                          "object_type", "gesture",
-                                                                                          "grasp")},
+    rows = [{**{k: c[k] for k in ID_KEYS + LABEL_KEYS}, **{f"warp_{k}": w[k] for k in LABEL_KEYS},
              "push_forces_equal": bool(np.array_equal(c["push_forces"], w["push_forces"]))}
             for c, w in zip(cpu, warp)]
     out = {"rows": rows, "cpu_s": t_cpu, "warp_s": t_warp, "device": device}

@@ -40,7 +40,7 @@ from .episode import (CHECK_EVERY, EpisodeConfig, EpisodeResult, Randomization, 
 from .scene import set_wrist_pose
 
 BATCHED_FIELDS = ("geom_friction", "body_mass", "body_inertia", "actuator_forcerange")
-FINGERS = ("index", "middle", "ring", "little")
+FINGERS = tuple(d for d in hand.DIGITS if d != "thumb")  # the four tendon-driven fingers
 # MJWarp's per-world overflow bits that make a step untrustworthy (MuJoCo's contact and constraint
 # "full" warnings); hitting the solver's iteration limit is not one (MuJoCo does not warn either)
 _BAD_OVERFLOW = ("NEFC", "NJMAX_NNZ", "BROADPHASE", "NARROWPHASE", "CCD", "NVMAX", "EPA_HORIZON")
