@@ -38,13 +38,13 @@ repro: $(STAMP)
 ifeq ($(PROFILE),default)
 	$(BIN)/dvc repro
 else
-	$(BIN)/python -m dyngrasp.profiles run $(PROFILE)
+	$(BIN)/python -m dyngrasp.config.profiles run $(PROFILE)
 endif
 
 test: $(STAMP)
 	$(BIN)/python -m pytest
 
-# The optional gpu extra (dyngrasp.gpu): MuJoCo Warp with hashes, into the same venv. Neither
+# The optional gpu extra (dyngrasp.sim.episode.mjwarp): MuJoCo Warp with hashes, into the same venv. Neither
 # `make repro` nor `make test` needs it; with it, tests/test_gpu.py runs instead of skipping.
 GPU_STAMP := $(VENV)/.dyngrasp-gpu-installed
 gpu: $(GPU_STAMP)

@@ -8,7 +8,7 @@ Trains each candidate design on the training split of the uniform grasp dataset
 * ROC AUC and average precision on the **validation split** (held-out training objects), and
 * the **first-choice success** on the YCB development objects (the 28 outside test50, never
   trained on, never reported as a result): every design ranks the same candidates of the same
-  placements and its best one is executed (:func:`dyngrasp.evaluation.ablation_study`).
+  placements and its best one is executed (:func:`dyngrasp.evaluate.evaluation.ablation_study`).
 
 The test split and the unseen, YCB test50 and thin sets are not touched. The GSNN of
 ``models/gsnn.pt`` gives the gestures (run ``dvc repro train_gsnn`` first).
@@ -26,17 +26,28 @@ import tempfile
 import time
 from dataclasses import replace
 from pathlib import Path
+from dyngrasp.evaluate.evaluation import EvalConfig
+from dyngrasp.learn import checkpoints
+from dyngrasp.learn import inputs as learn_inputs
+from dyngrasp.learn import schedule
+from dyngrasp.learn import scores
+from dyngrasp.learn.schedule import TrainConfig
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import pandas as pd  # noqa: E402
 
-from dyngrasp import config, dataset, evaluation, metrics, testsets, training  # noqa: E402
-from dyngrasp.paths import REPO_ROOT  # noqa: E402
+from dyngrasp import config
+from dyngrasp.datasets import dataset
+from dyngrasp.evaluate import evaluation
+from dyngrasp.infra import metrics
+from dyngrasp.sim import testsets
+from dyngrasp.learn import training
+from dyngrasp.infra.paths import REPO_ROOT
 
 
-def designs(base: training.TrainConfig) -> dict[str, training.TrainConfig]:
+def designs(base: schedule.TrainConfig) -> dict[str, schedule.TrainConfig]:
     one = replace(base, members=1, class_weight="none")
     return {
         "paper input": replace(one, view_cell_m=0.0),
@@ -65,7 +76,7 @@ def main(argv=None) -> None:
     args = ap.parse_args(argv)
     params = config.load_params()
     if args.planners:
-        ecfg = replace(config.eval_config(params), methods=("ours", "ours_cem"), trials=args.dev_trials)
+        ecfg = replace(EvalConfig.from_params(params), methods=("ours", "ours_cem"), trials=args.dev_trials)
         df, _ = evaluation.evaluate({"ycb_dev": evaluation.set_sources(testsets.DEVELOPMENT_SET)}, ecfg,
                                     n_workers=args.workers)
         for method, d in df.groupby("method", sort=False):
@@ -73,11 +84,11 @@ def main(argv=None) -> None:
             lo, hi = metrics.wilson_interval(s, n)
             print(f"{method}: {s}/{n} = {s / n:.3f} [{lo:.3f}, {hi:.3f}] on the YCB development objects")
         return
-    base = config.train_config(params, "dgqnn")
+    base = TrainConfig.from_params(params, "dgqnn")
     if args.epochs:
         base = replace(base, epochs=args.epochs)
     df = dataset.load(REPO_ROOT / "data" / "grasps",
-                      columns=["object_id", "depth", "canonical", "gesture", "success", *training.GRASP_ACTION_COLUMNS])
+                      columns=["object_id", "depth", "canonical", "gesture", "success", *inputs.GRASP_ACTION_COLUMNS])
     splits = training.split_by_object(df["object_id"], params["train"]["split"], params["train"]["split_seed"])
     cache = {}
     todo = designs(base)
@@ -87,7 +98,7 @@ def main(argv=None) -> None:
     rows, paths, trained = {}, {}, {}
     for name, cfg in todo.items():
         if cfg.view_cell_m not in cache:
-            cache[cfg.view_cell_m] = training.grasp_arrays(df, cfg.view_cell_m)
+            cache[cfg.view_cell_m] = learn_inputs.grasp_arrays(df, cfg.view_cell_m)
         a = cache[cfg.view_cell_m]
         inputs = {k: tuple(x[v] for x in a[:3]) for k, v in splits.items()}
         targets = {k: a[3][v] for k, v in splits.items()}
@@ -101,12 +112,12 @@ def main(argv=None) -> None:
             model, _ = training.train_dgqnn(inputs, targets, cfg, progress=False)
             trained[same] = model
         p = model.predict(*inputs["val"])
-        rows[name] = {"val_roc_auc": training.roc_auc(p, targets["val"]),
-                      "val_average_precision": training.average_precision(p, targets["val"]),
+        rows[name] = {"val_roc_auc": scores.roc_auc(p, targets["val"]),
+                      "val_average_precision": scores.average_precision(p, targets["val"]),
                       "train_s": time.perf_counter() - t0}
-        paths[name] = str(training.save_checkpoint(tmp / f"{len(paths)}.pt", model, cfg))
+        paths[name] = str(checkpoints.save_checkpoint(tmp / f"{len(paths)}.pt", model, cfg))
         print(name, {k: round(v, 4) for k, v in rows[name].items()}, flush=True)
-    ecfg = config.eval_config(params)
+    ecfg = EvalConfig.from_params(params)
     dev = {"ycb_dev": evaluation.set_sources(testsets.DEVELOPMENT_SET)}
     ab = evaluation.ablation_study(dev, ecfg, paths, trials=args.dev_trials, n_workers=args.workers)
     table = pd.DataFrame(rows).T

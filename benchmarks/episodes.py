@@ -17,14 +17,19 @@ from __future__ import annotations
 import argparse
 import os
 import time
+from dyngrasp.datasets.dataset import GenConfig
+from dyngrasp.sim import actions
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
-from dyngrasp import config, dataset, episode, hand_study  # noqa: E402
-from dyngrasp.parallel import pmap  # noqa: E402
+from dyngrasp import config
+from dyngrasp.datasets import dataset
+from dyngrasp.sim import episode
+from dyngrasp.studies import hand_study
+from dyngrasp.infra.parallel import pmap
 
 
 def _job(args):
@@ -41,10 +46,10 @@ def _job(args):
 
 def step_rate(cfg, n_objects=3, n_steps=3000):
     """Bare mj_step rate (steps/s) of settled dataset scenes with the hand closing."""
-    from dyngrasp.hand import apply_controls, gesture_controls
-    from dyngrasp.probes import place
-    from dyngrasp.objects import random_training_object
-    from dyngrasp.world import random_placement
+    from dyngrasp.sim.hand import apply_controls, gesture_controls
+    from dyngrasp.studies.probes import place
+    from dyngrasp.sim.objects import random_training_object
+    from dyngrasp.sim.scene import random_placement
 
     rates = []
     for i in range(n_objects):
@@ -55,8 +60,8 @@ def step_rate(cfg, n_objects=3, n_steps=3000):
         m = p.scene.model
         d = mujoco.MjData(m)
         mujoco.mj_setState(m, d, p.state, mujoco.mjtState.mjSTATE_PHYSICS)
-        pos, quat = episode.wrist_pose(p.centroid, [0, 0, 0, 0, 0.2, p.phi0, 0.8])
-        from dyngrasp.scene import set_wrist_pose
+        pos, quat = actions.wrist_pose(p.centroid, [0, 0, 0, 0, 0.2, p.phi0, 0.8])
+        from dyngrasp.sim.scene import set_wrist_pose
         set_wrist_pose(m, d, pos, quat, teleport=True)
         apply_controls(m, d, gesture_controls(m, p.gesture, 0.8))
         t = time.perf_counter()
@@ -69,9 +74,9 @@ def step_rate(cfg, n_objects=3, n_steps=3000):
 def agreement(cfg, n, seed=11):
     fast_cfg = cfg.episode
     slow_cfg = hand_study.reference_config(fast_cfg)  # half the timestep, slower phases, 10 pushes
-    from dyngrasp.probes import place
-    from dyngrasp.objects import random_training_object
-    from dyngrasp.world import random_placement
+    from dyngrasp.studies.probes import place
+    from dyngrasp.sim.objects import random_training_object
+    from dyngrasp.sim.scene import random_placement
 
     same = both = nf = ns = 0
     qf, qs = [], []
@@ -106,7 +111,7 @@ def main():
     ap.add_argument("--agreement", type=int, default=40, help="grasps for the label agreement check")
     a = ap.parse_args()
     params = config.load_params()
-    cfg = config.gen_config(params, "grasp", n_objects=4 * a.objects, seed=1234)
+    cfg = GenConfig.from_params(params, "grasp", n_objects=4 * a.objects, seed=1234)
 
     rows1, steps1, wall1 = _job((cfg, 0, a.objects))
     eps1 = rows1 / wall1

@@ -5,8 +5,8 @@
 
 ``--objects`` training objects (drawn as the grasp dataset draws them, with seed ``--seed``, not
 the dataset's), ``--grasps`` uniform grasp actions each: every episode is simulated by
-:func:`dyngrasp.dataset.object_rows_uniform` (MuJoCo on this CPU) and by
-:func:`dyngrasp.gpu.object_rows` (one MJWarp batch of ``--grasps`` worlds per object), with the same
+:func:`dyngrasp.datasets.dataset.object_rows_uniform` (MuJoCo on this CPU) and by
+:func:`dyngrasp.sim.episode.mjwarp.object_rows` (one MJWarp batch of ``--grasps`` worlds per object), with the same
 objects, placements, actions, randomisations and push forces. MJWarp is float32 and not
 bit-deterministic on a GPU, so agreement is measured, not identity: the fraction of episodes with
 the same success label, the Pearson correlation of Q, the agreement of the failure reasons.
@@ -29,17 +29,20 @@ import os
 import time
 from dataclasses import replace
 from pathlib import Path
+from dyngrasp.datasets.dataset import GenConfig
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from dyngrasp import config, dataset, gpu  # noqa: E402
-from dyngrasp.metrics import write_metrics  # noqa: E402
-from dyngrasp.paths import REPO_ROOT  # noqa: E402
-from dyngrasp import published  # noqa: E402
-from dyngrasp.timings import write_timings  # noqa: E402
+from dyngrasp import config
+from dyngrasp.datasets import dataset
+from dyngrasp.sim.episode import mjwarp as gpu
+from dyngrasp.infra.metrics import write_metrics
+from dyngrasp.infra.paths import REPO_ROOT
+from dyngrasp.report import published
+from dyngrasp.infra.timings import write_timings
 
 PAPER_GRASPS = int(published.value("n_grasps"))  # the paper's dataset size
 ID_KEYS = ("sample", "object_id", "object_type", "gesture", "grasp")  # the same in both rows
@@ -68,7 +71,7 @@ def _pair(cfg, i: int, device: str, cache: Path) -> dict:
 
 def _throughput(cfg, worlds: int, device: str) -> float:
     """Episodes/s of one MJWarp batch of ``worlds`` grasps of object 0 (full episodes, no early exit)."""
-    from dyngrasp.episode import Randomization
+    from dyngrasp.sim.episode.cpu import Randomization
 
     ps = dataset.place_sample(cfg, 0)
     state = dataset.physics_state(ps.scene, ps.data)
@@ -104,7 +107,7 @@ def plot(df: pd.DataFrame, s: dict, path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from dyngrasp.plotting import save_figure
+    from dyngrasp.report.plotting import save_figure
 
     fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4.2))
     a.scatter(df["Q"], df["warp_Q"], s=9, alpha=0.5)
@@ -146,11 +149,11 @@ def main(argv=None) -> int:
         raise SystemExit("the MJWarp backend needs the gpu extra: pip install -e '.[gpu]'")
     device = args.device or gpu.default_device()
     params = config.load_params()
-    cfg = replace(config.gen_config(params, "grasp", n_objects=args.objects, seed=args.seed),
+    cfg = replace(GenConfig.from_params(params, "grasp", n_objects=args.objects, seed=args.seed),
                   grasps_per_object=args.grasps)
     cache = Path(args.cache) / f"{cfg.hash()}-{device.replace(':', '')}"
     cache.mkdir(parents=True, exist_ok=True)
-    from dyngrasp.progress import bar
+    from dyngrasp.infra.progress import bar
 
     pairs = [_pair(cfg, i, device, cache) for i in bar(range(args.objects), desc="objects", unit="obj")]
     df = pd.DataFrame([r for p in pairs for r in p["rows"]])

@@ -15,17 +15,23 @@ import sys
 import time
 from dataclasses import replace
 from pathlib import Path
+from dyngrasp.learn import checkpoints
+from dyngrasp.learn import inputs
+from dyngrasp.learn import schedule
+from dyngrasp.learn.schedule import TrainConfig
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import pandas as pd  # noqa: E402
 
-from dyngrasp import config, dataset, training  # noqa: E402
-from dyngrasp.paths import REPO_ROOT  # noqa: E402
+from dyngrasp import config
+from dyngrasp.datasets import dataset
+from dyngrasp.learn import training
+from dyngrasp.infra.paths import REPO_ROOT
 
 
-def designs(base: training.TrainConfig) -> dict[str, training.TrainConfig]:
+def designs(base: schedule.TrainConfig) -> dict[str, schedule.TrainConfig]:
     t2 = replace(base, momentum=0.5, epochs=30, flip_augment=False)  # Table 2's schedule
     return {
         "Table 2 (momentum 0.5, 30 epochs)": t2,
@@ -44,7 +50,7 @@ def main(argv=None) -> None:
     ap.add_argument("--only", default="", help="comma-separated design names (default: all)")
     args = ap.parse_args(argv)
     params = config.load_params()
-    base = config.train_config(params, "gsnn")
+    base = TrainConfig.from_params(params, "gsnn")
     df = dataset.load(REPO_ROOT / "data" / "gestures", columns=["object_id", "gesture", "depth", "canonical"])
     splits = training.split_by_object(df["object_id"], params["train"]["split"], params["train"]["split_seed"])
     todo = designs(base)
@@ -53,9 +59,9 @@ def main(argv=None) -> None:
     cache, rows = {}, {}
     for name, cfg in todo.items():
         if cfg.view_cell_m not in cache:
-            cache[cfg.view_cell_m] = training.gesture_arrays(df, cfg.view_cell_m)
+            cache[cfg.view_cell_m] = inputs.gesture_arrays(df, cfg.view_cell_m)
         x, y = cache[cfg.view_cell_m]
-        model = training.new_model("GSNN", cfg)
+        model = checkpoints.new_model("GSNN", cfg)
         model.set_normalisation(x[splits["train"]])
         t0 = time.perf_counter()
         h = training.train(model, {k: (x[v],) for k, v in splits.items()}, {k: y[v] for k, v in splits.items()},

@@ -27,11 +27,14 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
-from dyngrasp import baselines, dataset, objects, perception, planner, probes  # noqa: E402
-from dyngrasp.nets import DGQNN, GSNN  # noqa: E402
-from dyngrasp.timings import write_timings  # noqa: E402
-from dyngrasp import published  # noqa: E402
-from dyngrasp.paths import REPO_ROOT  # noqa: E402
+from dyngrasp.plan import baselines, planner
+from dyngrasp.datasets import dataset
+from dyngrasp.sim import objects, perception
+from dyngrasp.studies import probes
+from dyngrasp.learn.nets import DGQNN, GSNN
+from dyngrasp.infra.timings import write_timings
+from dyngrasp.report import published
+from dyngrasp.infra.paths import REPO_ROOT
 
 TARGET_S = 0.010
 PAPER_S = float(published.value("planning_time_s"))

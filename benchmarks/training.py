@@ -18,7 +18,10 @@ import time
 import numpy as np
 import torch
 
-from dyngrasp import training
+from dyngrasp.learn import training
+from dyngrasp.learn import checkpoints
+from dyngrasp.learn import schedule
+from dyngrasp.learn.schedule import TrainConfig
 
 
 def rate(samples, epochs, threads, batch=100):
@@ -27,8 +30,8 @@ def rate(samples, epochs, threads, batch=100):
     a = rng.normal(size=(samples, 7)).astype(np.float32)
     g = rng.integers(0, 3, samples)
     y = rng.integers(0, 2, samples)
-    cfg = training.TrainConfig(lr=1e-4, batch_size=batch, epochs=epochs, momentum=0.9, seed=0, threads=threads)
-    m = training.new_model("DGQNN", cfg)
+    cfg = schedule.TrainConfig(lr=1e-4, batch_size=batch, epochs=epochs, momentum=0.9, seed=0, threads=threads)
+    m = checkpoints.new_model("DGQNN", cfg)
     m.set_normalisation(x, a)
     t = time.perf_counter()
     hist = training.train(m, {"train": (x, a, g)}, {"train": y}, cfg)
@@ -47,7 +50,7 @@ def main():
     minutes = 240_000 * 100 / best / 60
     from dyngrasp.config import load_params
 
-    fast_epochs = training.schedule_from_params(load_params(), "dgqnn_fast").epochs
+    fast_epochs = TrainConfig.from_params(load_params(), "dgqnn_fast").epochs
     fast_minutes = 240_000 * fast_epochs / best / 60
     print(f"1 thread: {r1:,.0f} samples/s; {os.cpu_count()} threads: {rn:,.0f} samples/s (torch {torch.__version__})")
     print(f"paper scale (240k training rows x 100 epochs, Table 2): {minutes:.1f} min at {best:,.0f} samples/s; "

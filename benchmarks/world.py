@@ -16,7 +16,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
-from dyngrasp import objects, perception, scene  # noqa: E402
+from dyngrasp.sim import objects, perception, scene
 
 
 def _time(fn, repeats):

@@ -43,7 +43,8 @@ import os
 import sys
 from pathlib import Path
 
-from .paths import REPO_ROOT
+from dyngrasp.infra.paths import REPO_ROOT
+from dyngrasp.evaluate.evaluation import EvalConfig
 
 
 CHECKPOINT_STAGES = {"gsnn.pt": "train_gsnn", "dgqnn.pt": "train_dgqnn", "dgqnn_round0.pt": "train_dgqnn"}
@@ -51,7 +52,7 @@ CHECKPOINT_STAGES = {"gsnn.pt": "train_gsnn", "dgqnn.pt": "train_dgqnn", "dgqnn_
 
 def default_workers() -> int:
     """The number of cores this process may run on (all of the machine's where unknown)."""
-    from .timings import available_cores
+    from dyngrasp.infra.timings import available_cores
 
     return available_cores()
 
@@ -79,14 +80,16 @@ def _evaluate(args) -> int:
 
     import pandas as pd
 
-    from . import config, evaluation, objects
+    from dyngrasp import config
+    from dyngrasp.evaluate import evaluation
+    from dyngrasp.sim import objects
 
     if args.trials < 1:
         return _error(f"--trials must be a positive number of placements per object, got {args.trials}")
     workers = default_workers() if args.workers is None else args.workers
     if workers < 0:
         return _error(f"--workers must be 0 (this process) or a positive number of processes, got {workers}")
-    from .executors import ExecutorConfig
+    from dyngrasp.infra.executors import ExecutorConfig
 
     try:
         executor = (ExecutorConfig("dask", address=args.scheduler) if args.scheduler else
@@ -98,7 +101,7 @@ def _evaluate(args) -> int:
             return _error(f"{name} must be positive, got {v}")
     try:
         params = config.load_params(args.params)
-        cfg = config.eval_config(params)
+        cfg = EvalConfig.from_params(params)
     except (ValueError, FileNotFoundError) as exc:
         return _error(str(exc))
     ckpt = Path(args.checkpoints) if args.checkpoints else REPO_ROOT / "models"

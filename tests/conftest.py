@@ -1,4 +1,6 @@
 import os
+from dyngrasp.learn import checkpoints
+from dyngrasp.learn import schedule
 
 os.environ.setdefault("MUJOCO_GL", "egl")  # headless: before anything imports mujoco
 os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
@@ -26,12 +28,12 @@ def checkpoints(tmp_path_factory):
     """Untrained GSNN and DGQNN checkpoints (the plumbing of planning needs no trained weights)."""
     import torch
 
-    from dyngrasp import training
-    from dyngrasp.nets import DGQNN, GSNN
+    from dyngrasp.learn import training
+    from dyngrasp.learn.nets import DGQNN, GSNN
 
     d = tmp_path_factory.mktemp("ckpt")
     torch.manual_seed(0)
-    cfg = training.TrainConfig(lr=0.01, batch_size=8, epochs=1, momentum=0.0, dropout=0.5)
-    training.save_checkpoint(d / "gsnn.pt", GSNN(), cfg)
-    training.save_checkpoint(d / "dgqnn.pt", DGQNN(), cfg)
+    cfg = schedule.TrainConfig(lr=0.01, batch_size=8, epochs=1, momentum=0.0, dropout=0.5)
+    checkpoints.save_checkpoint(d / "gsnn.pt", GSNN(), cfg)
+    checkpoints.save_checkpoint(d / "dgqnn.pt", DGQNN(), cfg)
     return d

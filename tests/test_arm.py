@@ -3,7 +3,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from dyngrasp import arm, episode, hand_study, scene
+from dyngrasp.sim import arm, episode, scene
+from dyngrasp.studies import hand_study
+from dyngrasp.sim import actions
 
 
 def test_joint_values_round_trip():
@@ -13,7 +15,7 @@ def test_joint_values_round_trip():
     m, d = sc.model, sc.new_data()
     for _ in range(20):
         psi, theta, phi = rng.uniform(-0.2, 0.2), rng.uniform(-0.1, 0.6), rng.uniform(-np.pi / 2 + 0.01, np.pi)
-        R = episode.hand_orientation(psi, theta, phi)
+        R = actions.hand_orientation(psi, theta, phi)
         q = np.zeros(4)
         mujoco.mju_mat2Quat(q, R.ravel())
         pos = rng.uniform(-0.1, 0.1, 3) + [0, 0, 0.2]
@@ -64,8 +66,9 @@ def test_wrist_force_is_bounded_and_the_guard_stops_on_contact():
 
 def test_episode_moves_within_the_speed_limit():
     """In an episode the wrist never moves faster than the arm's Cartesian speed limit."""
-    from dyngrasp import objects, probes
-    from dyngrasp.dataset import GenConfig
+    from dyngrasp.sim import objects
+    from dyngrasp.studies import probes
+    from dyngrasp.datasets.dataset import GenConfig
 
     rng = np.random.default_rng(3)
     obj = objects.make_shape("box", {"x": 0.05, "y": 0.04, "z": 0.05}, rng, density=500.0)

@@ -3,8 +3,11 @@ import mujoco
 import numpy as np
 import pytest
 
-from dyngrasp import arm, baselines, dataset, episode, objects, quality
-from dyngrasp.probes import place
+from dyngrasp.sim import arm, episode, objects, quality
+from dyngrasp.plan import baselines
+from dyngrasp.datasets import dataset
+from dyngrasp.studies.probes import place
+from dyngrasp.sim import actions
 
 GEN = dataset.GenConfig(kind="grasp", n_objects=1, settle_s=0.2)
 SMALL = baselines.StaticPlannerConfig(n_samples=60, n_anneal=60)
@@ -47,7 +50,7 @@ def _cube_grasp(cube, **kw):
     com = d.body("object").xipos.copy()
     # the grasp centre 3.5 cm above the cube's centre: palm above the top face, the open thumb
     # just touching its side
-    pos, quat = episode.wrist_pose(com, [0.0, 0.0, 0.035, 0.0, 0.0, 0.0, 1.0])
+    pos, quat = actions.wrist_pose(com, [0.0, 0.0, 0.035, 0.0, 0.0, 0.0, 1.0])
     return d, baselines.close_kinematically(p.scene, d, "power", pos, quat, **kw)
 
 
@@ -111,7 +114,7 @@ def test_open_hand_in_the_table_or_object_is_invalid(sphere, cube):
     _, p = sphere
     d = _data(p)
     # beside the sphere, the grasp centre 1 cm above the table: the open thumb reaches ~3 cm below it
-    pos, quat = episode.wrist_pose([0.15, 0.0, 0.01], [0, 0, 0, 0, 0.2, 0.0, 1.0])
+    pos, quat = actions.wrist_pose([0.15, 0.0, 0.01], [0, 0, 0, 0, 0.2, 0.0, 1.0])
     g = baselines.close_kinematically(p.scene, d, "power", pos, quat)
     assert not g.valid and g.reason == "open_hand_penetrates_table"
     assert g.max_open_penetration > 0.001 and len(g.points) == 0
@@ -119,7 +122,7 @@ def test_open_hand_in_the_table_or_object_is_invalid(sphere, cube):
     # world +y at phi = 0) goes into its side
     _, pc = cube
     dc = _data(pc)
-    pos, quat = episode.wrist_pose(dc.body("object").xipos, [0, -0.03, 0.025, 0, 0, 0, 1.0])
+    pos, quat = actions.wrist_pose(dc.body("object").xipos, [0, -0.03, 0.025, 0, 0, 0, 1.0])
     g = baselines.close_kinematically(pc.scene, dc, "power", pos, quat)
     assert not g.valid and g.reason == "open_hand_penetrates_object"
 
@@ -147,7 +150,7 @@ def test_too_few_valid_samples_draw_more(sphere):
 def test_no_valid_pose_gives_an_invalid_plan(sphere):
     obj, p = sphere
     # z far below the table for every sample: nothing is valid
-    space = dataset.ActionSpace(z=(-0.2, -0.15))
+    space = actions.ActionSpace(z=(-0.2, -0.15))
     cfg = baselines.StaticPlannerConfig(n_samples=20, n_anneal=10, action_space=space, max_samples=40)
     plan = baselines.StaticGraspPlanner(p.scene, p.state, obj, cfg).plan(np.random.default_rng(0))
     assert not plan.valid and plan.q1 == 0.0 and not plan.force_closure
@@ -166,7 +169,7 @@ def test_sphere_plan_is_force_closure_and_its_q1_is_quality_q1(sphere, sphere_pl
     assert plan.torque_scale == pytest.approx(0.03, rel=1e-6)
     # the action executes the plan: q = 1 and the hand body pose of wrist_pose
     assert plan.action.shape == (7,) and plan.action[6] == 1.0
-    pos, quat = episode.wrist_pose(plan.centroid, plan.action)
+    pos, quat = actions.wrist_pose(plan.centroid, plan.action)
     np.testing.assert_allclose(pos, plan.pos)
     np.testing.assert_allclose(quat, plan.quat)
     a = baselines.StaticPlannerConfig().action_space

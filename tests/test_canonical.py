@@ -2,13 +2,15 @@
 import numpy as np
 import pytest
 
-from dyngrasp import nets, perception, scene, testsets, world
+from dyngrasp.learn import nets
+from dyngrasp.sim import perception, scene, testsets
+from dyngrasp.studies import world
 
 
 def _view(obj, xy, yaw, cell=0.004):
     sc = scene.build_scene(obj, pos_xy=xy, yaw=yaw)
     d = sc.new_data()
-    world.settle(sc, d, 0.3)
+    scene.settle(sc, d, 0.3)
     with perception.DepthCamera(sc) as cam:
         depth = cam.render(d)
     est = perception.estimate_pose(depth, sc.config.camera)
@@ -38,7 +40,7 @@ def test_shifted_and_rotated_scene_gives_the_same_canonical_image(cell):
 def test_canonical_map_axes_and_heights(rng):
     """A box elongated along world y: phi0 = +-pi/2, its long side along the image columns,
     its top at its height above the table, the table at 0."""
-    from dyngrasp import objects
+    from dyngrasp.sim import objects
 
     obj = objects.make_shape("box", {"x": 0.03, "y": 0.09, "z": 0.025}, rng)
     v, est, _ = _view(obj, (0.02, 0.01), 0.0, 0.006)
@@ -81,7 +83,7 @@ def test_planner_scores_a_turned_scene_alike():
     of the same object at another position and yaw (untrained weights: the input decides)."""
     import torch
 
-    from dyngrasp.planner import Planner
+    from dyngrasp.plan.planner import Planner
 
     torch.manual_seed(0)
     pl = Planner(nets.GSNN(view_cell_m=0.006), nets.DGQNN(view_cell_m=0.004))
@@ -91,7 +93,7 @@ def test_planner_scores_a_turned_scene_alike():
     for xy, yaw in (((0.0, 0.0), 0.3), ((0.03, 0.02), 0.3 + 0.8)):
         sc = scene.build_scene(obj, pos_xy=xy, yaw=yaw)
         d = sc.new_data()
-        world.settle(sc, d, 0.3)
+        scene.settle(sc, d, 0.3)
         with perception.DepthCamera(sc) as cam:
             depth = cam.render(d)
         images, est = pl.perceive(depth)

@@ -12,9 +12,13 @@ import pytest
 import trimesh
 
 from dyngrasp import __main__ as cli
-from dyngrasp import config, evaluation, objects
+from dyngrasp import config
+from dyngrasp.evaluate import evaluation
+from dyngrasp.sim import objects
 from dyngrasp.__main__ import main
-from dyngrasp.paths import YCB_DIR
+from dyngrasp.infra.paths import YCB_DIR
+from dyngrasp.evaluate.evaluation import EvalConfig
+from dyngrasp.infra import paths
 
 
 @pytest.fixture
@@ -122,7 +126,7 @@ def test_cli_trials_are_those_of_evaluate(tmp_path, checkpoints, monkeypatch):
     out = tmp_path / "r.json"
     assert run(["--objects", str(objs), "--methods", "centroid"], checkpoints, out) == 0
     cli_rows = json.loads(out.read_text())["trials"]
-    cfg = replace(config.eval_config(config.load_params()), trials=1, methods=("centroid",), seed=11,
+    cfg = replace(EvalConfig.from_params(config.load_params()), trials=1, methods=("centroid",), seed=11,
                   gsnn_checkpoint=str(checkpoints / "gsnn.pt"), dgqnn_checkpoint=str(checkpoints / "dgqnn.pt"))
     df, _ = evaluation.evaluate({"files": evaluation.folder_sources(objs)}, cfg, progress=False)
     ref = json.loads(df.to_json(orient="records"))
@@ -256,7 +260,7 @@ def test_progress_bar_counts_trials(tmp_path, checkpoints, monkeypatch, capsys):
     printed = capsys.readouterr().out  # not a terminal: the summary line of progress.bar
     assert "evaluation: 3 trial in" in printed and "per second" in printed
     seen = []
-    from dyngrasp import executors
+    from dyngrasp.infra import executors
 
     real = executors.progress_bar  # the CLI runs its trials through executors.run_shards, as evaluation.evaluate does
     monkeypatch.setattr(executors, "progress_bar", lambda *a, **kw: seen.append(kw) or real(*a, **kw))
@@ -388,7 +392,7 @@ def test_missing_checkpoint_says_which_file_and_how_to_get_it(tmp_path, checkpoi
     assert str(ck / "dgqnn.pt") in err and "dvc repro train_dgqnn" in err
     assert not out.exists()
     # the default is the repository's models/ folder
-    params = str(cli.REPO_ROOT / "params.yaml")
+    params = str(paths.REPO_ROOT / "params.yaml")
     monkeypatch.setattr(cli, "REPO_ROOT", tmp_path)
     assert main(["evaluate", "--objects", str(YCB_DIR / "mug"), "--out", str(out), "--params", params]) == 2
     err = capsys.readouterr().err
@@ -424,7 +428,7 @@ def test_cli_rejects_bad_arguments(tmp_path, checkpoints, capsys):
 
 def test_a_fresh_clone_evaluates_with_the_committed_checkpoints(tmp_path, capsys):
     """No --checkpoints: the trained networks committed under models/ plan a real grasp."""
-    if not (cli.REPO_ROOT / "models" / "gsnn.pt").is_file():
+    if not (paths.REPO_ROOT / "models" / "gsnn.pt").is_file():
         pytest.skip("no committed checkpoints in this tree")
     out = tmp_path / "r.json"
     argv = ["evaluate", "--objects", str(YCB_DIR / "mug"), "--trials", "1", "--workers", "0", "--quiet",

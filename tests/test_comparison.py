@@ -5,7 +5,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from dyngrasp import comparison, quality
+from dyngrasp.studies import comparison
+from dyngrasp.sim import quality
 
 
 def test_inclined_faces_are_force_closure_only_above_tan30():

@@ -9,7 +9,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dyngrasp import dataset
+from dyngrasp.datasets import dataset
+from dyngrasp.learn import inputs
+from dyngrasp.sim import actions
+from dyngrasp.sim import gestures
 
 TINY = dict(kind="grasp", n_objects=5, grasps_per_object=2, objects_per_shard=2, seed=3,
             settle_s=0.2)
@@ -34,7 +37,7 @@ def test_rows_and_columns(reference):
                 "object_type", "object_params", "friction_scale", "mass_scale", "actuator_scale",
                 "depth_noise_m", "seed", "failure"):
         assert col in df
-    assert dataset.depth_images(df).shape == (10, 24, 32)
+    assert inputs.depth_images(df).shape == (10, 24, 32)
     assert df["Q"].between(-1, 1).all()
     assert (df["success"] == (df["failure"] == "")).all()
     man = json.loads((reference / "manifest.json").read_text())
@@ -60,7 +63,7 @@ import signal
 import sys
 # a background shell starts its jobs with SIGINT ignored; restore Python's Ctrl-C handling
 signal.signal(signal.SIGINT, signal.default_int_handler)
-from dyngrasp import dataset
+from dyngrasp.datasets import dataset
 cfg = dataset.GenConfig(**{cfg})
 dataset.generate(cfg, sys.argv[1], n_workers=0, progress=False)
 """
@@ -108,7 +111,7 @@ def test_gesture_dataset(tmp_path):
     df = dataset.load(out)
     assert man["n_rows"] == 8 and set(df["gesture"]) <= {"medium_wrap", "power", "precision"}
     for _, r in df.iterrows():
-        assert r["gesture"] == dataset.gesture_label([r.extent_x, r.extent_y, r.extent_z])
+        assert r["gesture"] == gestures.gesture_label([r.extent_x, r.extent_y, r.extent_z])
 
 
 @pytest.mark.parametrize("extents, label", [
@@ -120,7 +123,7 @@ def test_gesture_dataset(tmp_path):
     ((0.04, 0.04, 0.04), "precision"),  # not more than 4 cm
 ])
 def test_gesture_label_rule(extents, label):
-    assert dataset.gesture_label(extents) == label
+    assert gestures.gesture_label(extents) == label
 
 
 @pytest.mark.parametrize("kw, message", [
@@ -140,9 +143,9 @@ def test_bad_config(kw, message):
 
 def test_bad_action_space():
     with pytest.raises(ValueError, match="action space q"):
-        dataset.ActionSpace(q=(0.5, 1.5))
+        actions.ActionSpace(q=(0.5, 1.5))
     with pytest.raises(ValueError, match="inverted"):
-        dataset.ActionSpace(x=(0.03, -0.03))
+        actions.ActionSpace(x=(0.03, -0.03))
 
 
 def test_bad_workers(tmp_path):
@@ -156,7 +159,7 @@ def test_load_missing(tmp_path):
 
 
 def test_action_sampling_in_space():
-    sp = dataset.ActionSpace()
+    sp = actions.ActionSpace()
     a = sp.sample(np.random.default_rng(0), phi0=0.4, n=2000)
     assert a.shape == (2000, 7)
     assert a[:, :3].min() >= -0.03 and a[:, :3].max() <= 0.03
@@ -168,7 +171,7 @@ def test_balanced_gesture_draw_gives_each_class_in_turn():
     cfg = dataset.GenConfig(kind="gesture", n_objects=9, settle_s=0.1, balance_gestures=True)
     for i in range(9):
         obj = dataset.draw_object(cfg, i, np.random.default_rng([cfg.seed, i]))
-        assert dataset.gesture_label(obj.extents) == dataset.GESTURES[i % 3]
+        assert gestures.gesture_label(obj.extents) == gestures.GESTURES[i % 3]
     # the draw depends on the seed and the index only
     a = dataset.draw_object(cfg, 4, np.random.default_rng([cfg.seed, 4]))
     b = dataset.draw_object(cfg, 4, np.random.default_rng([cfg.seed, 4]))
@@ -195,7 +198,7 @@ def test_shape_extents_match_the_mesh(kind):
 
 def test_network_images_views(reference):
     df = dataset.load(reference)
-    assert dataset.network_images(df, 0.0).shape == (len(df), 24, 32)
-    v = dataset.network_images(df, 0.006)
+    assert inputs.network_images(df, 0.0).shape == (len(df), 24, 32)
+    v = inputs.network_images(df, 0.006)
     assert v.shape == (len(df), 24, 32) and v.min() >= 0.0
-    np.testing.assert_array_equal(v[0], dataset.perception.canonical_view(dataset.canonical_maps(df.head(1))[0], 0.006))
+    np.testing.assert_array_equal(v[0], dataset.perception.canonical_view(inputs.canonical_maps(df.head(1))[0], 0.006))

@@ -4,9 +4,11 @@ import mujoco
 import numpy as np
 import pytest
 
-from dyngrasp import episode, objects, scene
+from dyngrasp.sim import episode, objects, scene
 from dyngrasp.config import gen_config, load_params
-from dyngrasp.probes import place
+from dyngrasp.studies.probes import place
+from dyngrasp.datasets.dataset import GenConfig
+from dyngrasp.sim import actions
 
 
 @pytest.fixture(scope="module")
@@ -38,22 +40,22 @@ def test_quality_formula():
 
 
 def test_orientation_convention():
-    R = episode.hand_orientation(0.0, 0.0, np.pi / 2)
+    R = actions.hand_orientation(0.0, 0.0, np.pi / 2)
     np.testing.assert_allclose(R, np.eye(3), atol=1e-12)  # phi = pi/2: fingers along world +x
-    R = episode.hand_orientation(0.0, 0.0, 0.0)
+    R = actions.hand_orientation(0.0, 0.0, 0.0)
     np.testing.assert_allclose(R[:, 1], [1, 0, 0], atol=1e-12)  # knuckle line along world +x
-    R = episode.hand_orientation(0.0, 0.3, np.pi / 2)
+    R = actions.hand_orientation(0.0, 0.3, np.pi / 2)
     assert R[2, 0] < 0  # positive theta tips the fingers (hand x) down
-    R = episode.hand_orientation(0.1, -0.05, 1.0)
+    R = actions.hand_orientation(0.1, -0.05, 1.0)
     np.testing.assert_allclose(R @ R.T, np.eye(3), atol=1e-12)
 
 
 def test_reference_point_is_the_model_site(sphere):
     m = sphere.scene.model
-    np.testing.assert_allclose(m.site("grasp_center").pos, episode.GRASP_CENTER_LOCAL)
+    np.testing.assert_allclose(m.site("grasp_center").pos, actions.GRASP_CENTER_LOCAL)
     d = mujoco.MjData(m)
     u = [0.01, -0.02, 0.015, 0.1, 0.2, 0.7, 0.5]
-    pos, quat = episode.wrist_pose(sphere.centroid, u)
+    pos, quat = actions.wrist_pose(sphere.centroid, u)
     scene.set_wrist_pose(m, d, pos, quat, teleport=True)
     np.testing.assert_allclose(d.site("grasp_center").xpos, sphere.centroid + u[:3], atol=1e-9)
 
@@ -136,10 +138,11 @@ def test_pregrasp_collision_is_infeasible(sphere, cfg):
 def test_card_grasp_does_not_depend_on_the_timestep(card, action):
     """Card grasps of the hand stage's study (params.yaml hand_study.seed + 2) that lift and hold a
     1 mm card at the dataset timestep do the same at half of it."""
-    from dyngrasp import config, hand_study
+    from dyngrasp import config
+    from dyngrasp.studies import hand_study
 
     params = config.load_params()
-    cfg = config.gen_config(params, "grasp")
+    cfg = GenConfig.from_params(params, "grasp")
     seed = params["hand_study"]["seed"] + 2
     fast = hand_study.card_grasp(cfg, card, action, seed)
     half = hand_study.card_grasp(cfg, card, action, seed, timestep=cfg.episode.timestep / 2)

@@ -6,8 +6,16 @@ import numpy as np
 import pytest
 import torch
 
-from dyngrasp import config, evaluation, metrics, results, training
-from dyngrasp.nets import DGQNN
+from dyngrasp import config
+from dyngrasp.evaluate import evaluation
+from dyngrasp.infra import metrics
+from dyngrasp.report import results
+from dyngrasp.learn import training
+from dyngrasp.learn.nets import DGQNN
+from dyngrasp.evaluate.evaluation import EvalConfig
+from dyngrasp.infra import checks
+from dyngrasp.learn import checkpoints
+from dyngrasp.learn import schedule
 
 
 def test_wilson_interval_known_values():
@@ -22,7 +30,7 @@ def test_wilson_interval_known_values():
 
 @pytest.fixture(scope="module")
 def cfg(checkpoints):
-    c = config.eval_config(config.load_params())
+    c = EvalConfig.from_params(config.load_params())
     gen = replace(c.gen, settle_s=0.2)
     return replace(c, trials=1, methods=("ours", "random", "centroid"), gen=gen,
                    gsnn_checkpoint=str(checkpoints / "gsnn.pt"), dgqnn_checkpoint=str(checkpoints / "dgqnn.pt"))
@@ -72,15 +80,15 @@ def test_seconds_keep_measured_precision():
 def test_eval_params_are_validated():
     p = config.load_params()
     p["evaluate"]["methods"] = ["ours", "magic"]
-    with pytest.raises(config.ParamsError, match="evaluate.methods"):
+    with pytest.raises(checks.ParamsError, match="evaluate.methods"):
         config.validate(p)
     p = config.load_params()
     p["evaluate"]["trials"] = 0
-    with pytest.raises(config.ParamsError, match="evaluate.trials"):
+    with pytest.raises(checks.ParamsError, match="evaluate.trials"):
         config.validate(p)
     p = config.load_params()
     p["q1"]["mu"] = [0.5]
-    with pytest.raises(config.ParamsError, match="q1.mu"):
+    with pytest.raises(checks.ParamsError, match="q1.mu"):
         config.validate(p)
 
 
@@ -115,8 +123,8 @@ def test_gesture_rule_agreement_per_set():
 def test_lever_ablation_executes_each_variant_first_choice(cfg, checkpoints, tmp_path):
     torch.manual_seed(1)
     other = tmp_path / "canonical.pt"
-    training.save_checkpoint(other, DGQNN(view_cell_m=0.004),
-                             training.TrainConfig(lr=0.01, batch_size=8, epochs=1, momentum=0.0))
+    checkpoints.save_checkpoint(other, DGQNN(view_cell_m=0.004),
+                             schedule.TrainConfig(lr=0.01, batch_size=8, epochs=1, momentum=0.0))
     variants = {"paper": str(checkpoints / "dgqnn.pt"), "canonical": str(other)}
     srcs = {"thin": evaluation.set_sources("thin")[:2]}
     a = evaluation.ablation_study(srcs, cfg, variants, trials=1, progress=False)

@@ -1,4 +1,4 @@
-"""dyngrasp.executors: the local pool and a Dask LocalCluster (or a scheduler address) give the
+"""dyngrasp.infra.executors: the local pool and a Dask LocalCluster (or a scheduler address) give the
 same shards and datasets, retry a failing item, survive a killed worker and a killed client, and
 report what keeps failing."""
 import json
@@ -14,8 +14,12 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from dyngrasp import config, dataset, evaluation
-from dyngrasp.executors import ExecutorConfig, ShardError, connect, dask_client, disconnect, run_shards
+from dyngrasp import config
+from dyngrasp.datasets import dataset
+from dyngrasp.evaluate import evaluation
+from dyngrasp.infra.executors import ExecutorConfig, ShardError, connect, dask_client, disconnect, run_shards
+from dyngrasp.evaluate.evaluation import EvalConfig
+from dyngrasp.infra import checks
 
 TINY = dataset.GenConfig(kind="grasp", n_objects=4, grasps_per_object=1, objects_per_shard=2, seed=5, settle_s=0.2)
 ONE_PER_SHARD = replace(TINY, objects_per_shard=1)  # 4 shards: a run can be killed between them
@@ -131,7 +135,7 @@ def test_generate_resumes_after_the_client_is_killed(tmp_path, client, local_set
     out = tmp_path / "grasps"
     kw = dict(kind="grasp", n_objects=4, grasps_per_object=1, seed=5, settle_s=0.2, objects_per_shard=1)
     assert dataset.GenConfig(**kw) == ONE_PER_SHARD
-    code = ("from dyngrasp import dataset; from dyngrasp.executors import ExecutorConfig; "
+    code = ("from dyngrasp import dataset; from dyngrasp.infra.executors import ExecutorConfig; "
             f"dataset.generate(dataset.GenConfig(**{json.dumps(kw)}), {str(out)!r}, "
             "executor=ExecutorConfig('dask', 1), progress=False)")
     env = {**os.environ, "MUJOCO_GL": "egl"}
@@ -153,7 +157,7 @@ def test_generate_resumes_after_the_client_is_killed(tmp_path, client, local_set
 
 
 def test_evaluation_trials_on_dask_match_the_local_ones(client, checkpoints):
-    c = config.eval_config(config.load_params())
+    c = EvalConfig.from_params(config.load_params())
     cfg = replace(c, trials=2, methods=("centroid",), gen=replace(c.gen, settle_s=0.2),
                   gsnn_checkpoint=str(checkpoints / "gsnn.pt"), dgqnn_checkpoint=str(checkpoints / "dgqnn.pt"))
     srcs = {"thin": evaluation.set_sources("thin")[:1]}
@@ -171,17 +175,17 @@ def test_connect_is_none_for_the_local_pool():
 
 def test_executor_params_are_checked():
     p = config.load_params()
-    assert config.executor_config(p, 2) == ExecutorConfig("local", 2, "", 2)
-    with pytest.raises(config.ParamsError, match="unknown executor"):
-        config.executor_config({**p, "executor": {"kind": "slurm"}}, 2)
-    with pytest.raises(config.ParamsError, match="unknown keys"):
-        config.executor_config({**p, "executor": {"kind": "dask", "workers": 4}}, 2)
-    with pytest.raises(config.ParamsError, match="tcp://"):
+    assert ExecutorConfig.from_params(p, 2) == ExecutorConfig("local", 2, "", 2)
+    with pytest.raises(checks.ParamsError, match="unknown executor"):
+        ExecutorConfig.from_params({**p, "executor": {"kind": "slurm"}}, 2)
+    with pytest.raises(checks.ParamsError, match="unknown keys"):
+        ExecutorConfig.from_params({**p, "executor": {"kind": "dask", "workers": 4}}, 2)
+    with pytest.raises(checks.ParamsError, match="tcp://"):
         config.validate({**p, "executor": {"kind": "dask", "address": "node7:8786"}})
 
 
 def test_slurm_job_script_runs_single_threaded_headless_workers(capsys):
-    from dyngrasp import executors
+    from dyngrasp.infra import executors
 
     assert executors.main(["slurm", "--jobs", "8", "--cores", "16", "--memory", "32GB", "--walltime", "04:00:00",
                            "--queue", "cpu", "--venv", "/shared/dyngrasp/.venv", "--dry-run"]) == 0

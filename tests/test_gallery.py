@@ -3,17 +3,20 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from dyngrasp import config, gestures, hand_study as hs
-from dyngrasp.dataset import gesture_label
-from dyngrasp.objects import shape_extents
-from dyngrasp.render import load_panels
+from dyngrasp import config
+from dyngrasp.sim import gestures
+from dyngrasp.studies import hand_study as hs
+from dyngrasp.sim.gestures import gesture_label
+from dyngrasp.sim.objects import shape_extents
+from dyngrasp.sim.render import load_panels
+from dyngrasp.datasets.dataset import GenConfig
 
 PAIR = ("power", "box")
 
 
 @pytest.fixture(scope="module")
 def cfg():
-    return config.gen_config(config.load_params(), "grasp")
+    return GenConfig.from_params(config.load_params(), "grasp")
 
 
 @pytest.fixture(scope="module")
@@ -46,7 +49,7 @@ def test_px_per_m():
     # 45 deg fovy, 1 m away, 100 px high: the view is 2 tan(22.5 deg) m high
     import mujoco
 
-    from dyngrasp.render import px_per_m
+    from dyngrasp.sim.render import px_per_m
     m = mujoco.MjModel.from_xml_string("<mujoco><visual><global fovy='45'/></visual><worldbody/></mujoco>")
     assert px_per_m(m, 1.0, 100) == pytest.approx(100 / (2 * np.tan(np.deg2rad(22.5))))
 

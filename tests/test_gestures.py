@@ -2,7 +2,7 @@ import math
 
 import pytest
 
-from dyngrasp import gestures
+from dyngrasp.sim import gestures
 
 # The paper's Table 1, cell by cell, as printed (q x slope, or a constant).
 PAPER_TABLE1 = {

@@ -1,4 +1,4 @@
-"""dyngrasp.gpu: MuJoCo Warp episodes agree with the CPU episode (on Warp's CPU device here, a
+"""dyngrasp.sim.episode.mjwarp: MuJoCo Warp episodes agree with the CPU episode (on Warp's CPU device here, a
 handful of worlds), keep its push forces and its checks, and write datasets that never mix with
 CPU ones. Skipped without the gpu extra (`make gpu`; .ci/run installs it)."""
 from dataclasses import replace
@@ -6,11 +6,14 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from dyngrasp import config, dataset, gpu
+from dyngrasp import config
+from dyngrasp.datasets import dataset
+from dyngrasp.sim.episode import mjwarp as gpu
+from dyngrasp.datasets.dataset import GenConfig
 
 pytest.importorskip("mujoco_warp")
 
-CFG = replace(config.gen_config(config.load_params(), "grasp", n_objects=2, seed=77), grasps_per_object=4)
+CFG = replace(GenConfig.from_params(config.load_params(), "grasp", n_objects=2, seed=77), grasps_per_object=4)
 
 
 @pytest.fixture(scope="module")
@@ -48,7 +51,7 @@ def test_masked_worlds_leave_the_batch_with_their_own_outcome(pair):
     rngs = [np.random.default_rng([CFG.seed, 1, held["grasp"] + 1]) for _ in range(3)]
     for r in rngs:  # the action and randomisation draws come first, as in the dataset
         CFG.action_space.sample(r, ps.est.phi0)
-    from dyngrasp.episode import Randomization
+    from dyngrasp.sim.episode.cpu import Randomization
 
     rnds = [Randomization.draw(r, CFG.randomization) for r in rngs]
     res = gpu.run_batch(ps.scene, state, ps.est.centroid, ps.label, [a_held, a_miss, a_inside], rngs, CFG.episode,
@@ -62,7 +65,7 @@ def test_masked_worlds_leave_the_batch_with_their_own_outcome(pair):
 
 def test_a_mjwarp_dataset_has_its_own_hash_and_the_cpu_columns(tmp_path):
     small = replace(CFG, n_objects=1, grasps_per_object=2)
-    with pytest.raises(ValueError, match="dyngrasp.gpu.generate"):
+    with pytest.raises(ValueError, match="dyngrasp.sim.episode.mjwarp.generate"):
         dataset.generate(replace(small, backend="mjwarp"), tmp_path / "x", progress=False)
     man = gpu.generate(small, tmp_path / "warp", progress=False)
     assert man["params_hash"] == replace(small, backend="mjwarp").hash() != small.hash()

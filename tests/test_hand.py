@@ -2,8 +2,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from dyngrasp import arm, gestures, hand, scene
-from dyngrasp.paths import HAND_SCENE_XML
+from dyngrasp.sim import arm, gestures, hand, scene
+from dyngrasp.infra.paths import HAND_SCENE_XML
 
 
 @pytest.fixture(scope="module")
@@ -134,7 +134,7 @@ def test_shape_adaptation():
 def test_preshape_thumb_opposes_the_fingers():
     """At q = 0 the thumb stands on the wrist side of the grasp point and the index/middle tips
     beyond it, in every gesture; the open aperture admits a 10 cm object (power)."""
-    from dyngrasp import hand_study
+    from dyngrasp.studies import hand_study
 
     geo = hand_study.preshape_geometry(qs=(0.0, 0.5))
     q0 = geo[geo.q == 0.0].set_index("gesture")

@@ -10,21 +10,24 @@ import numpy as np
 import pytest
 
 from dyngrasp import config
-from dyngrasp.evaluation import planners
+from dyngrasp.evaluate.evaluation import planners
 from dyngrasp.hardware import calibration as cb
 from dyngrasp.hardware import interfaces, kortex, realsense, reprojection, rig, robustness, serial_hand
 from dyngrasp.hardware import transforms as tf
 from dyngrasp.hardware.protocol import RunLog, grasp_poses, run_grasp
 from dyngrasp.hardware.safety import SafetyConfig, SafetyError, SafetyGuard
 from dyngrasp.hardware.twin import Perturbation, RigGeometry, add_sensor_errors
-from dyngrasp.perception import DepthCamera
+from dyngrasp.sim.perception import DepthCamera
+from dyngrasp.evaluate.evaluation import EvalConfig
+from dyngrasp.hardware import protocol
+from dyngrasp.sim import actions
 
 STUDY = robustness.TwinStudyConfig(objects=("d_cups",), placements=1, levels={"calibration_mm": (0, 5)})
 
 
 @pytest.fixture(scope="module")
 def eval_cfg():
-    return config.eval_config(config.load_params())
+    return EvalConfig.from_params(config.load_params())
 
 
 @pytest.fixture(scope="module")
@@ -38,7 +41,7 @@ def true_calibration(g=RigGeometry()):
 
 
 def cup_rig(eval_cfg, perturbation=Perturbation()):
-    from dyngrasp import testsets
+    from dyngrasp.sim import testsets
 
     names = testsets.test_set_names(testsets.DEVELOPMENT_SET)
     obj = testsets.test_object(testsets.DEVELOPMENT_SET, names.index("d_cups"))
@@ -327,7 +330,7 @@ def test_reprojection_undoes_lens_distortion():
 # --------------------------------------------------------------------------- the rehearsal study
 
 def test_study_config_refuses_test_objects_and_bad_levels():
-    from dyngrasp import testsets
+    from dyngrasp.sim import testsets
 
     test50 = testsets.test_set_names("ycb")[0]
     with pytest.raises(ValueError, match="not a YCB development object"):
@@ -602,12 +605,12 @@ def test_serial_hand_refuses_another_protocol_version():
 
 
 def test_grasp_poses_are_the_episode_poses(planner, eval_cfg):
-    from dyngrasp import episode
+    from dyngrasp.sim import episode
 
     plan = types.SimpleNamespace(centroid=np.array([0.01, 0.02, 0.03]), action=np.array([0.0, 0.01, -0.01, 0.1, 0.2, 0.5, 0.7]))
     T_table_base = tf.make(tf.rot_z(0.3), [-0.45, 0.1, 0.0])
-    poses = grasp_poses(plan, robustness.ProtocolConfig(), T_table_base)
-    pos, _ = episode.wrist_pose(plan.centroid, plan.action)
+    poses = grasp_poses(plan, protocol.ProtocolConfig(), T_table_base)
+    pos, _ = actions.wrist_pose(plan.centroid, plan.action)
     assert np.allclose((T_table_base @ poses["grasp"])[:3, 3], pos)
     assert np.allclose((T_table_base @ poses["lift"])[:3, 3], pos + [0, 0, 0.30])
 

@@ -2,7 +2,11 @@ import numpy as np
 import pytest
 import torch
 
-from dyngrasp import nets, training
+from dyngrasp.learn import nets, training
+from dyngrasp.learn import checkpoints
+from dyngrasp.learn import schedule
+from dyngrasp.learn import scores
+from dyngrasp.learn.schedule import TrainConfig
 
 
 def test_parameter_counts():
@@ -46,8 +50,8 @@ def test_gsnn_learns_separable_toy_problem():
     rng = np.random.default_rng(0)
     x, y = _toy_gesture(600, rng)
     xt, yt = _toy_gesture(200, rng)
-    cfg = training.TrainConfig(lr=0.01, batch_size=32, epochs=8, momentum=0.9, seed=1)
-    m = training.new_model("GSNN", cfg)  # seeded initialisation: no flaky runs
+    cfg = schedule.TrainConfig(lr=0.01, batch_size=32, epochs=8, momentum=0.9, seed=1)
+    m = checkpoints.new_model("GSNN", cfg)  # seeded initialisation: no flaky runs
     m.set_normalisation(x)
     hist = training.train(m, {"train": (x,), "val": (xt,)}, {"train": y, "val": yt}, cfg)
     assert hist["train_loss"].iloc[-1] < 0.5 * hist["train_loss"].iloc[0]
@@ -67,24 +71,24 @@ def _toy_grasps(n, rng, label_noise=0.0):
 
 def test_dgqnn_learns_separable_toy_problem():
     x, a, g, y = _toy_grasps(1500, np.random.default_rng(0))
-    cfg = training.TrainConfig(lr=0.02, batch_size=50, epochs=8, momentum=0.9, seed=1)
-    m = training.new_model("DGQNN", cfg)
+    cfg = schedule.TrainConfig(lr=0.02, batch_size=50, epochs=8, momentum=0.9, seed=1)
+    m = checkpoints.new_model("DGQNN", cfg)
     m.set_normalisation(x[:1200], a[:1200])
     hist = training.train(m, {"train": (x[:1200], a[:1200], g[:1200]), "val": (x[1200:], a[1200:], g[1200:])},
                           {"train": y[:1200], "val": y[1200:]}, cfg)
     assert hist["train_loss"].iloc[-1] < hist["train_loss"].iloc[0]
     p = m.predict(x[1200:], a[1200:], g[1200:])
     assert ((p > 0.5) == y[1200:]).mean() > 0.85
-    assert training.roc_auc(p, y[1200:]) > 0.9
+    assert scores.roc_auc(p, y[1200:]) > 0.9
 
 
 def test_training_is_deterministic():
     rng = np.random.default_rng(0)
     x, y = _toy_gesture(200, rng)
-    cfg = training.TrainConfig(lr=0.05, batch_size=32, epochs=2, momentum=0.9, seed=3)
+    cfg = schedule.TrainConfig(lr=0.05, batch_size=32, epochs=2, momentum=0.9, seed=3)
     states = []
     for _ in range(2):
-        m = training.new_model("GSNN", cfg)
+        m = checkpoints.new_model("GSNN", cfg)
         m.set_normalisation(x)
         training.train(m, {"train": (x,)}, {"train": y}, cfg)
         states.append(m.state_dict())
@@ -95,8 +99,8 @@ def test_training_is_deterministic():
 def test_checkpoint_round_trip(tmp_path):
     m = nets.DGQNN()
     m.set_normalisation(np.full((4, 24, 32), 0.48, np.float32), np.random.default_rng(0).normal(size=(4, 7)))
-    path = training.save_checkpoint(tmp_path / "d.pt", m, training.DGQNN_TABLE2, {"note": "x"})
-    m2, payload = training.load_checkpoint(path, "DGQNN")
+    path = checkpoints.save_checkpoint(tmp_path / "d.pt", m, schedule.DGQNN_TABLE2, {"note": "x"})
+    m2, payload = checkpoints.load_checkpoint(path, "DGQNN")
     for k, v in m.state_dict().items():
         assert torch.equal(v, m2.state_dict()[k])
     assert payload["extra"]["note"] == "x" and payload["train_config"]["lr"] == 0.0001
@@ -107,19 +111,19 @@ def test_checkpoint_round_trip(tmp_path):
 
 def test_bad_checkpoints(tmp_path):
     with pytest.raises(FileNotFoundError):
-        training.load_checkpoint(tmp_path / "none.pt")
+        checkpoints.load_checkpoint(tmp_path / "none.pt")
     junk = tmp_path / "junk.pt"
     junk.write_bytes(b"not a checkpoint")
-    with pytest.raises(training.CheckpointError, match="junk.pt"):
-        training.load_checkpoint(junk)
-    path = training.save_checkpoint(tmp_path / "g.pt", nets.GSNN(), training.GSNN_TABLE2)
-    with pytest.raises(training.CheckpointError, match="holds a GSNN, expected a DGQNN"):
-        training.load_checkpoint(path, "DGQNN")
+    with pytest.raises(checkpoints.CheckpointError, match="junk.pt"):
+        checkpoints.load_checkpoint(junk)
+    path = checkpoints.save_checkpoint(tmp_path / "g.pt", nets.GSNN(), schedule.GSNN_TABLE2)
+    with pytest.raises(checkpoints.CheckpointError, match="holds a GSNN, expected a DGQNN"):
+        checkpoints.load_checkpoint(path, "DGQNN")
     payload = torch.load(path, weights_only=True)
     payload["state_dict"]["classifier.1.weight"] = torch.zeros(3, 3)
     torch.save(payload, tmp_path / "bad.pt")
-    with pytest.raises(training.CheckpointError, match="do not match"):
-        training.load_checkpoint(tmp_path / "bad.pt")
+    with pytest.raises(checkpoints.CheckpointError, match="do not match"):
+        checkpoints.load_checkpoint(tmp_path / "bad.pt")
 
 
 def test_split_by_object():
@@ -137,39 +141,39 @@ def test_split_by_object():
 
 def test_metrics_known_values():
     y = np.array([0, 0, 1, 1])
-    assert training.roc_auc(np.array([0.1, 0.4, 0.35, 0.8]), y) == pytest.approx(0.75)
-    assert training.roc_auc(np.array([0.1, 0.2, 0.3, 0.4]), y) == 1.0
-    assert training.average_precision(np.array([0.9, 0.1, 0.8, 0.2]), np.array([1, 0, 0, 1])) == pytest.approx((1 + 2 / 3) / 2)
-    cal = training.calibration(np.array([0.05, 0.95, 0.97]), np.array([0, 1, 0]), bins=10)
+    assert scores.roc_auc(np.array([0.1, 0.4, 0.35, 0.8]), y) == pytest.approx(0.75)
+    assert scores.roc_auc(np.array([0.1, 0.2, 0.3, 0.4]), y) == 1.0
+    assert scores.average_precision(np.array([0.9, 0.1, 0.8, 0.2]), np.array([1, 0, 0, 1])) == pytest.approx((1 + 2 / 3) / 2)
+    cal = scores.calibration(np.array([0.05, 0.95, 0.97]), np.array([0, 1, 0]), bins=10)
     assert cal.loc[9, "n"] == 2 and cal.loc[9, "observed"] == 0.5
 
 
 def test_bad_train_config():
     with pytest.raises(ValueError, match="learning rate"):
-        training.TrainConfig(lr=0, batch_size=1, epochs=1, momentum=0.5)
+        schedule.TrainConfig(lr=0, batch_size=1, epochs=1, momentum=0.5)
     with pytest.raises(ValueError, match="momentum"):
-        training.TrainConfig(lr=0.1, batch_size=1, epochs=1, momentum=1.5)
+        schedule.TrainConfig(lr=0.1, batch_size=1, epochs=1, momentum=1.5)
     with pytest.raises(ValueError, match="epochs"):
-        training.TrainConfig(lr=0.1, batch_size=1, epochs=0, momentum=0.5)
+        schedule.TrainConfig(lr=0.1, batch_size=1, epochs=0, momentum=0.5)
 
 
 def test_schedule_from_params():
     from dyngrasp.config import load_params
 
     p = load_params()
-    cfg = training.schedule_from_params(p, "dgqnn_table2")
+    cfg = TrainConfig.from_params(p, "dgqnn_table2")
     assert cfg.epochs == p["train"]["dgqnn_table2"]["epochs"]
     p["train"]["dgqnn_table2"]["lr"] = -1
     with pytest.raises(ValueError, match="train.dgqnn_table2.*learning rate"):
-        training.schedule_from_params(p, "dgqnn_table2")
+        TrainConfig.from_params(p, "dgqnn_table2")
     with pytest.raises(ValueError, match="train.nope"):
-        training.schedule_from_params(p, "nope")
+        TrainConfig.from_params(p, "nope")
 
 
 def test_learning_curve_uses_nested_object_subsets_and_more_data_helps():
     x, a, g, y = _toy_grasps(1600, np.random.default_rng(0), label_noise=0.3)
     groups = np.arange(1200) // 4  # 4 grasps per object
-    cfg = training.TrainConfig(lr=0.02, batch_size=50, epochs=4, momentum=0.9, seed=1)
+    cfg = schedule.TrainConfig(lr=0.02, batch_size=50, epochs=4, momentum=0.9, seed=1)
     inputs = {"train": (x[:1200], a[:1200], g[:1200]), "val": (x[1200:1400], a[1200:1400], g[1200:1400]),
               "test": (x[1400:], a[1400:], g[1400:])}
     targets = {"train": y[:1200], "val": y[1200:1400], "test": y[1400:]}
@@ -184,9 +188,9 @@ def test_learning_curve_uses_nested_object_subsets_and_more_data_helps():
 
 def test_class_weights_balance_the_rare_class():
     y = np.array([0] * 9 + [1])
-    none = training.TrainConfig(lr=0.01, batch_size=4, epochs=1, momentum=0.0)
+    none = schedule.TrainConfig(lr=0.01, batch_size=4, epochs=1, momentum=0.0)
     assert training.class_weights(y, none) is None
-    w = training.class_weights(y, training.TrainConfig(lr=0.01, batch_size=4, epochs=1, momentum=0.0,
+    w = training.class_weights(y, schedule.TrainConfig(lr=0.01, batch_size=4, epochs=1, momentum=0.0,
                                                        class_weight="balanced"))
     np.testing.assert_allclose(w.numpy(), [10 / 18, 5.0], rtol=1e-6)
     # the weighted loss of all-failure predictions is larger than the unweighted one
@@ -199,12 +203,12 @@ def test_class_weights_balance_the_rare_class():
                                          ({"members": 0}, "members"), ({"kappa": -1.0}, "kappa")])
 def test_bad_new_training_options(kw, message):
     with pytest.raises(ValueError, match=message):
-        training.TrainConfig(lr=0.01, batch_size=4, epochs=1, momentum=0.0, **kw)
+        schedule.TrainConfig(lr=0.01, batch_size=4, epochs=1, momentum=0.0, **kw)
 
 
 def test_ensemble_trains_saves_and_scores_by_lower_bound(tmp_path):
     x, a, g, y = _toy_grasps(600, np.random.default_rng(0))
-    cfg = training.TrainConfig(lr=0.02, batch_size=50, epochs=3, momentum=0.9, seed=1, members=2, kappa=0.5,
+    cfg = schedule.TrainConfig(lr=0.02, batch_size=50, epochs=3, momentum=0.9, seed=1, members=2, kappa=0.5,
                                view_cell_m=0.004, class_weight="balanced")
     inputs = {"train": (x[:500], a[:500], g[:500]), "val": (x[500:], a[500:], g[500:])}
     ens, hist = training.train_dgqnn(inputs, {"train": y[:500], "val": y[500:]}, cfg, progress=False)
@@ -212,13 +216,13 @@ def test_ensemble_trains_saves_and_scores_by_lower_bound(tmp_path):
     assert sorted(hist["member"].unique()) == [0, 1]
     # member m is the single network seeded seed + m
     single, _ = training.train_dgqnn(inputs, {"train": y[:500], "val": y[500:]},
-                                     training.TrainConfig(**{**cfg.__dict__, "members": 1}), progress=False)
+                                     schedule.TrainConfig(**{**cfg.__dict__, "members": 1}), progress=False)
     for k, v in single.state_dict().items():
         assert torch.equal(v, ens.members[0].state_dict()[k]), k
     p = ens.member_probs(x[500:], a[500:], g[500:])
     np.testing.assert_allclose(ens.predict(x[500:], a[500:], g[500:]), p.mean(0) - 0.5 * p.std(0), rtol=1e-6)
-    path = training.save_checkpoint(tmp_path / "e.pt", ens, cfg)
-    back, payload = training.load_checkpoint(path)
+    path = checkpoints.save_checkpoint(tmp_path / "e.pt", ens, cfg)
+    back, payload = checkpoints.load_checkpoint(path)
     assert payload["arch"] == "DGQNNEnsemble" and payload["init"] == {"n_members": 2}
     assert back.view == 0.004 and float(back.kappa) == 0.5
     np.testing.assert_allclose(back.predict(x[500:], a[500:], g[500:]), ens.predict(x[500:], a[500:], g[500:]))
@@ -226,8 +230,8 @@ def test_ensemble_trains_saves_and_scores_by_lower_bound(tmp_path):
 
 def test_view_is_saved_with_the_weights(tmp_path):
     m = nets.GSNN(view_cell_m=0.006)
-    path = training.save_checkpoint(tmp_path / "g.pt", m, training.GSNN_TABLE2)
-    back, _ = training.load_checkpoint(path, "GSNN")
+    path = checkpoints.save_checkpoint(tmp_path / "g.pt", m, schedule.GSNN_TABLE2)
+    back, _ = checkpoints.load_checkpoint(path, "GSNN")
     assert back.view == 0.006 and nets.GSNN().view == 0.0
     with pytest.raises(ValueError, match="view_cell_m"):
         nets.DGQNN(view_cell_m=0.003)
@@ -247,10 +251,10 @@ def test_random_flips_preserve_the_images_up_to_mirroring():
     # a flip-augmented schedule still learns and is deterministic
     rng = np.random.default_rng(0)
     xs, ys = _toy_gesture(200, rng)
-    cfg = training.TrainConfig(lr=0.05, batch_size=32, epochs=2, momentum=0.9, seed=3, flip_augment=True)
+    cfg = schedule.TrainConfig(lr=0.05, batch_size=32, epochs=2, momentum=0.9, seed=3, flip_augment=True)
     states = []
     for _ in range(2):
-        m = training.new_model("GSNN", cfg)
+        m = checkpoints.new_model("GSNN", cfg)
         m.set_normalisation(xs)
         training.train(m, {"train": (xs,)}, {"train": ys}, cfg, progress=False)
         states.append(m.state_dict())

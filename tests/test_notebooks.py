@@ -5,6 +5,9 @@ from pathlib import Path
 import nbformat
 import papermill
 import pytest
+from dyngrasp.evaluate.evaluation import EvalConfig
+from dyngrasp.learn import checkpoints
+from dyngrasp.learn import schedule
 
 REPO = Path(__file__).resolve().parents[1]
 NOTEBOOKS = sorted((REPO / "notebooks").glob("*.ipynb"))
@@ -33,7 +36,7 @@ TINY = {
 
 def _tiny_data(tmp):
     """A tiny grasp and gesture dataset for the training notebooks (made once per session)."""
-    from dyngrasp import dataset
+    from dyngrasp.datasets import dataset
 
     root = tmp.parent / "tiny-data"
     if not (root / "grasps" / "manifest.json").exists():
@@ -67,15 +70,15 @@ def _tiny_models(tmp):
     """Untrained GSNN and DGQNN checkpoints (planning time and plumbing do not need trained weights)."""
     import torch
 
-    from dyngrasp import nets, training
+    from dyngrasp.learn import nets, training
 
     root = tmp.parent / "tiny-models"
     if not (root / "dgqnn.pt").exists():
         torch.manual_seed(0)
-        cfg = training.TrainConfig(lr=0.01, batch_size=8, epochs=1, momentum=0.0)
-        training.save_checkpoint(root / "gsnn.pt", nets.GSNN(view_cell_m=0.006), cfg)
-        training.save_checkpoint(root / "dgqnn.pt", nets.DGQNN(view_cell_m=0.004), cfg)
-        training.save_checkpoint(root / "dgqnn_paper_input.pt", nets.DGQNN(), cfg)
+        cfg = schedule.TrainConfig(lr=0.01, batch_size=8, epochs=1, momentum=0.0)
+        checkpoints.save_checkpoint(root / "gsnn.pt", nets.GSNN(view_cell_m=0.006), cfg)
+        checkpoints.save_checkpoint(root / "dgqnn.pt", nets.DGQNN(view_cell_m=0.004), cfg)
+        checkpoints.save_checkpoint(root / "dgqnn_paper_input.pt", nets.DGQNN(), cfg)
     return root
 
 
@@ -95,12 +98,13 @@ def _q1_params(tmp):
     """The Q1 notebook reads the evaluation's per-trial table: make a tiny one first."""
     from dataclasses import replace
 
-    from dyngrasp import config, evaluation
+    from dyngrasp import config
+    from dyngrasp.evaluate import evaluation
 
     m = _tiny_models(tmp)
     trials = tmp.parent / "tiny-eval" / "evaluation_trials.csv"
     if not trials.exists():
-        cfg = config.eval_config(config.load_params())
+        cfg = EvalConfig.from_params(config.load_params())
         cfg = replace(cfg, trials=1, methods=("ours", "static"), static_samples=20, static_anneal=10,
                       gsnn_checkpoint=str(m / "gsnn.pt"), dgqnn_checkpoint=str(m / "dgqnn.pt"),
                       gen=replace(cfg.gen, settle_s=0.2))
@@ -167,7 +171,7 @@ def test_notebook_executes(nb, tmp_path):
         assert m["perception"]["n_objects"] == 7
         for f in ("world_depth.png", "perception_errors.png"):
             assert (tmp_path / "figures" / f).stat().st_size > 10_000
-        from dyngrasp.render import load_panels
+        from dyngrasp.sim.render import load_panels
         assert {m["gesture"] for _, m in load_panels(tmp_path / "plots" / "fig2_hand").values()} == {
             "medium_wrap", "power", "precision"}
     if nb.name == "00b_hand.ipynb":
@@ -178,7 +182,7 @@ def test_notebook_executes(nb, tmp_path):
         assert set(m["aperture_m"]) == {"medium_wrap", "power", "precision"}
         for f in ("hand_preshape.png", "arm_guarded_descent.png"):
             assert (tmp_path / "figures" / f).stat().st_size > 10_000
-        from dyngrasp.render import load_panels
+        from dyngrasp.sim.render import load_panels
         assert len(load_panels(tmp_path / "plots" / "fig2_grasps")) == 9  # 3 gestures x box, sphere, cylinder
     if nb.name == "01_generate_data.ipynb":
         m = json.loads((tmp_path / "metrics" / "data.json").read_text())
@@ -201,7 +205,7 @@ def test_notebook_executes(nb, tmp_path):
         assert "wall_time_s" not in m and json.loads((tmp_path / "timings" / "dgqnn.json").read_text())["wall_time_s"] > 0
         for f in ("dgqnn.pt", "dgqnn_round0.pt", "ablation/paper_input.pt", "ablation/onpolicy_round1.pt"):
             assert (tmp_path / "models" / f).is_file()
-        from dyngrasp import dataset
+        from dyngrasp.datasets import dataset
         rows = dataset.load(tmp_path / "data" / "onpolicy" / "round-1")
         assert set(rows["policy"]) <= {"top", "explore"} and (rows["round"] == 1).all()
         assert (rows["object_id"] >= 1_000_000).all()

@@ -3,15 +3,16 @@ import numpy as np
 import pytest
 import trimesh
 
-from dyngrasp import objects, perception, scene, world
+from dyngrasp.sim import objects, perception, scene
+from dyngrasp.studies import world
 
 
 def _rests_and_renders(obj, xy=(0.01, -0.01), yaw=0.4):
     sc = scene.build_scene(obj, pos_xy=xy, yaw=yaw)
     d = sc.new_data()
-    world.settle(sc, d, 0.5)
+    scene.settle(sc, d, 0.5)
     p1, q1 = d.body("object").xipos.copy(), d.body("object").xquat.copy()
-    world.settle(sc, d, 0.5)
+    scene.settle(sc, d, 0.5)
     p2, q2 = d.body("object").xipos.copy(), d.body("object").xquat.copy()
     assert np.all(np.isfinite(d.qpos))
     assert [w.number for w in d.warning] == [0] * len(d.warning)

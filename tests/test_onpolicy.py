@@ -4,15 +4,18 @@ import pandas as pd
 import pytest
 import torch
 
-from dyngrasp import dataset, nets, onpolicy, training
+from dyngrasp.datasets import dataset, onpolicy
+from dyngrasp.learn import nets, training
+from dyngrasp.learn import checkpoints
+from dyngrasp.learn import schedule
 
 
 @pytest.fixture(scope="module")
 def checkpoint(tmp_path_factory):
     torch.manual_seed(0)
     path = tmp_path_factory.mktemp("models") / "dgqnn.pt"
-    training.save_checkpoint(path, nets.DGQNN(view_cell_m=0.004),
-                             training.TrainConfig(lr=0.01, batch_size=4, epochs=1, momentum=0.0, view_cell_m=0.004))
+    checkpoints.save_checkpoint(path, nets.DGQNN(view_cell_m=0.004),
+                             schedule.TrainConfig(lr=0.01, batch_size=4, epochs=1, momentum=0.0, view_cell_m=0.004))
     return path
 
 
@@ -58,10 +61,10 @@ def test_another_model_is_another_round(checkpoint, tmp_path):
     a = _cfg(checkpoint)
     other = tmp_path / "other.pt"
     torch.manual_seed(1)
-    training.save_checkpoint(other, nets.DGQNN(), training.DGQNN_TABLE2)
+    checkpoints.save_checkpoint(other, nets.DGQNN(), schedule.DGQNN_TABLE2)
     assert _cfg(other).hash() != a.hash()
     assert _cfg(checkpoint, round_index=2).hash() != a.hash()
-    assert a.policy["dgqnn_sha256"] == onpolicy.file_sha256(checkpoint)
+    assert a.policy["dgqnn_sha256"] == dataset.file_sha256(checkpoint)
 
 
 def test_bad_round_configs(checkpoint, tmp_path):

@@ -4,6 +4,7 @@ import pytest
 import yaml
 
 from dyngrasp import config
+from dyngrasp.infra import checks
 
 
 @pytest.fixture(scope="module")
@@ -44,7 +45,7 @@ def test_default_params_are_valid(good):
 def test_bad_params(tmp_path, good, edit, message):
     bad = copy.deepcopy(good)
     edit(bad)
-    with pytest.raises(config.ParamsError, match=message):
+    with pytest.raises(checks.ParamsError, match=message):
         config.load_params(_write(tmp_path, bad))
 
 
@@ -56,5 +57,5 @@ def test_missing_file(tmp_path):
 def test_not_yaml(tmp_path):
     f = tmp_path / "params.yaml"
     f.write_text("seed: [1, 2\n")
-    with pytest.raises(config.ParamsError, match="not valid YAML"):
+    with pytest.raises(checks.ParamsError, match="not valid YAML"):
         config.load_params(f)

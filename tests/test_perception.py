@@ -1,8 +1,11 @@
 import numpy as np
 import pytest
 
-from dyngrasp import config, perception, scene, world
-from dyngrasp.scene import CameraConfig
+from dyngrasp import config
+from dyngrasp.sim import objects, perception, scene
+from dyngrasp.studies import world
+from dyngrasp.sim.scene import CameraConfig
+from dyngrasp.sim.scene import SceneConfig
 
 
 def test_pool_keeps_nearest_surface():
@@ -30,7 +33,7 @@ def test_empty_table_has_no_object():
 
 def test_image_axes_match_world(rng):
     """An object at +x, +y appears at the right, top of the image and is located there."""
-    from dyngrasp import objects
+    from dyngrasp.sim import objects
 
     obj = objects.make_shape("box", {"x": 0.04, "y": 0.02, "z": 0.02}, rng)
     sc = scene.build_scene(obj, pos_xy=(0.06, 0.04), yaw=0.0)
@@ -52,8 +55,8 @@ def test_angle_error_modulo_symmetry():
 def test_perception_accuracy_random_objects():
     """The issue's targets (3 mm, 3 degrees) on random objects of every type."""
     p = config.load_params()
-    df = world.perception_accuracy(42, seed=99, config=config.scene_config(p),
-                                   size_ranges=config.size_ranges(p),
+    df = world.perception_accuracy(42, seed=99, config=SceneConfig.from_params(p),
+                                   size_ranges=objects.size_ranges_from_params(p),
                                    density=p["objects"]["density_kg_m3"], workspace_half=0.05,
                                    settle_s=0.3, progress=False)
     s = world.summarize_perception(df)
@@ -74,7 +77,7 @@ def test_camera_config_errors():
 @pytest.mark.parametrize("kind", ["box", "sphere", "prism", "card"])
 def test_raycast_and_gl_depth_agree(kind, rng):
     """The ray-cast depth camera (used for data) and the GL renderer give the same image."""
-    from dyngrasp import objects
+    from dyngrasp.sim import objects
 
     obj = objects.random_training_object(rng, kind=kind)
     sc = scene.build_scene(obj, pos_xy=(0.03, -0.02), yaw=0.4)

@@ -16,7 +16,7 @@ REPO = Path(__file__).resolve().parents[1]
 def test_dvc_repro_tiny(tmp_path):
     if shutil.which("git") is None:
         pytest.skip("git not installed")
-    from dyngrasp import profiles
+    from dyngrasp.config import profiles
 
     copy = profiles.prepare("smoke", tmp_path / "repo", REPO)  # the smoke profile, as `make repro PROFILE=smoke`
     env = dict(os.environ)
@@ -70,7 +70,7 @@ def test_dvc_repro_tiny(tmp_path):
                        capture_output=True, text=True, timeout=900)
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
     assert "Dask: 2 workers, dashboard" in (copy / "reports" / "01_generate_data.ipynb").read_text()
-    from dyngrasp import dataset
+    from dyngrasp.datasets import dataset
 
     for k, before_man in manifests.items():
         assert (copy / "data" / k / "manifest.json").read_bytes() == before_man, k

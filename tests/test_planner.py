@@ -4,8 +4,12 @@ import numpy as np
 import pytest
 import torch
 
-from dyngrasp import dataset, episode, objects, perception, planner, probes
-from dyngrasp.nets import DGQNN, GSNN
+from dyngrasp.datasets import dataset
+from dyngrasp.sim import episode, objects, perception
+from dyngrasp.plan import planner
+from dyngrasp.studies import probes
+from dyngrasp.learn.nets import DGQNN, GSNN
+from dyngrasp.sim import actions
 
 CFG = dataset.GenConfig(kind="grasp", n_objects=1, settle_s=0.2)
 
@@ -35,13 +39,13 @@ def box_scene():
 
 def test_batched_orientation_and_wrist_match_the_episode():
     rng = np.random.default_rng(1)
-    a = dataset.ActionSpace().sample(rng, 0.3, 20)
+    a = actions.ActionSpace().sample(rng, 0.3, 20)
     R = planner.orientations(a[:, 3], a[:, 4], a[:, 5])
     c = np.array([0.01, -0.02, 0.03])
     P = planner.wrist_positions(c, a, R)
     for k in range(20):
-        np.testing.assert_allclose(R[k], episode.hand_orientation(a[k, 3], a[k, 4], a[k, 5]), atol=1e-12)
-        pos, _ = episode.wrist_pose(c, a[k])
+        np.testing.assert_allclose(R[k], actions.hand_orientation(a[k, 3], a[k, 4], a[k, 5]), atol=1e-12)
+        pos, _ = actions.wrist_pose(c, a[k])
         np.testing.assert_allclose(P[k], pos, atol=1e-12)
 
 
@@ -88,7 +92,7 @@ def test_constraint_set_removes_colliding_candidates(pl, box_scene):
         u[:, 2] -= rng.uniform(0.0, 0.11, len(u))  # push many pre-grasps into the box or the table
         ok = pl.feasible(u, p.centroid, g, occ)
         for k in range(len(u)):
-            pos, quat = episode.wrist_pose(p.centroid, u[k])
+            pos, quat = actions.wrist_pose(p.centroid, u[k])
             d = mujoco.MjData(m)
             mujoco.mj_setState(m, d, p.state, mujoco.mjtState.mjSTATE_PHYSICS)
             col = episode.pregrasp_collides(p.scene, d, pos + np.array([0, 0, 0.1]), quat, g)

@@ -2,8 +2,8 @@
 import pytest
 import yaml
 
-from dyngrasp import profiles
-from dyngrasp.config import ParamsError
+from dyngrasp.config import profiles
+from dyngrasp.infra.checks import ParamsError
 
 
 def test_profiles_are_smoke_default_paper():

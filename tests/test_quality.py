@@ -2,7 +2,8 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from dyngrasp.quality import contact_wrenches, q1
+from dyngrasp.sim.quality import contact_wrenches, q1
+from dyngrasp.datasets.dataset import GenConfig
 
 # six contacts at the face centres of a cube of half-size 1, normals pointing inward
 CUBE_P = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], float)
@@ -91,9 +92,11 @@ def test_per_contact_friction():
 
 def test_q1_of_a_simulated_held_grasp():
     """Contacts read from MuJoCo after the lift: normals point into the object, Q1 > 0."""
-    from dyngrasp import config, episode, objects, probes, quality
+    from dyngrasp import config
+    from dyngrasp.sim import episode, objects, quality
+    from dyngrasp.studies import probes
 
-    cfg = config.gen_config(config.load_params(), "grasp")
+    cfg = GenConfig.from_params(config.load_params(), "grasp")
     obj = objects.make_shape("sphere", {"radius": 0.03}, np.random.default_rng(0), density=300)
     pl = probes.place(obj, (0.0, 0.0), 0.0, cfg)
     cap = {}

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from dyngrasp import published, results
+from dyngrasp.report import published, results
 
 REPO = Path(__file__).resolve().parents[1]
 NUMBER = re.compile(r"-?\d[\d,]*\.?\d*")
@@ -104,7 +104,7 @@ def test_the_check_catches_a_stale_number(tmp_path):
 
 
 def test_results_are_current_with_the_metric_files():
-    """RESULTS.md's table is what dyngrasp.results makes from the committed files."""
+    """RESULTS.md's table is what dyngrasp.report.results makes from the committed files."""
     md = (REPO / "RESULTS.md").read_text()
     assert results.markdown_table(results.rows(REPO)) in md
 
@@ -112,7 +112,7 @@ def test_results_are_current_with_the_metric_files():
 def test_readme_summary_agrees_with_results():
     readme = (REPO / "README.md").read_text()
     block = results.readme_summary((REPO / "RESULTS.md").read_text())
-    assert block in readme, "README's results summary is stale: python -m dyngrasp.results --readme"
+    assert block in readme, "README's results summary is stale: python -m dyngrasp.report.results --readme"
     assert readme.index(results.README_BEGIN) < readme.index("## Set-up"), "the README opens with the results"
 
 

@@ -2,7 +2,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from dyngrasp import arm, objects, scene
+from dyngrasp.sim import arm, objects, scene
 
 
 def test_scene_contents(rng):

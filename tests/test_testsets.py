@@ -3,7 +3,8 @@ import numpy as np
 import pytest
 import trimesh
 
-from dyngrasp import objects, perception, scene, testsets, world
+from dyngrasp.sim import objects, perception, scene, testsets
+from dyngrasp.studies import world
 
 SPECS = [("unseen", i, s) for i, s in enumerate(testsets.UNSEEN_SPECS)] + \
         [("thin", i, s) for i, s in enumerate(testsets.THIN_SPECS)]
@@ -94,7 +95,7 @@ def test_object_builds_rests_and_settles(built, which, i, spec):
     sc = scene.build_scene(obj)
     d = sc.new_data()
     p0, q0 = d.body("object").xpos.copy(), d.body("object").xquat.copy()
-    world.settle(sc, d, 0.5)
+    scene.settle(sc, d, 0.5)
     assert np.all(np.isfinite(d.qpos))
     assert [w.number for w in d.warning] == [0] * len(d.warning)
     p, q = d.body("object").xpos, d.body("object").xquat
@@ -261,7 +262,7 @@ def test_mug_is_hollow():
     # in the scene: the collision geoms and the depth camera also see down to the bottom
     sc = scene.build_scene(mug)
     d = sc.new_data()
-    world.settle(sc, d, 0.2)
+    scene.settle(sc, d, 0.2)
     geomid = np.zeros(1, np.int32)
     groups = np.array([0, 0, 0, 1, 0, 0], np.uint8)  # the collision geoms only
     dist = mujoco.mj_ray(sc.model, d, np.array([0.0, 0.0, 0.3]), np.array([0.0, 0.0, -1.0]), groups, 1,

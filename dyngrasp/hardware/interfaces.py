@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .. import hand as hand_mod
+from dyngrasp.sim import hand as hand_mod
 
 HAND_ACTUATORS = hand_mod.ACTUATORS
 """The hand's six actuators (index, middle, ring, little, thumb_aa, thumb_fe), in protocol order."""

@@ -5,8 +5,9 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-from .. import episode
+from dyngrasp.sim import episode
 from .robustness import AXES
+from dyngrasp.sim import actions
 
 
 def overhead_extent(camera) -> list[float]:
@@ -33,7 +34,7 @@ def views_figure(frame, view, camera, plan=None, reference=None, zoom: float = 0
     fig.colorbar(im, ax=axes[1], fraction=0.046)
     if plan is not None:
         target = np.asarray(plan.centroid) + np.asarray(plan.action[:3])
-        R = episode.hand_orientation(*plan.action[3:6])
+        R = actions.hand_orientation(*plan.action[3:6])
         for ax in axes[1:]:
             ax.plot(*plan.centroid[:2], "c+", ms=10, label="perceived centroid")
             ax.plot(*target[:2], "wo", ms=5, label="grasp point")

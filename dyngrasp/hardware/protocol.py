@@ -8,8 +8,8 @@ event: wall time, device time, the commanded and the measured pose, the hand's m
   out of the camera's view;
 * **capture**: one depth frame, reprojected into the planner's virtual overhead camera
   (:mod:`.reprojection`) with the calibration;
-* **plan**: the project's :class:`dyngrasp.planner.Planner` (GSNN gesture, DGQNN action);
-* the grasp pose is the episode's (:func:`dyngrasp.episode.wrist_pose`); pre-grasp is 10 cm
+* **plan**: the project's :class:`dyngrasp.plan.planner.Planner` (GSNN gesture, DGQNN action);
+* the grasp pose is the episode's (:func:`dyngrasp.sim.episode.cpu.wrist_pose`); pre-grasp is 10 cm
   above it, the lift 30 cm; **every** pose of the run is checked by the
   :class:`.safety.SafetyGuard` and the arm's own inverse kinematics before the first motion
   toward the object (a plan with one refused pose moves nothing further); transit moves stop
@@ -35,14 +35,16 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import episode, metrics
-from ..episode import EpisodeConfig
-from ..scene import HAND_PARK_POS
+from dyngrasp.sim import episode
+from dyngrasp.infra import metrics
+from dyngrasp.sim.episode.cpu import EpisodeConfig
+from dyngrasp.sim.scene import HAND_PARK_POS
 from . import transforms as tf
 from .calibration import Calibration
 from .interfaces import Arm, DepthCamera, Hand
 from .reprojection import ReprojectionConfig, overhead_depth
 from .safety import SafetyError, SafetyGuard, stop_on_error
+from dyngrasp.sim import actions
 
 STEPS = ("capture", "plan", "preshape", "pregrasp", "approach", "close", "lift", "hold", "report", "open",
          "retreat")
@@ -134,8 +136,8 @@ def park_pose(cfg: ProtocolConfig, T_table_base: np.ndarray) -> np.ndarray:
 
 def grasp_poses(plan, cfg: ProtocolConfig, T_table_base: np.ndarray) -> dict[str, np.ndarray]:
     """The run's hand poses in the base frame: pregrasp, grasp, lift, place."""
-    pos, quat = episode.wrist_pose(plan.centroid, plan.action)
-    R = episode.hand_orientation(*plan.action[3:6])
+    pos, quat = actions.wrist_pose(plan.centroid, plan.action)
+    R = actions.hand_orientation(*plan.action[3:6])
     Tb = tf.inv(T_table_base)
     up = np.array([0.0, 0.0, 1.0])
     return {"pregrasp": Tb @ tf.make(R, pos + cfg.pregrasp_height * up),
@@ -177,7 +179,7 @@ def run_grasp(devices: Devices, planner, calibration: Calibration, guard: Safety
     any wrist force above the guard's ``max_force`` (unexpected contact: the run stops); the
     approach and the put-down are guarded moves that stop at ``guard_force``.
     """
-    from ..planner import PlanningError
+    from dyngrasp.plan.planner import PlanningError
 
     arm, hand = devices.arm, devices.hand
     guard.check_calibration(calibration.T_table_base)

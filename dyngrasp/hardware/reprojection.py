@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.ndimage import minimum_filter
 
-from ..scene import CameraConfig
+from dyngrasp.sim.scene import CameraConfig
 from . import transforms as tf
 from .interfaces import DepthFrame
 

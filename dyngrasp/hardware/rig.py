@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import dataset
+from dyngrasp.datasets import dataset
 from . import transforms as tf
 from .protocol import Devices
 from .twin import Perturbation, RigGeometry, TwinRig
@@ -28,7 +28,7 @@ def open_twin(obj, xy, yaw: float, gen, geometry: RigGeometry = RigGeometry(),
               perturbation: Perturbation = Perturbation(), seed: int = 0) -> tuple[Devices, TwinRig]:
     """The twin's devices with ``obj`` settled on its table at ``xy``, ``yaw`` (``obj`` None: empty table)."""
     if obj is None:
-        from ..scene import build_scene
+        from dyngrasp.sim.scene import build_scene
 
         sc = build_scene(None, config=gen.scene)
         sc.model.opt.timestep = gen.episode.timestep

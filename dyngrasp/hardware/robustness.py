@@ -5,7 +5,7 @@ Each trial places a YCB development object (outside test50) on the twin's table,
 protocol of :mod:`.protocol` through the twin's devices with a perturbed calibration and
 perturbed devices (:class:`.twin.Perturbation`), and records whether the object was held.
 On the nominal condition the same placement is also run through the simulated evaluation's
-path (overhead depth image straight into the planner, :func:`dyngrasp.episode.run_episode`
+path (overhead depth image straight into the planner, :func:`dyngrasp.sim.episode.cpu.run_episode`
 with its pushes), so the twin's success stands beside the evaluation's on the same grasps.
 
 Common random numbers: trial ``(k, t)`` draws its placement, error directions, sensor noise
@@ -19,12 +19,14 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 import pandas as pd
 
-from .. import dataset, metrics, testsets
-from ..episode import run_episode
-from ..evaluation import planners
-from ..perception import DepthCamera
-from ..planner import PlanningError
-from ..world import random_placement
+from dyngrasp.datasets import dataset
+from dyngrasp.infra import metrics
+from dyngrasp.sim import testsets
+from dyngrasp.sim.episode.cpu import run_episode
+from dyngrasp.evaluate.evaluation import planners
+from dyngrasp.sim.perception import DepthCamera
+from dyngrasp.plan.planner import PlanningError
+from dyngrasp.sim.scene import random_placement
 from . import transforms as tf
 from .calibration import Calibration
 from .protocol import Devices, ProtocolConfig, RunLog, run_grasp
@@ -211,7 +213,7 @@ def study_key(study: TwinStudyConfig, eval_cfg, cal: Calibration) -> str:
     the checkpoints' bytes and the calibration (the cache of :func:`run_study` is keyed by it)."""
     import hashlib
 
-    from ..dataset import file_sha256
+    from dyngrasp.datasets.dataset import file_sha256
 
     h = hashlib.sha256()
     h.update(repr(study).encode())
@@ -249,7 +251,7 @@ def run_study(study: TwinStudyConfig, eval_cfg, cal: Calibration, n_workers: int
     import json
     from pathlib import Path
 
-    from ..parallel import pmap
+    from dyngrasp.infra.parallel import pmap
 
     js = jobs(study, eval_cfg, cal, log_root)
     files = [None] * len(js)

@@ -22,8 +22,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..arm import DEFAULT_ARM
-from ..planner import ArmReach
+from dyngrasp.sim.arm import DEFAULT_ARM
+from dyngrasp.plan.planner import ArmReach
 from . import transforms as tf
 
 

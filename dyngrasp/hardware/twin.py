@@ -1,7 +1,7 @@
 """The simulated twin of the rig: the arm, the hand and the depth camera on the project's MuJoCo scene.
 
 * :class:`TwinArm` is the scene's wrist (the compliant, force-limited servo arm of
-  :mod:`dyngrasp.arm`) driven the way the Kinova is: straight Cartesian moves of the hand
+  :mod:`dyngrasp.sim.arm`) driven the way the Kinova is: straight Cartesian moves of the hand
   frame at a capped speed (minimum-jerk, within the Gen3's speed and acceleration limits),
   guarded moves that stop on a wrist force, ``stop`` holding the pose, poses taken and
   reported in the arm's base frame (``T_table_base`` in the rig).
@@ -24,9 +24,9 @@ import mujoco
 import numpy as np
 from scipy.ndimage import maximum_filter, minimum_filter
 
-from .. import arm as arm_mod
-from ..planner import ArmReach
-from .. import hand as hand_mod
+from dyngrasp.sim import arm as arm_mod
+from dyngrasp.plan.planner import ArmReach
+from dyngrasp.sim import hand as hand_mod
 from . import transforms as tf
 from .interfaces import (HAND_ACTUATORS, Arm, ArmState, DepthCamera, DepthFrame, Hand, HandReading,
                          HardwareError, Intrinsics, MoveResult, denormalise, normalise)
@@ -152,7 +152,7 @@ class TwinRig:
 
     def hand_object_contacts(self) -> int:
         """How many contacts the hand has with the object now."""
-        from ..episode import is_hand_body
+        from dyngrasp.sim.episode.cpu import is_hand_body
 
         m, d = self.model, self.data
         ob = m.body("object").id

@@ -1,0 +1,201 @@
+"""Parameter profiles: ``smoke`` (minutes), the default (``params.yaml``) and ``paper`` (the paper's scale).
+
+A profile other than the default is a file ``profiles/<name>.yaml`` of overrides, merged key by
+key into ``params.yaml`` and validated. ``make repro PROFILE=<name>`` (``python -m dyngrasp.config.profiles
+run <name>``) copies the project's tracked files into ``runs/<name>/``, writes the merged
+``params.yaml`` there and runs ``dvc repro`` in that copy, so the committed default results in the
+checkout are never overwritten; the run's wall time is recorded in ``timings/profiles/<name>.json``
+of the checkout. :func:`estimate_paper_s` estimates the paper profile's run time on this machine
+from the rates the default run measured (it takes too long to run here).
+"""
+from __future__ import annotations
+
+import argparse
+import copy
+import os
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import yaml
+
+from dyngrasp.config import validate
+from dyngrasp.infra.checks import ParamsError
+from dyngrasp.infra.paths import REPO_ROOT
+
+PROFILES_DIR = "profiles"
+RUNS_DIR = "runs"
+DEFAULT = "default"
+
+
+def available(root: str | Path = REPO_ROOT) -> list[str]:
+    return [DEFAULT] + sorted(p.stem for p in (Path(root) / PROFILES_DIR).glob("*.yaml"))
+
+
+def merge(base: dict, overrides: dict, where: str = "") -> dict:
+    """``base`` with ``overrides`` merged into it key by key; an override of an unknown key is an error."""
+    out = copy.deepcopy(base)
+    for k, v in overrides.items():
+        key = f"{where}{k}"
+        if k not in out:
+            raise ParamsError(f"profile overrides {key!r}, which params.yaml does not have")
+        if isinstance(v, dict) and isinstance(out[k], dict):
+            out[k] = merge(out[k], v, key + ".")
+        else:
+            out[k] = copy.deepcopy(v)
+    return out
+
+
+def params_for(name: str, root: str | Path = REPO_ROOT) -> dict:
+    """The validated parameters of profile ``name``."""
+    root = Path(root)
+    base = yaml.safe_load((root / "params.yaml").read_text())
+    if name == DEFAULT:
+        return base
+    f = root / PROFILES_DIR / f"{name}.yaml"
+    if not f.is_file():
+        raise ParamsError(f"unknown profile {name!r} (available: {', '.join(available(root))})")
+    overrides = yaml.safe_load(f.read_text()) or {}
+    if not isinstance(overrides, dict):
+        raise ParamsError(f"{f}: expected a mapping of overrides")
+    params = merge(base, overrides)
+    validate(params, f"profile {name}")
+    return params
+
+
+def project_files(root: str | Path = REPO_ROOT) -> list[str]:
+    """The files git tracks or would track (not ignored) under ``root``."""
+    out = subprocess.run(["git", "ls-files", "--cached", "--others", "--exclude-standard", "-z"], cwd=root,
+                         check=True, capture_output=True, text=True).stdout
+    return [f for f in out.split("\0") if f and (Path(root) / f).is_file()]
+
+
+def stage_outputs(root: str | Path = REPO_ROOT) -> list[str]:
+    """Every path ``dvc.yaml`` declares as a stage output (outs, metrics, plots)."""
+    stages = yaml.safe_load((Path(root) / "dvc.yaml").read_text())["stages"]
+    out = []
+    for st in stages.values():
+        for kind in ("outs", "metrics", "plots"):
+            for o in st.get(kind, []) or []:
+                out.append(next(iter(o)) if isinstance(o, dict) else str(o))
+    return out
+
+
+def prepare(name: str, dest: str | Path, root: str | Path = REPO_ROOT) -> Path:
+    """A copy of the project in ``dest`` with profile ``name``'s ``params.yaml``, a git repository
+    of its own so that DVC runs there.
+
+    A new copy gets no ``dvc.lock`` (every stage runs). An existing one keeps its own
+    ``dvc.lock`` and stage outputs: only the sources are refreshed, so ``dvc repro`` there
+    resumes, re-running what the refreshed sources changed.
+    """
+    root, dest = Path(root), Path(dest)
+    params = params_for(name, root)
+    resume = (dest / "dvc.lock").is_file()
+    outs = [o.rstrip("/") for o in stage_outputs(root)]
+
+    def is_output(f: str) -> bool:
+        return f == "dvc.lock" or any(f == o or f.startswith(o + "/") for o in outs)
+
+    for f in project_files(root):
+        if f.startswith(RUNS_DIR + "/") or (resume and is_output(f)):
+            continue
+        d = dest / f
+        d.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(root / f, d)
+    (dest / "params.yaml").write_text(f"# profile {name}: params.yaml merged with {PROFILES_DIR}/{name}.yaml\n"
+                                      + yaml.safe_dump(params, sort_keys=False))
+    if not resume:
+        (dest / "dvc.lock").unlink(missing_ok=True)
+    if not (dest / ".git").exists():
+        subprocess.run(["git", "init", "-q"], cwd=dest, check=True)
+    return dest
+
+
+def run(name: str, root: str | Path = REPO_ROOT, dvc: str | None = None) -> int:
+    """``dvc repro`` of profile ``name`` in ``runs/<name>/``; records its wall time."""
+    root = Path(root)
+    if name == DEFAULT:
+        dest = root
+    else:
+        dest = prepare(name, root / RUNS_DIR / name, root)
+    dvc = dvc or shutil.which("dvc") or str(Path(sys.executable).with_name("dvc"))
+    env = dict(os.environ, PYTHONPATH=str(dest))  # the copy's library
+    t0 = time.perf_counter()
+    rc = subprocess.run([dvc, "repro"], cwd=dest, env=env).returncode
+    wall = time.perf_counter() - t0
+    if rc == 0:
+        from dyngrasp.infra.timings import write_timings
+
+        write_timings(root / "timings" / "profiles" / f"{name}.json",
+                      {"profile": name, "wall_time_s": wall, "results": str((dest / "RESULTS.md").relative_to(root))})
+        print(f"profile {name}: dvc repro took {wall / 60:.1f} min; results in {dest / 'RESULTS.md'}")
+    return rc
+
+
+# --------------------------------------------------------------------------- run-time estimate
+
+def estimate_paper_s(stage_s: dict[str, float], data_t: dict, default: dict, paper: dict) -> dict[str, float]:
+    """Estimated wall time of each stage at ``paper``'s parameters on this machine, from the
+    default run's stage times ``stage_s`` (papermill durations) and its data rates ``data_t``
+    (``timings/data.json``): generation scales with the episodes, training with the rows, the
+    hardware twin's rehearsal with its objects x placements."""
+    d0, d1 = default["data"], paper["data"]
+    workers = max(int(d1.get("n_workers", 1)), 1)
+    grasp_row_s = data_t["grasp_worker_s"] / max(data_t["grasp_rows"], 1)
+    image_s = data_t["gesture_worker_s"] / max(data_t["gesture_rows"], 1)
+
+    def cells(d):
+        n = int(round(0.06 / d["heatmap_step_m"])) + 1
+        return n * n * d["heatmap_trials"]
+
+    grasps0 = d0["n_grasp_objects"] * d0["grasps_per_object"]
+    grasps1 = d1["n_grasp_objects"] * d1["grasps_per_object"]
+    out = dict(stage_s)
+    if "01_generate_data" in out:
+        # the run's own duration, less the default heat map and whatever generation ran this time,
+        # plus generating the paper's datasets and heat map from scratch
+        fixed = max(out["01_generate_data"] - data_t.get("grasp_generation_this_run_s", 0.0)
+                    - data_t.get("gesture_generation_this_run_s", 0.0)
+                    - cells(d0) / data_t["episodes_per_s_per_worker"] / workers, 0.0)
+        generate = (grasps1 * grasp_row_s + d1["n_gesture_images"] * image_s
+                    + cells(d1) / data_t["episodes_per_s_per_worker"]) / workers
+        out["01_generate_data"] = fixed + generate
+    if "02_train_gsnn" in out:
+        out["02_train_gsnn"] *= d1["n_gesture_images"] / d0["n_gesture_images"]
+    if "03_train_dgqnn" in out:
+        out["03_train_dgqnn"] *= grasps1 / grasps0
+    h0, h1 = default.get("hardware_twin"), paper.get("hardware_twin")
+    for stage in [k for k in out if "hardware" in k]:
+        if h0 and h1:  # the rehearsal's trials dominate: they scale with objects x placements
+            out[stage] *= (len(h1["objects"]) * h1["placements"]) / (len(h0["objects"]) * h0["placements"])
+    return out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m dyngrasp.config.profiles", description=__doc__.splitlines()[0])
+    sub = ap.add_subparsers(dest="command", required=True)
+    r = sub.add_parser("run", help="dvc repro of a profile (in runs/<name>/ unless it is the default)")
+    r.add_argument("name")
+    s = sub.add_parser("show", help="print a profile's merged params.yaml")
+    s.add_argument("name")
+    sub.add_parser("list", help="the available profiles")
+    args = ap.parse_args(argv)
+    try:
+        if args.command == "list":
+            print("\n".join(available()))
+            return 0
+        if args.command == "show":
+            print(yaml.safe_dump(params_for(args.name), sort_keys=False))
+            return 0
+        return run(args.name)
+    except ParamsError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
+

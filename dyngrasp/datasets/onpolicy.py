@@ -1,0 +1,117 @@
+"""On-policy grasp data: the planner's own choices, labelled by the same dynamic episode.
+
+Uniformly sampled actions rarely show the DGQNN the mistakes it makes: the candidates it
+ranks first but that fail. After a first model, a *round* of on-policy data puts new training
+objects on the table and, for each, draws the planner's candidates in the constraint set C,
+scores them with that model and executes
+
+* its ``n_top`` best candidates (``policy = "top"``, ``rank`` 0, 1, ...): the hard examples,
+  whose false positives the next model learns from, and
+* ``grasps_per_object - n_top`` uniformly random candidates of C (``policy = "explore"``),
+
+with the labelled gesture (as in the uniform data), the same randomisation and the same
+episode. Rows record their ``round``, ``policy``, ``rank`` and the model's ``predicted``
+score. A round is an ordinary sharded, resumable dataset (:func:`dyngrasp.datasets.dataset.generate`)
+whose configuration, and so its hash, includes the model checkpoint's sha256: a new model
+is a new round. Object ``i`` of a round draws everything from ``default_rng([seed, i])``
+and grasp ``j`` from ``default_rng([seed, i, j + 1])``, so a round is reproducible from its
+seed and model, whatever the number of workers. Object ids are offset by ``id_offset`` so
+they never collide with the uniform set's.
+"""
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from dyngrasp.datasets.dataset import (GenConfig, file_sha256, generate, grasp_row, object_record,
+    physics_state, place_sample)
+from dyngrasp.sim.episode.cpu import Randomization, run_episode
+from dyngrasp.plan.planner import Planner, PlannerConfig, PlanningError
+
+ID_OFFSET = 1_000_000
+"""Object ids of round r start at r * ID_OFFSET (the uniform set's ids are below it)."""
+
+
+def round_config(base: GenConfig, checkpoint: str | Path, round_index: int, n_objects: int, seed: int,
+                 n_top: int, n_candidates: int = 1000) -> GenConfig:
+    """The dataset configuration of on-policy round ``round_index`` (>= 1) with the DGQNN of
+    ``checkpoint``: ``base`` (the uniform set's) with its own objects, seed and policy."""
+    if isinstance(round_index, bool) or not isinstance(round_index, (int, np.integer)) or round_index < 1:
+        raise ValueError(f"on-policy rounds are numbered from 1, got {round_index!r}")
+    if isinstance(n_top, bool) or not isinstance(n_top, (int, np.integer)) or not 0 <= n_top <= base.grasps_per_object:
+        raise ValueError(f"n_top must be in [0, grasps_per_object = {base.grasps_per_object}], got {n_top!r}")
+    checkpoint = Path(checkpoint)
+    if not checkpoint.is_file():
+        raise FileNotFoundError(f"on-policy round {round_index}: checkpoint not found: {checkpoint}")
+    policy = {"round": int(round_index), "dgqnn": str(checkpoint), "dgqnn_sha256": file_sha256(checkpoint),
+              "n_top": int(n_top), "n_candidates": int(n_candidates), "id_offset": int(round_index) * ID_OFFSET}
+    return replace(base, kind="grasp", n_objects=int(n_objects), seed=int(seed), policy=policy,
+                   balance_gestures=False)
+
+
+_PLANNER: dict = {}
+
+
+def _planner(cfg: GenConfig) -> Planner:
+    """The policy's planner, loaded once per process (checked against the recorded sha256)."""
+    pol = cfg.policy
+    key = (pol["dgqnn"], pol["dgqnn_sha256"])
+    if key not in _PLANNER:
+        if file_sha256(pol["dgqnn"]) != pol["dgqnn_sha256"]:
+            raise RuntimeError(f"{pol['dgqnn']} changed since the round was configured")
+        import torch
+
+        torch.set_num_threads(1)
+        _PLANNER.clear()
+        _PLANNER[key] = Planner.from_checkpoints(
+            None, pol["dgqnn"], camera=cfg.scene.camera,
+            config=PlannerConfig(n_candidates=pol["n_candidates"], action_space=cfg.action_space))
+    return _PLANNER[key]
+
+
+def policy_rows(cfg: GenConfig, i: int) -> list[dict]:
+    """The rows of object ``i`` of an on-policy round (module level: workers pickle it)."""
+    pol = cfg.policy
+    ps = place_sample(cfg, i)
+    obj, sc, data, label = ps.obj, ps.scene, ps.data, ps.label
+    pl = _planner(cfg)
+    try:  # the planner's own view of the same depth image
+        images, est, gesture, _, occ, _ = pl.observe(ps.depth, gesture=label)
+        cand, _ = pl.candidates(np.random.default_rng([cfg.seed, i, 0]), est, gesture, occ)
+    except PlanningError:
+        return []  # nothing perceived, or nothing in C: the planner would not grasp it either
+    scores = pl.score(images, cand, est.phi0, gesture)
+    order = np.argsort(-scores, kind="stable")
+    n_top = min(pol["n_top"], len(cand))
+    rest = order[n_top:]
+    n_explore = min(cfg.grasps_per_object - n_top, len(rest))
+    explore = np.random.default_rng([cfg.seed, i, 0, 1]).choice(rest, n_explore, replace=False) if n_explore else []
+    picks = [("top", int(k), r) for r, k in enumerate(order[:n_top])] + \
+            [("explore", int(k), r) for r, k in enumerate(explore)]
+    oid = pol["id_offset"] + i
+    base = {**object_record(obj, oid, label, data, ps.pooled, ps.canonical, est, ps.sigma, cfg.seed),
+            "round": pol["round"]}
+    state = physics_state(sc, data)
+    rows = []
+    for j, (policy, k, rank) in enumerate(picks):
+        g_rng = np.random.default_rng([cfg.seed, i, j + 1])
+        rnd = Randomization.draw(g_rng, cfg.randomization)
+        res = run_episode(sc, state, est.centroid, label, cand[k], g_rng, cfg.episode, rnd).as_row()
+        rows.append(grasp_row(oid * cfg.grasps_per_object + j, j, base, cand[k], est.phi0, rnd, res,
+                              {"policy": policy, "rank": rank, "predicted": float(scores[k])}))
+    return rows
+
+
+def generate_round(cfg: GenConfig, out: str | Path, n_workers: int = 0, progress: bool = True,
+                   executor=None) -> dict:
+    """Generate (or resume) an on-policy round into ``out``; returns its manifest.
+    ``executor``: where (:class:`dyngrasp.infra.executors.ExecutorConfig`; default ``n_workers`` local
+    processes)."""
+    if not cfg.policy:
+        raise ValueError("generate_round needs a GenConfig with a policy (round_config)")
+    return generate(cfg, out, n_workers=n_workers, progress=progress, object_rows=policy_rows, executor=executor)
+
+
+__all__ = ["round_config", "generate_round", "policy_rows", "ID_OFFSET", "file_sha256"]

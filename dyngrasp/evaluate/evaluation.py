@@ -1,0 +1,707 @@
+"""Simulated evaluation of the planner and its baselines on objects never seen in training
+(paper 4.1 and Table 3).
+
+Protocol (the same as the dataset labels, :mod:`dyngrasp.sim.episode.cpu`): the object is placed at a
+random position and yaw on the table and settles; one overhead depth image is taken; each
+method plans a grasp; the grasp is executed in MuJoCo: approach, close, record the object's
+position relative to the wrist, lift 30 cm with the wrist pose unchanged, push with random
+forces in [0, 5] N, success when the object's position in the wrist frame varies by less than
+1 cm (trace of its covariance < 1 cm^2).
+
+Every method sees the same placements and the same push forces: trial ``t`` of object ``k``
+of test set ``s`` draws its placement from ``default_rng([seed, s, k, t])`` and its pushes from
+``default_rng([seed, s, k, t, 1])``, so results do not depend on the number of workers or on
+which methods are run.
+
+Methods:
+
+* ``ours``: GSNN gesture + DGQNN argmax over 1000 candidates in the constraint set C
+  (:class:`dyngrasp.plan.planner.Planner`);
+* ``ours_cem``: the same plus a cross-entropy refinement of the best candidates;
+* ``ours_round0``: ``ours`` with the DGQNN trained on the uniform data alone, before the
+  on-policy rounds (:mod:`dyngrasp.datasets.onpolicy`): what the hard examples add;
+* ``random``: the GSNN gesture and a uniformly random action in C;
+* ``centroid``: the GSNN gesture, the reference point at the perceived centroid, the hand
+  aligned with phi0, fully closed (q = 1);
+* ``static``: the GraspIt!-style quasi-static planner of :mod:`dyngrasp.plan.baselines` (it
+  knows the object model and pose; Q1 of kinematic contacts).
+
+For every executed grasp the Ferrari-Canny Q1 of the object-hand contacts after the lift
+(end of the hold, before the pushes) is recorded (0 when the object was not held).
+"""
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from dyngrasp.sim import objects, quality
+
+from dyngrasp.datasets.dataset import GenConfig, physics_state, settled_scene
+from dyngrasp.sim.gestures import gesture_label
+from dyngrasp.sim.episode.cpu import EpisodeConfig, run_episode
+from dyngrasp.infra.executors import ExecutorConfig, run_shards
+from dyngrasp.infra.parallel import pmap
+from dyngrasp.sim.perception import DepthCamera
+from dyngrasp.plan.planner import Planner, PlannerConfig, PlanningError
+from dyngrasp.infra.metrics import wilson_interval
+from dyngrasp.studies.probes import Placed
+from dyngrasp.infra.checks import ParamsError
+
+METHODS = ("ours", "ours_cem", "ours_round0", "random", "centroid", "static")  # evaluation methods
+SETS = ("unseen", "ycb", "thin")  # evaluation sets
+# --------------------------------------------------------------------------- objects
+
+@dataclass(frozen=True)
+class ObjectSource:
+    """Where a test object comes from: a named test-set member or a mesh file / YCB-like folder."""
+
+    name: str
+    test_set: str  # "unseen", "ycb", "thin" or "files"
+    path: str = ""  # for files: a mesh file or a folder with mesh.stl (+ hull_*.stl)
+    scale: float = 1.0
+    density: float = 500.0
+    mass: float | None = None
+    mass_source: str = ""  # for files: "objects.json", "--mass" or "density x volume"
+    decomposition: str = "default"  # CoACD preset of a mesh without hull files (objects.DECOMPOSITION_PRESETS)
+
+    def build(self, seed: int = 0) -> objects.ObjectModel:
+        if self.test_set == "files":
+            p = Path(self.path)
+            if p.is_dir():
+                return objects.load_object_folder(p, mass=self.mass, density=self.density, scale=self.scale,
+                                                  decomposition=self.decomposition)
+            return objects.load_mesh_object(p, mass=self.mass, density=self.density, scale=self.scale,
+                                            decomposition=self.decomposition)
+        from dyngrasp.sim import testsets
+
+        names = testsets.test_set_names(self.test_set)
+        if self.name not in names:
+            raise KeyError(f"{self.name!r} is not in the {self.test_set} test set")
+        return testsets.test_object(self.test_set, names.index(self.name), seed)
+
+
+def set_sources(which: str) -> list[ObjectSource]:
+    from dyngrasp.sim import testsets
+
+    return [ObjectSource(name, which) for name in testsets.test_set_names(which)]
+
+
+MESH_SUFFIXES = (".obj", ".stl")
+
+
+OBJECT_INDEX = "objects.json"  # name -> {"mass_kg": ..., "test50": ...}, as assets/ycb/objects.json
+
+
+def read_name_list(path: str | Path) -> list[str]:
+    """Object names from a text file: one a line, ``#`` starts a comment, blank lines ignored."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"name list not found: {path}")
+    names = [line.split("#", 1)[0].strip() for line in path.read_text().splitlines()]
+    return list(dict.fromkeys(n for n in names if n))
+
+
+def _object_index(path: Path) -> dict:
+    try:
+        index = json.loads(path.read_text())
+    except (OSError, ValueError) as exc:
+        raise ValueError(f"{path}: cannot be read as JSON ({exc})") from exc
+    if not isinstance(index, dict) or not all(isinstance(v, dict) for v in index.values()):
+        raise ValueError(f"{path}: expected an object of name -> {{\"mass_kg\": ..., \"test50\": ...}}")
+    for name, v in index.items():
+        m = v.get("mass_kg")
+        if m is not None and (isinstance(m, bool) or not isinstance(m, (int, float)) or not m > 0):
+            raise ValueError(f"{path}: mass_kg of {name!r} must be a positive number of kg, got {m!r}")
+    return index
+
+
+def folder_sources(folder: str | Path, scale: float = 1.0, density: float = 500.0,
+                   mass: float | None = None, test50: bool = False, names: list[str] | None = None,
+                   decomposition: str = "default") -> list[ObjectSource]:
+    """The objects in ``folder``, in name order.
+
+    A folder holding a ``mesh.stl`` is one object (its ``hull_*.stl`` are its collision hulls);
+    any other folder holds objects: mesh files (OBJ/STL) and sub-folders holding a ``mesh.stl``.
+    ``hull_*`` files are never objects.
+
+    The mass of an object is ``mass`` when given (``mass_source`` "--mass"), else the
+    ``mass_kg`` listed for its name in the folder's ``objects.json`` (for a folder that is itself
+    an object, the ``objects.json`` of the folder above it; "objects.json"), else ``density``
+    times its volume ("density x volume"). ``test50``: only the objects whose ``objects.json``
+    entry has ``test50`` true (ValueError without an ``objects.json``); ``names``: only those
+    (ValueError naming any that is not an object of the folder). ``decomposition``: the CoACD
+    preset of the meshes without hull files (:data:`objects.DECOMPOSITION_PRESETS`).
+    """
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise FileNotFoundError(f"objects folder not found: {folder}")
+    objects.decomposition_settings(decomposition)  # an unknown preset is an error here
+    if (folder / "mesh.stl").is_file():  # the folder is itself one object
+        found = {folder.name: folder}
+        index_file = folder / OBJECT_INDEX
+        if not index_file.is_file() and (folder.parent / OBJECT_INDEX).is_file():
+            index_file = folder.parent / OBJECT_INDEX
+    else:
+        found = {}
+        for p in sorted(folder.iterdir()):
+            if p.is_file() and p.suffix.lower() in MESH_SUFFIXES and not p.name.lower().startswith("hull_"):
+                found.setdefault(p.stem, p)
+            elif p.is_dir() and (p / "mesh.stl").is_file():
+                found.setdefault(p.name, p)
+        index_file = folder / OBJECT_INDEX
+    index = _object_index(index_file) if index_file.is_file() else None
+    if names is not None:
+        unknown = [n for n in names if n not in found]
+        if unknown:
+            have = ", ".join(sorted(found)[:20]) + (f", ... ({len(found)} in all)" if len(found) > 20 else "")
+            raise ValueError(f"not objects of {folder}: {', '.join(unknown)} (it has: {have or 'none'})")
+        found = {n: p for n, p in found.items() if n in set(names)}
+    if test50:
+        if index is None:
+            raise ValueError(f"--test50 needs an {OBJECT_INDEX} (name -> {{\"test50\": true, ...}}) in {folder}")
+        found = {n: p for n, p in found.items() if index.get(n, {}).get("test50") is True}
+    out = []
+    for n, p in sorted(found.items()):
+        entry = (index or {}).get(n, {})
+        if mass is not None:
+            m, src = mass, "--mass"
+        elif entry.get("mass_kg") is not None:
+            m, src = float(entry["mass_kg"]), OBJECT_INDEX
+        else:
+            m, src = None, "density x volume"
+        out.append(ObjectSource(n, "files", str(p), scale, density, m, src, decomposition))
+    return out
+
+
+def decomposition_meshes(sources: list[ObjectSource]) -> list[tuple[str, float]]:
+    """``(mesh file, scale)`` of the sources whose building runs a convex decomposition: mesh
+    files and object folders without ``hull_*.stl`` (for :func:`objects.predecompose`)."""
+    out = []
+    for s in sources:
+        if s.test_set != "files":
+            continue
+        p = Path(s.path)
+        if p.is_dir():
+            if not any(p.glob("hull_*.stl")) and (p / "mesh.stl").is_file():
+                out.append((str(p / "mesh.stl"), s.scale))
+        else:
+            out.append((str(p), s.scale))
+    return out
+
+
+# --------------------------------------------------------------------------- configuration
+
+@dataclass(frozen=True)
+class EvalConfig:
+    trials: int = 3  # placements per object
+    seed: int = 11
+    methods: tuple = ("ours", "random", "centroid", "static")
+    gsnn_checkpoint: str = "models/gsnn.pt"
+    dgqnn_checkpoint: str = "models/dgqnn.pt"
+    dgqnn_round0_checkpoint: str = "models/dgqnn_round0.pt"  # of ours_round0: before the on-policy rounds
+    planner: PlannerConfig = field(default_factory=PlannerConfig)
+    cem_iterations: int = 3  # of the ours_cem method
+    static_samples: int = 200
+    static_anneal: int = 200
+    gen: GenConfig = field(default_factory=lambda: GenConfig(kind="grasp", n_objects=1))
+
+    def __post_init__(self):
+        if isinstance(self.trials, bool) or not isinstance(self.trials, (int, np.integer)) or self.trials < 1:
+            raise ValueError(f"evaluation trials must be a positive integer, got {self.trials!r}")
+        for m in self.methods:
+            if m not in METHODS:
+                raise ValueError(f"unknown evaluation method {m!r}; expected some of {', '.join(METHODS)}")
+        if not self.methods:
+            raise ValueError("evaluation needs at least one method")
+
+    @property
+    def episode(self) -> EpisodeConfig:
+        return self.gen.episode
+
+    @classmethod
+    def from_params(cls, params: dict) -> "EvalConfig":
+        """The evaluation of params ``evaluate``, in the world of a one-object grasp dataset."""
+        ev = params.get("evaluate")
+        if ev is None:
+            raise ParamsError("params: missing section 'evaluate'")
+        gen = GenConfig.from_params(params, "grasp", n_objects=1)
+        return cls(trials=int(ev["trials"]), seed=int(ev["seed"]), methods=tuple(ev["methods"]),
+                   gsnn_checkpoint=str(ev["gsnn_checkpoint"]), dgqnn_checkpoint=str(ev["dgqnn_checkpoint"]),
+                   dgqnn_round0_checkpoint=str(ev["dgqnn_round0_checkpoint"]),
+                   planner=PlannerConfig(n_candidates=int(ev["n_candidates"]), action_space=gen.action_space,
+                                         pregrasp_height=gen.episode.pregrasp_height),
+                   cem_iterations=int(ev["cem_iterations"]), static_samples=int(ev["static_samples"]),
+                   static_anneal=int(ev["static_anneal"]), gen=gen)
+
+
+# --------------------------------------------------------------------------- one trial
+
+PLANNER_CACHE: dict = {}
+
+
+def planners(cfg: EvalConfig) -> dict[str, Planner]:
+    """The planners of this process (loaded once per worker)."""
+    key = (cfg.gsnn_checkpoint, cfg.dgqnn_checkpoint, cfg.dgqnn_round0_checkpoint, cfg.methods, repr(cfg.planner),
+           cfg.cem_iterations, cfg.gen.scene.camera)
+    if key not in PLANNER_CACHE:
+        from dataclasses import replace
+
+        base = Planner.from_checkpoints(cfg.gsnn_checkpoint, cfg.dgqnn_checkpoint, camera=cfg.gen.scene.camera,
+                                        config=cfg.planner)
+        cem = Planner(base.gsnn, base.dgqnn, camera=cfg.gen.scene.camera,
+                      config=replace(cfg.planner, cem_iterations=cfg.cem_iterations))
+        out = {"ours": base, "ours_cem": cem}
+        if "ours_round0" in cfg.methods:
+            r0 = Planner.from_checkpoints(None, cfg.dgqnn_round0_checkpoint, camera=cfg.gen.scene.camera,
+                                          config=cfg.planner)
+            out["ours_round0"] = Planner(base.gsnn, r0.dgqnn, camera=cfg.gen.scene.camera, config=cfg.planner)
+        PLANNER_CACHE.clear()
+        PLANNER_CACHE[key] = out
+    return PLANNER_CACHE[key]
+
+
+class Q1AfterLift:
+    """Episode recorder: the object-hand contacts at the end of the hold after the lift."""
+
+    def __init__(self, torque_scale: float):
+        self.torque_scale = torque_scale
+        self.contacts = (np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0))
+        self.center = np.zeros(3)
+        self.object_rotation = np.eye(3)  # object body frame (= its resting frame, yawed) in world
+
+    def __call__(self, phase, m, d):
+        if phase == "hold_lifted":
+            self.contacts = quality.mujoco_contacts(m, d)
+            self.center = d.body("object").xipos.copy()
+            self.object_rotation = d.body("object").xmat.reshape(3, 3).copy()
+
+    def resting_face_fraction(self, cos_min: float = 0.9) -> float:
+        """Fraction of the contacts on the face the object rested on the table with: their
+        inward normal, in the object's frame, points up (the dynamic grasp's scoop)."""
+        n = self.contacts[1]
+        if not len(n):
+            return 0.0
+        up = (n @ self.object_rotation)[:, 2]  # R^T n, z component
+        return float(np.mean(up > cos_min))
+
+    def q1(self) -> float:
+        p, n, mu = self.contacts
+        return quality.q1(p, n, mu, self.center, torque_scale=self.torque_scale) if len(p) else 0.0
+
+
+class LastOnly:
+    """Wraps a recorder so that it only sees the last step of each phase it asks for."""
+
+    def __init__(self, rec, phase="hold_lifted", every=10):
+        self.rec, self.phase, self.every, self.k = rec, phase, every, 0
+
+    def __call__(self, phase, m, d):
+        if phase == self.phase:
+            self.k += 1
+            if self.k % self.every == 0:
+                self.rec(phase, m, d)
+
+
+def observed_scene(obj, xy, yaw: float, cfg: EvalConfig):
+    """``obj`` placed at ``xy``, ``yaw``, settled, and its overhead depth image: (scene, data, depth)."""
+    sc, d = settled_scene(obj, xy, yaw, cfg.gen)
+    with DepthCamera(sc) as cam:
+        depth = cam.render(d)
+    return sc, d, depth
+
+
+def place_trial(obj, cfg: EvalConfig, set_index: int, k: int, t: int):
+    """Placement of trial ``t`` of object ``k``: settled scene, its state, the depth image."""
+    rng = np.random.default_rng([cfg.seed, set_index, k, t])
+    half = cfg.gen.workspace_half
+    xy = rng.uniform(-half, half, 2)
+    yaw = float(rng.uniform(-np.pi, np.pi))
+    sc, d, depth = observed_scene(obj, xy, yaw, cfg)
+    return sc, d, depth, xy, yaw
+
+
+def static_planner(sc, state, obj, cfg: EvalConfig):
+    """The static baseline for one placement, with the evaluation's search budget and action space."""
+    from dyngrasp.plan.baselines import StaticGraspPlanner, StaticPlannerConfig
+
+    return StaticGraspPlanner(sc, state, obj, StaticPlannerConfig(
+        n_samples=cfg.static_samples, n_anneal=cfg.static_anneal, action_space=cfg.planner.action_space))
+
+
+def _plan(method, cfg, planners, sc, d, state, obj, depth, rng):
+    """(gesture, action, centroid, predicted, plan_time, timings, extra) of one method."""
+    extra = {}
+    if method in ("ours", "ours_cem", "ours_round0"):
+        p = planners[method].plan(depth, rng)
+        return p.gesture, p.action, p.centroid, p.predicted_quality, p.timings["total"], p.timings, extra
+    if method == "random":
+        p = planners["ours"].random_feasible(depth, rng)
+        return p.gesture, p.action, p.centroid, math.nan, p.timings["total"], {}, extra
+    if method == "centroid":
+        p = planners["ours"].centroid_heuristic(depth)
+        return p.gesture, p.action, p.centroid, math.nan, p.timings["total"], {}, extra
+    plan = static_planner(sc, state, obj, cfg).plan(rng)
+    extra = {"static_q1": plan.q1, "static_force_closure": bool(plan.force_closure)}
+    return plan.gesture, plan.action, plan.centroid, math.nan, plan.plan_time_s, {}, extra
+
+
+def run_trial(args) -> list[dict]:
+    """All methods on trial ``t`` of object ``k`` of set ``set_index`` (module level: picklable)."""
+    source, cfg, set_index, k, t = args
+    obj = source.build(cfg.seed)
+    sc, d, depth, xy, yaw = place_trial(obj, cfg, set_index, k, t)
+    state = physics_state(sc, d)
+    pls = planners(cfg)
+    radius = quality.object_radius(obj)
+    base = {"test_set": source.test_set, "object": source.name, "object_index": k, "trial": t,
+            "x0": float(xy[0]), "y0": float(xy[1]), "yaw0": yaw, "mass_kg": obj.mass,
+            "longest_m": float(obj.extents.max()), "label_gesture": gesture_label(obj.extents)}
+    rows = []
+    for method in cfg.methods:
+        plan_rng = np.random.default_rng([cfg.seed, set_index, k, t, 2, METHODS.index(method)])
+        push_rng = np.random.default_rng([cfg.seed, set_index, k, t, 1])
+        row = {**base, "method": method}
+        try:
+            g, u, centroid, pred, ptime, timings, extra = _plan(method, cfg, pls, sc, d, state, obj,
+                                                                 depth, plan_rng)
+        except PlanningError as exc:
+            rows.append({**row, "success": False, "failure": "planning_failed", "detail": str(exc), "Q": -1.0,
+                         "q1_after_lift": 0.0})
+            continue
+        rec = Q1AfterLift(radius)
+        r = run_episode(sc, state, centroid, g, u, push_rng, cfg.episode, recorder=LastOnly(rec))
+        held = bool(r.lifted)  # it came up with the hand and was still held after the hold
+        row.update({"gesture": g, **{f"u_{n}": float(v) for n, v in zip("x y z psi theta phi q".split(), u)},
+                    "predicted_quality": pred, "plan_time_s": ptime,
+                    **{f"time_{kk}_s": vv for kk, vv in timings.items()},
+                    "success": bool(r.success), "failure": r.failure, "detail": r.detail, "Q": r.Q,
+                    "x_cm2": r.x_cm2, "lifted": bool(r.lifted),
+                    "q1_after_lift": rec.q1() if held else 0.0,
+                    "n_contacts_after_lift": len(rec.contacts[0]) if held else 0,
+                    "resting_face_contacts": rec.resting_face_fraction() if held else 0.0,
+                    **extra})
+        rows.append(row)
+    return rows
+
+
+# --------------------------------------------------------------------------- runs
+
+def evaluate(sources_by_set: dict[str, list[ObjectSource]], cfg: EvalConfig, n_workers: int = 0,
+             progress: bool = True, executor: ExecutorConfig | None = None,
+             client=None) -> tuple[pd.DataFrame, list[dict]]:
+    """Run every trial; returns (one row per trial and method, skipped objects with their error).
+
+    An object that cannot be built (a broken mesh) is reported in the skipped list, never
+    stops the run. ``executor``: where the trials run (default: ``n_workers`` local processes);
+    the rows do not depend on it.
+    """
+    jobs, skipped, _ = trial_jobs(sources_by_set, cfg)
+    return pd.DataFrame(run_trials(jobs, n_workers, progress, executor, client)), skipped
+
+
+def trial_jobs(sources_by_set: dict[str, list[ObjectSource]], cfg: EvalConfig):
+    """The trials :func:`evaluate` runs: (jobs, skipped objects with their error, the built
+    objects by (set, name)). Each object is built once here, so a broken mesh fails early and
+    cheaply and never stops the run."""
+    jobs, skipped, built = [], [], {}
+    for s, (which, sources) in enumerate(sources_by_set.items()):
+        set_index = SETS.index(which) if which in SETS else len(SETS) + s
+        for k, src in enumerate(sources):
+            try:
+                built[(which, src.name)] = src.build(cfg.seed)
+            except (objects.MeshError, FileNotFoundError, ValueError) as exc:
+                skipped.append({"test_set": which, "object": src.name, "error": f"{type(exc).__name__}: {exc}"})
+                continue
+            jobs.extend((src, cfg, set_index, k, t) for t in range(cfg.trials))
+    return jobs, skipped, built
+
+
+def run_trials(jobs: list, n_workers: int = 0, progress: bool = True, executor: ExecutorConfig | None = None,
+               client=None) -> list[dict]:
+    """The rows of :func:`run_trial` over ``jobs``, in order, on ``executor`` (default: ``n_workers``
+    local processes; a Dask cluster: :mod:`dyngrasp.infra.executors`), a bar counting trials. A trial
+    that keeps failing is reported (:class:`~dyngrasp.infra.executors.ShardError`), never skipped."""
+    executor = executor or ExecutorConfig("local", int(n_workers))
+    return [r for trial in run_shards(run_trial, jobs, executor, desc="evaluation", progress=progress, unit="trial",
+                                      client=client) for r in trial]
+
+
+def _rate(df: pd.DataFrame) -> dict:
+    n, s = int(len(df)), int(df["success"].sum()) if len(df) else 0
+    lo, hi = wilson_interval(s, n)
+    return {"success_rate": s / n if n else math.nan, "n_trials": n, "n_successes": s, "ci95": [lo, hi]}
+
+
+def mean_interval(x, z: float = 1.959964) -> list[float]:
+    """Normal-approximation 95 % interval of a mean (``[nan, nan]`` for fewer than 2 values)."""
+    x = pd.Series(x, dtype=float).dropna()
+    if len(x) < 2:
+        return [math.nan, math.nan]
+    half = z * float(x.std(ddof=1)) / math.sqrt(len(x))
+    return [float(x.mean()) - half, float(x.mean()) + half]
+
+
+def planning_times(dm: pd.DataFrame) -> dict:
+    """Median and p95 wall time per plan, and the median of each part of our planner's plan.
+
+    Wall times depend on the machine and its load: they are reported apart from the result
+    metrics (``summary["planning_time_s"]``, written to ``timings/``), so that a re-run with the
+    same parameters leaves the metric files unchanged.
+    """
+    pt = dm["plan_time_s"].dropna()
+    out = {"median": float(pt.median()) if len(pt) else math.nan,
+           "p95": float(pt.quantile(0.95)) if len(pt) else math.nan}
+    for part in ("image_processing", "gesture_selection", "action_selection"):
+        col = f"time_{part}_s"
+        if col in dm and dm[col].notna().any():
+            out[part] = float(dm[col].median())
+    return out
+
+
+def summarize(df: pd.DataFrame, skipped: list[dict] | None = None) -> dict:
+    """Metrics per method: success per set with Wilson intervals, Q1 per set with 95 % intervals,
+    failures, per object; planning times apart, in ``summary["planning_time_s"][method]``."""
+    out = {"methods": {}, "skipped_objects": skipped or [], "planning_time_s": {}}
+    for method, dm in df.groupby("method", sort=False):
+        m = {"overall": _rate(dm)}
+        for which, ds in dm.groupby("test_set", sort=False):
+            r = _rate(ds)
+            m[f"{which}_success_rate"] = r["success_rate"]
+            m[f"{which}"] = r
+        out.setdefault("planning_time_s", {})[method] = planning_times(dm)
+        m["q1_after_lift_mean"] = float(dm["q1_after_lift"].mean())
+        for which, ds in dm.groupby("test_set", sort=False):
+            m[which]["q1_after_lift_mean"] = float(ds["q1_after_lift"].mean())
+            m[which]["q1_after_lift_ci95"] = mean_interval(ds["q1_after_lift"])
+            if "static_q1" in ds and ds["static_q1"].notna().any():
+                m[which]["static_q1_mean"] = float(ds["static_q1"].mean())
+                m[which]["static_q1_ci95"] = mean_interval(ds["static_q1"])
+        ok = dm[dm["success"]]
+        m["q1_after_lift_mean_successful"] = float(ok["q1_after_lift"].mean()) if len(ok) else math.nan
+        if "static_q1" in dm:
+            m["static_q1_mean"] = float(dm["static_q1"].mean())
+            m["static_force_closure_rate"] = float(dm["static_force_closure"].astype(float).mean())
+        m["failures"] = {k: int(v) for k, v in dm.loc[~dm["success"], "failure"].value_counts().items()}
+        if "gesture" in dm and "label_gesture" in dm:
+            planned = dm[dm["gesture"].notna()]
+            m["gesture_rule_agreement"] = {
+                which: float((ds["gesture"] == ds["label_gesture"]).mean())
+                for which, ds in list(planned.groupby("test_set", sort=False)) + [("all", planned)] if len(ds)}
+        per_obj = []
+        for (which, name), do in dm.groupby(["test_set", "object"], sort=False):
+            fails = do.loc[~do["success"], "failure"].value_counts()
+            per_obj.append({"test_set": which, "object": name, "trials": int(len(do)),
+                            "successes": int(do["success"].sum()),
+                            "failures": {k: int(v) for k, v in fails.items()},
+                            "longest_m": float(do["longest_m"].iloc[0])})
+        m["per_object"] = per_obj
+        out["methods"][method] = m
+    return out
+
+
+def headline(summary: dict, method: str = "ours") -> dict:
+    """The top-level keys of metrics/evaluation.json for one method."""
+    m = summary["methods"][method]
+    out = {}
+    for which in SETS:
+        if which in m:
+            out[f"{which}_success_rate"] = m[which]["success_rate"]
+            out[f"{which}_trials"] = m[which]["n_trials"]
+            out[f"{which}_ci95"] = m[which]["ci95"]
+    if "gesture_rule_agreement" in m:
+        out["gesture_rule_agreement"] = m["gesture_rule_agreement"]
+    return out
+
+
+def save_results(path: str | Path, df: pd.DataFrame, summary: dict, extra: dict | None = None) -> Path:
+    """Write the metrics and per-trial rows as one JSON file (for the CLI)."""
+    from dyngrasp.infra.metrics import write_metrics
+
+    payload = {**(extra or {}), **summary, "trials": json.loads(df.to_json(orient="records"))}
+    return write_metrics(path, payload)
+
+
+def replay(source: ObjectSource, cfg: EvalConfig, set_index: int, k: int, t: int, method: str):
+    """Re-run one evaluated trial of ``method`` exactly, returning (Placed, gesture, action,
+    push rng) for recording frames (the figures)."""
+    obj = source.build(cfg.seed)
+    sc, d, depth, _, _ = place_trial(obj, cfg, set_index, k, t)
+    state = physics_state(sc, d)
+    plan_rng = np.random.default_rng([cfg.seed, set_index, k, t, 2, METHODS.index(method)])
+    g, u, centroid, *_ = _plan(method, cfg, planners(cfg), sc, d, state, obj, depth, plan_rng)
+    placed = Placed(sc, state, np.asarray(centroid), 0.0, g)
+    return placed, g, u, np.random.default_rng([cfg.seed, set_index, k, t, 1])
+
+
+def config_dict(cfg: EvalConfig) -> dict:
+    d = asdict(cfg)
+    d.pop("gen", None)
+    return json.loads(json.dumps(d, default=str))
+
+
+
+def trial_frames(row: dict, sources: dict[str, list[ObjectSource]], cfg: EvalConfig,
+                 phases=("close_thumb", "hold_lifted"), **frame_kw):
+    """Re-run the evaluated trial ``row`` (a row of :func:`evaluate`'s frame) and render one
+    frame at the end of each of ``phases``. Returns (episode result, {phase: image}, pixels per
+    metre at the object, for a scale bar)."""
+    from dyngrasp.studies.probes import record_frames
+    from dyngrasp.sim.render import px_per_m
+
+    which = row["test_set"]
+    set_index = SETS.index(which) if which in SETS else len(SETS) + list(sources).index(which)
+    src = sources[which][int(row["object_index"])]
+    placed, g, u, push_rng = replay(src, cfg, set_index, int(row["object_index"]), int(row["trial"]),
+                                    row["method"])
+    res, frames = record_frames(placed, u, push_rng, cfg.episode, phases=phases, **frame_kw)
+    size = frame_kw.get("size", (240, 320))
+    return res, frames, px_per_m(placed.scene.model, frame_kw.get("distance", 0.35), size[0])
+
+
+# --------------------------------------------------------------------------- where the shortfall comes from
+
+def _placed_candidates(source, cfg: EvalConfig, set_index: int, k: int, t: int, pl: Planner):
+    """Placement ``t`` of object ``k`` and ``pl``'s view of it: (scene, physics state, images,
+    pose estimate, GSNN gesture, candidates in C, the rng that drew them), or None when the
+    planner sees nothing to grasp. The candidate study and the lever ablation share it, so
+    both rank the same candidates."""
+    obj = source.build(cfg.seed)
+    sc, d, depth, _, _ = place_trial(obj, cfg, set_index, k, t)
+    state = physics_state(sc, d)
+    rng = np.random.default_rng([cfg.seed, set_index, k, t, 3])
+    try:
+        images, est, gesture, _, occ, _ = pl.observe(depth)
+        cand, _ = pl.candidates(rng, est, gesture, occ)
+    except PlanningError:
+        return None
+    return sc, state, images, est, gesture, cand, rng
+
+
+def _study_trial(args) -> list[dict]:
+    """Execute the DGQNN's ``n_top`` best and ``n_random`` random candidates of C on one placement."""
+    source, cfg, set_index, k, t, n_top, n_random = args
+    pl = planners(cfg)["ours"]
+    placed = _placed_candidates(source, cfg, set_index, k, t, pl)
+    if placed is None:
+        return []
+    sc, state, images, est, gesture, cand, rng = placed
+    scores = pl.score(images, cand, est.phi0, gesture)
+    order = np.argsort(-scores, kind="stable")
+    picks = [("top", int(i), r) for r, i in enumerate(order[:n_top])]
+    picks += [("random", int(i), r) for r, i in enumerate(rng.choice(len(cand), min(n_random, len(cand)),
+                                                                       replace=False))]
+    rows = []
+    for kind, i, r in picks:
+        res = run_episode(sc, state, est.centroid, gesture, cand[i], np.random.default_rng([cfg.seed, set_index, k, t, 1]),
+                          cfg.episode)
+        rows.append({"test_set": source.test_set, "object": source.name, "trial": t, "gesture": gesture, "pick": kind,
+                     "rank": r, "score": float(scores[i]), "success": bool(res.success), "failure": res.failure})
+    return rows
+
+
+def candidate_study(sources_by_set: dict[str, list[ObjectSource]], cfg: EvalConfig, n_top: int = 10,
+                    n_random: int = 20, trials: int = 1, n_workers: int = 0, progress: bool = True) -> pd.DataFrame:
+    """Execute many candidates of the same placements: the DGQNN's top ``n_top`` and ``n_random``
+    uniform draws from C (first ``trials`` placements of every object, the same as the evaluation's).
+
+    It separates the two possible causes of a low success rate: the random rows estimate how many
+    grasps in C succeed at all (and, best of ``n_random``, whether any does: an oracle bound), and
+    the scores of all executed rows give the DGQNN's ranking quality (ROC AUC) on unseen objects.
+    """
+    jobs = []
+    for s, (which, sources) in enumerate(sources_by_set.items()):
+        set_index = SETS.index(which) if which in SETS else len(SETS) + s
+        jobs += [(src, cfg, set_index, k, t, n_top, n_random) for k, src in enumerate(sources) for t in range(trials)]
+    rows = [r for trial in pmap(_study_trial, jobs, n_workers, desc="candidate study", progress=progress) for r in trial]
+    return pd.DataFrame(rows)
+
+
+def study_summary(df: pd.DataFrame) -> dict:
+    """Success of random and top-ranked candidates, the oracle bound and the DGQNN's AUC."""
+    from dyngrasp.learn.scores import roc_auc
+
+    if not len(df):
+        return {}
+    out = {}
+    for which, d in list(df.groupby("test_set")) + [("all", df)]:
+        rnd, top = d[d["pick"] == "random"], d[d["pick"] == "top"]
+        per = d.groupby(["object", "trial"])
+        y = d["success"].to_numpy(int)
+        out[which] = {
+            "placements": int(per.ngroups),
+            "random_candidate_success": float(rnd["success"].mean()) if len(rnd) else math.nan,
+            "top_candidate_success": float(top["success"].mean()) if len(top) else math.nan,
+            "top1_success": float(top[top["rank"] == 0]["success"].mean()) if len(top) else math.nan,
+            "oracle_any_random": float(rnd.groupby(["object", "trial"])["success"].any().mean()) if len(rnd) else math.nan,
+            "oracle_any_executed": float(per["success"].any().mean()),
+            "dgqnn_auc_executed": roc_auc(d["score"].to_numpy(), y) if 0 < y.sum() < len(y) else math.nan,
+        }
+    return out
+
+
+# --------------------------------------------------------------------------- lever ablation
+
+def _ablation_trial(args) -> list[dict]:
+    """Every DGQNN variant's first choice on one placement (the GSNN gesture, the same candidates)."""
+    source, cfg, set_index, k, t, variants = args
+    base = _ablation_planner(next(iter(variants.values())), cfg, with_gsnn=True)
+    placed = _placed_candidates(source, cfg, set_index, k, t, base)
+    if placed is None:
+        return []
+    sc, state, images, est, gesture, cand, _ = placed
+    rows = []
+    for name, path in variants.items():
+        pl = _ablation_planner(path, cfg)
+        scores = pl.score(images, cand, est.phi0, gesture)
+        i = int(np.argmax(scores))
+        res = run_episode(sc, state, est.centroid, gesture, cand[i], np.random.default_rng([cfg.seed, set_index, k, t, 1]),
+                          cfg.episode)
+        rows.append({"test_set": source.test_set, "object": source.name, "trial": t, "gesture": gesture,
+                     "variant": name, "score": float(scores[i]), "success": bool(res.success), "failure": res.failure})
+    return rows
+
+
+_ABLATION: dict = {}
+
+
+def _ablation_planner(path: str, cfg: EvalConfig, with_gsnn: bool = False) -> Planner:
+    """A variant's planner (cached per process); ``with_gsnn``: with the evaluation's GSNN."""
+    key = (str(path), cfg.gen.scene.camera, repr(cfg.planner), cfg.gsnn_checkpoint if with_gsnn else None)
+    if key not in _ABLATION:
+        _ABLATION[key] = Planner.from_checkpoints(cfg.gsnn_checkpoint if with_gsnn else None, path,
+                                                  camera=cfg.gen.scene.camera, config=cfg.planner)
+    return _ABLATION[key]
+
+
+def ablation_study(sources_by_set: dict[str, list[ObjectSource]], cfg: EvalConfig, variants: dict[str, str],
+                   trials: int = 1, n_workers: int = 0, progress: bool = True) -> pd.DataFrame:
+    """Top-1 success of several DGQNN checkpoints (``variants``: name -> path) on the same
+    placements (the first ``trials`` of every object, those of the candidate study), the same
+    GSNN gesture, the same 1000 candidates of C and the same pushes: only the ranking differs,
+    so each row of the table is one lever's effect on the planner's first choice."""
+    if not variants:
+        return pd.DataFrame()
+    jobs = []
+    for s, (which, sources) in enumerate(sources_by_set.items()):
+        set_index = SETS.index(which) if which in SETS else len(SETS) + s
+        jobs += [(src, cfg, set_index, k, t, dict(variants)) for k, src in enumerate(sources) for t in range(trials)]
+    rows = [r for trial in pmap(_ablation_trial, jobs, n_workers, desc="lever ablation", progress=progress)
+            for r in trial]
+    return pd.DataFrame(rows)
+
+
+def ablation_table(df: pd.DataFrame) -> pd.DataFrame:
+    """Top-1 success per variant (rows, in the given order) and test set (columns), with the
+    number of placements."""
+    if not len(df):
+        return pd.DataFrame()
+    order = list(dict.fromkeys(df["variant"]))
+    t = df.pivot_table(index="variant", columns="test_set", values="success", aggfunc="mean").reindex(order)
+    t["all"] = df.groupby("variant")["success"].mean().reindex(order)
+    t["placements"] = df.groupby("variant").size().reindex(order)
+    return t

@@ -1,0 +1,59 @@
+"""Wall times: kept in ``timings/*.json``, apart from the result metrics in ``metrics/*.json``.
+
+A wall time depends on the machine and its load, so a re-run with the same parameters changes
+it; the result metrics do not change. Every timing file names the CPU it was measured on.
+"""
+from __future__ import annotations
+
+import json
+import os
+import platform
+from functools import lru_cache
+from pathlib import Path
+
+from dyngrasp.infra.metrics import write_metrics
+
+
+@lru_cache(maxsize=1)
+def cpu_name() -> str:
+    """The CPU model and the cores this process may use, e.g. ``"AMD EPYC 7B13, 2 cores"``."""
+    model = ""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.lower().startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    model = model or platform.processor() or platform.machine() or "unknown CPU"
+    return f"{model}, {available_cores()} cores"
+
+
+def available_cores() -> int:
+    """Cores this process may run on (the affinity mask where the OS has one)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not Linux
+        return os.cpu_count() or 1
+
+
+def write_timings(path: str | Path, timings: dict) -> Path:
+    """Write a timing file (JSON, sorted keys), adding the CPU it was measured on."""
+    return write_metrics(path, {**timings, "cpu": cpu_name()}, digits=4)
+
+
+def read(path: str | Path) -> dict:
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"timing file {path} not found (run its stage: dvc repro)")
+    return json.loads(path.read_text())
+
+
+def notebook_duration_s(path: str | Path) -> float | None:
+    """The wall time papermill recorded for an executed notebook (None if it has none)."""
+    try:
+        nb = json.loads(Path(path).read_text())
+    except (OSError, ValueError):
+        return None
+    d = nb.get("metadata", {}).get("papermill", {}).get("duration")
+    return float(d) if d is not None else None

@@ -1,0 +1,459 @@
+"""The grasp planner pi(y): depth image -> (gesture, action) with GSNN and DGQNN (paper 3.3).
+
+From one overhead depth image (native resolution, metric depth [m]) and the camera model:
+
+1. **image processing**: the object's centroid and yaw ``phi0`` are estimated from the
+   depth image (:func:`dyngrasp.sim.perception.estimate_pose`); the image is min-pooled to the
+   paper's 32 x 24 and turned into the canonical height map (centred on the centroid, turned
+   by ``phi0``: :func:`dyngrasp.sim.perception.canonical_heightmap`); each network takes the
+   32 x 24 view it was trained on (``view_cell_m``), the DGQNN its actions in the same frame;
+2. **gesture selection**: the argmax of the GSNN;
+3. **action selection**: ``n_candidates`` (1000) actions are drawn uniformly from the
+   paper's space around the centroid (x, y, z in [-3, 3] cm, phi in phi0 +- 1.57 rad,
+   theta in [-0.1, 0.6] rad, psi in [-0.2, 0.2] rad, q in its range); for the precision and
+   medium-wrap gestures the hand is aligned with the object (``phi = phi0``), as the paper
+   says. Candidates outside the constraint set C are removed, the rest are scored by one
+   batched DGQNN pass (one image pass, a batch of action passes; no Python loop over
+   candidates) and the argmax is executed. An optional cross-entropy-method refinement
+   (GQ-CNN's CEM policy) re-samples around the best candidates.
+
+The constraint set C (everything is computed from the depth image and the hand model):
+
+* **pre-grasp collision**: the hand, pre-shaped for the gesture (fingers open) at the
+  pre-grasp pose (the grasp pose raised by ``pregrasp_height``, where the approach starts)
+  must not touch the table or the object. The hand's collision geoms are approximated by
+  spheres in the hand frame (capsules, boxes and cylinders filled with spheres); a sphere
+  collides with the table when its lowest point is below the table plus a clearance, and
+  with the object when its lowest point lies *behind the observed surface*: deeper along
+  the camera ray than the depth image (min-filtered over the sphere's footprint) shows, i.e.
+  inside the space the object occupies or shadows (the usual 2.5-D occupancy of a single
+  overhead view; conservative for overhangs);
+* **reach**: the wrist, at the pre-grasp and at the grasp pose, lies within the arm's reach
+  (a Kinova Jaco 2 with 0.90 m reach on a base beside the table, ``ArmReach``), and the back
+  of the hand faces up (approach from above, never from below the table).
+
+Units: metres and radians; the paper's cm are converted.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import torch
+from scipy.ndimage import minimum_filter
+
+from dyngrasp.sim import gestures, perception
+from dyngrasp.sim.actions import ActionSpace
+from dyngrasp.sim.actions import GRASP_CENTER_LOCAL
+from dyngrasp.sim.episode.cpu import is_hand_body, preshape
+from dyngrasp.learn.nets import DGQNN, GSNN, action_input, image_for
+from dyngrasp.sim.scene import CameraConfig, build_scene, set_wrist_pose
+from dyngrasp.learn.checkpoints import load_checkpoint
+
+MIN_SPHERE_RADIUS = 0.004  # m; the smallest sphere of the hand's sphere model
+ALIGNED_GESTURES = ("medium_wrap", "precision")
+"""Gestures for which the hand is aligned with the object (phi = phi0), as in the paper."""
+
+
+@dataclass(frozen=True)
+class ArmReach:
+    """Reachable wrist positions of the arm (a Kinova Jaco 2: 0.90 m reach).
+
+    The arm's base stands ``base`` (m, world) beside the table; a wrist position is
+    reachable when its distance from the base is in [min_reach, reach] and it is above the
+    table. ``max_tilt`` bounds the angle between the back of the hand and the vertical.
+    """
+
+    base: tuple = (-0.45, 0.0, 0.0)
+    reach: float = 0.90
+    min_reach: float = 0.15
+    max_tilt: float = np.deg2rad(80.0)
+
+    def __post_init__(self):
+        if not (0 < self.min_reach < self.reach):
+            raise ValueError(f"arm reach needs 0 < min_reach < reach, got {self.min_reach}, {self.reach}")
+        if not (0 < self.max_tilt <= np.pi):
+            raise ValueError(f"arm max_tilt must be in (0, pi], got {self.max_tilt}")
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """Sampling, constraint and refinement settings of the planner (SI units)."""
+
+    n_candidates: int = 1000
+    action_space: ActionSpace = field(default_factory=ActionSpace)
+    aligned_gestures: tuple = ALIGNED_GESTURES
+    pregrasp_height: float = 0.10  # must equal the episode's (the approach starts there)
+    table_clearance: float = 0.002  # lowest sphere point at least this far above the table
+    object_clearance: float = 0.002  # and this far in front of the observed surface
+    arm: ArmReach = field(default_factory=ArmReach)
+    cem_iterations: int = 0  # 0: the paper's planner (sample, filter, argmax)
+    cem_samples: int = 250  # candidates per refinement iteration
+    cem_elite: int = 25  # best candidates the next Gaussian is fitted to
+    threads: int = 1  # torch threads for the networks (small batches: 1 is fastest)
+
+    def __post_init__(self):
+        if isinstance(self.action_space, dict):
+            object.__setattr__(self, "action_space", ActionSpace(**self.action_space))
+        for k in ("n_candidates", "cem_samples", "cem_elite", "threads"):
+            v = getattr(self, k)
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
+                raise ValueError(f"planner {k} must be a positive integer, got {v!r}")
+        if isinstance(self.cem_iterations, bool) or not isinstance(self.cem_iterations, (int, np.integer)) \
+                or self.cem_iterations < 0:
+            raise ValueError(f"planner cem_iterations must be a non-negative integer, got {self.cem_iterations!r}")
+        if self.cem_elite > self.cem_samples:
+            raise ValueError("planner cem_elite cannot exceed cem_samples")
+        for g in self.aligned_gestures:
+            gestures.check_gesture(g)
+        if self.pregrasp_height < 0:
+            raise ValueError("planner pregrasp_height must be >= 0")
+
+
+# --------------------------------------------------------------------------- hand spheres
+
+@dataclass(frozen=True)
+class HandSpheres:
+    """The pre-shaped hand of each gesture as spheres in the hand frame: centres (M, 3), radii (M,)."""
+
+    centers: dict
+    radii: dict
+
+
+def _geom_spheres(gtype, size, pos, R) -> tuple[np.ndarray, np.ndarray]:
+    """Spheres covering one collision geom (world frame of the posed model)."""
+    gtype = mujoco.mjtGeom(int(gtype))
+    if gtype == mujoco.mjtGeom.mjGEOM_SPHERE:
+        return pos[None], np.array([size[0]])
+    if gtype in (mujoco.mjtGeom.mjGEOM_CAPSULE, mujoco.mjtGeom.mjGEOM_CYLINDER):
+        r, h = float(size[0]), float(size[1])
+        n = max(2, int(np.ceil(2 * h / max(r, 1e-3))) + 1)
+        s = np.linspace(-h, h, n)
+        c = pos[None] + s[:, None] * R[:, 2][None]
+        if gtype == mujoco.mjtGeom.mjGEOM_CYLINDER:
+            r = float(np.hypot(r, h / (n - 1)))  # cover the flat ends' rim too
+        return c, np.full(n, r)
+    if gtype == mujoco.mjtGeom.mjGEOM_BOX:
+        half = np.asarray(size[:3], float)
+        r = max(float(half.min()), MIN_SPHERE_RADIUS)  # thin boxes (nails): no dust of spheres
+        axes = [np.linspace(-max(h - r, 0.0), max(h - r, 0.0), max(1, int(np.ceil(2 * (h - r) / r)) + 1))
+                for h in half]
+        g = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 3)
+        # grid spacing <= r along the long axes: radius sqrt(r^2 + 2 (r/2)^2) covers each cell
+        return pos[None] + g @ R.T, np.full(len(g), r * np.sqrt(1.5))
+    raise ValueError(f"no sphere model for geom type {gtype}")
+
+
+def hand_spheres() -> HandSpheres:
+    """Sphere models of the hand pre-shaped for each gesture (from ``assets/hand/hand.xml``)."""
+    sc = build_scene(None)
+    m = sc.model
+    d = mujoco.MjData(m)
+    centers, radii = {}, {}
+    for g in gestures.GESTURES:
+        mujoco.mj_resetData(m, d)
+        set_wrist_pose(m, d, np.zeros(3), np.array([1.0, 0, 0, 0]), teleport=True)
+        preshape(m, d, g)
+        mujoco.mj_forward(m, d)
+        hid = m.body("hand").id
+        H, Rh = d.xpos[hid].copy(), d.xmat[hid].reshape(3, 3).copy()
+        cs, rs = [], []
+        for gid in range(m.ngeom):
+            if m.geom_group[gid] != 3 or not is_hand_body(m, m.geom_bodyid[gid]):
+                continue
+            c, r = _geom_spheres(m.geom_type[gid], m.geom_size[gid], d.geom_xpos[gid],
+                                 d.geom_xmat[gid].reshape(3, 3))
+            cs.append((c - H) @ Rh)  # into the hand frame
+            rs.append(r)
+        centers[g], radii[g] = np.concatenate(cs), np.concatenate(rs)
+    return HandSpheres(centers, radii)
+
+
+# --------------------------------------------------------------------------- geometry
+
+def orientations(psi, theta, phi) -> np.ndarray:
+    """Batched ``episode.hand_orientation``: (N, 3, 3) = Rz(phi - pi/2) Ry(theta) Rx(psi)."""
+    psi, theta, phi = (np.asarray(a, float) for a in (psi, theta, phi))
+    a = phi - np.pi / 2
+    cx, sx, cy, sy, cz, sz = np.cos(psi), np.sin(psi), np.cos(theta), np.sin(theta), np.cos(a), np.sin(a)
+    R = np.empty(psi.shape + (3, 3))
+    R[..., 0, 0] = cz * cy
+    R[..., 0, 1] = cz * sy * sx - sz * cx
+    R[..., 0, 2] = cz * sy * cx + sz * sx
+    R[..., 1, 0] = sz * cy
+    R[..., 1, 1] = sz * sy * sx + cz * cx
+    R[..., 1, 2] = sz * sy * cx - cz * sx
+    R[..., 2, 0] = -sy
+    R[..., 2, 1] = cy * sx
+    R[..., 2, 2] = cy * cx
+    return R
+
+
+def wrist_positions(centroid, actions, R) -> np.ndarray:
+    """Batched ``episode.wrist_pose`` positions (N, 3) of the hand body."""
+    return np.asarray(centroid, float)[None] + actions[:, :3] - R @ GRASP_CENTER_LOCAL
+
+
+OCCUPANCY_POOL = 2  # native pixels per occupancy pixel (2 mm at the table)
+RADIUS_CLASS_PX = 2  # footprint radii are rounded up to multiples of this many occupancy pixels
+
+
+@dataclass
+class Occupancy:
+    """What the depth image says is occupied: the depth image min-pooled to 2 mm pixels and
+    min-filtered over each sphere footprint radius (rounded up to a few radius classes)."""
+
+    depth: np.ndarray  # (H, W) native metric depth [m]
+    camera: CameraConfig
+    filtered: dict = field(default_factory=dict)  # radius class [px] -> min-filtered depth
+
+    def __post_init__(self):
+        k = OCCUPANCY_POOL
+        H, W = self.depth.shape
+        self.coarse = self.depth[:H - H % k, :W - W % k].reshape(H // k, k, W // k, k).min(axis=(1, 3))
+
+    def min_depth(self, radius_px: int) -> np.ndarray:
+        if radius_px not in self.filtered:
+            k = 2 * radius_px + 1
+            self.filtered[radius_px] = minimum_filter(self.coarse, size=k, mode="nearest") if k > 1 else self.coarse
+        return self.filtered[radius_px]
+
+
+def radius_classes(radii: np.ndarray, camera: CameraConfig, max_height: float = 0.25) -> list:
+    """Group spheres by footprint radius in occupancy pixels: [(radius_px, sphere indices)].
+
+    The footprint is taken at ``max_height`` above the table (closer to the camera looks
+    larger), so it is conservative for every sphere below that height, which is where the
+    objects are.
+    """
+    f = camera.focal_px / OCCUPANCY_POOL
+    px = radii / max(camera.height - max_height, 1e-3) * f
+    px = (np.ceil(px / RADIUS_CLASS_PX) * RADIUS_CLASS_PX).astype(int)
+    return [(int(r), np.flatnonzero(px == r)) for r in np.unique(px)]
+
+
+def sphere_collisions(points: np.ndarray, radii: np.ndarray, classes: list, occ: Occupancy,
+                      table_clearance: float, object_clearance: float) -> np.ndarray:
+    """Which spheres (N, M) touch the table or the space behind the observed surface.
+
+    ``points`` (N, M, 3) world centres, ``radii`` (M,), ``classes`` from :func:`radius_classes`.
+    """
+    cam = occ.camera
+    z = points[..., 2]
+    low = z - radii[None]
+    f = cam.focal_px / OCCUPANCY_POOL
+    H, W = occ.coarse.shape
+    inv = f / np.maximum(cam.height - z, 1e-3)
+    col = np.clip((points[..., 0] * inv + W / 2).astype(np.intp), 0, W - 1)
+    row = np.clip((H / 2 - points[..., 1] * inv).astype(np.intp), 0, H - 1)
+    observed = np.empty_like(z)
+    for r, idx in classes:
+        observed[:, idx] = occ.min_depth(r)[row[:, idx], col[:, idx]]
+    # the sphere's lowest point lies deeper along the ray than the observed surface
+    return (low < table_clearance) | ((cam.height - low) > observed - object_clearance)
+
+
+# --------------------------------------------------------------------------- the planner
+
+@dataclass
+class Plan:
+    """A planned grasp. Unpacks as ``gesture, action, predicted_quality, timings``."""
+
+    gesture: str
+    action: np.ndarray  # (7,) (x, y, z, psi, theta, phi, q) about ``centroid``
+    predicted_quality: float  # DGQNN's success probability
+    timings: dict  # seconds: image_processing, gesture_selection, action_selection, total
+    centroid: np.ndarray  # perceived centroid [m]
+    phi0: float
+    gesture_probs: np.ndarray  # GSNN's (3,)
+    n_feasible: int  # candidates left in C
+    n_candidates: int
+
+    def __iter__(self):
+        return iter((self.gesture, self.action, self.predicted_quality, self.timings))
+
+
+@dataclass(frozen=True)
+class Images:
+    """The images the networks take their input from: the pooled depth image (24, 32) [m] and
+    the canonical height map (72, 96) [m] (zeros where no object was perceived)."""
+
+    pooled: np.ndarray
+    canonical: np.ndarray
+
+
+class PlanningError(RuntimeError):
+    """No object in the depth image, or no candidate in the constraint set."""
+
+
+class Planner:
+    """pi(y): plans a grasp from a native overhead depth image (see the module docstring)."""
+
+    def __init__(self, gsnn: GSNN | None, dgqnn: DGQNN, camera: CameraConfig | None = None,
+                 config: PlannerConfig | None = None, seed: int = 0):
+        self.gsnn = gsnn.eval() if gsnn is not None else None  # None: gestures come from elsewhere
+        self.dgqnn = dgqnn.eval()
+        self.camera = camera or CameraConfig()
+        self.config = config or PlannerConfig()
+        self.spheres = hand_spheres()
+        self._classes = {g: radius_classes(r, self.camera) for g, r in self.spheres.radii.items()}
+        self.rng = np.random.default_rng(seed)
+        self._bounds = self._action_bounds()
+
+    @classmethod
+    def from_checkpoints(cls, gsnn_path: str | Path | None, dgqnn_path: str | Path, **kw) -> "Planner":
+        """A planner from saved networks (a DGQNN or an ensemble of them; no GSNN: ``None``)."""
+        gsnn = load_checkpoint(gsnn_path, "GSNN")[0] if gsnn_path is not None else None
+        dgqnn, payload = load_checkpoint(dgqnn_path)
+        if payload["arch"] not in ("DGQNN", "DGQNNEnsemble"):
+            raise ValueError(f"{dgqnn_path}: holds a {payload['arch']}, expected a DGQNN or an ensemble")
+        return cls(gsnn, dgqnn, **kw)
+
+    def _action_bounds(self) -> np.ndarray:
+        a = self.config.action_space
+        return np.array([a.x, a.y, a.z, a.psi, a.theta, a.dphi, a.q], float)  # (7, 2), dphi relative
+
+    # -- the three steps
+    def perceive(self, depth: np.ndarray) -> tuple[Images, perception.PoseEstimate]:
+        depth = np.asarray(depth, np.float32)
+        cam = self.camera
+        if depth.shape != (cam.height_px, cam.width):
+            raise ValueError(f"depth image must have the camera's shape {(cam.height_px, cam.width)}, "
+                             f"got {depth.shape}")
+        if not np.all(np.isfinite(depth)):
+            raise ValueError("depth image has non-finite values")
+        try:
+            est = perception.estimate_pose(depth, cam)
+        except perception.PerceptionError as exc:
+            raise PlanningError(str(exc)) from exc
+        canonical = perception.canonical_heightmap(depth, cam, est.centroid, est.phi0)
+        return Images(perception.pool_depth(depth), canonical), est
+
+    def select_gesture(self, images: Images) -> tuple[str, np.ndarray]:
+        if self.gsnn is None:
+            raise PlanningError("this planner has no GSNN: pass the gesture")
+        probs = self.gsnn.predict(image_for(self.gsnn, images.pooled, images.canonical)[None])[0]
+        return gestures.GESTURES[int(np.argmax(probs))], probs
+
+    def sample(self, rng: np.random.Generator, phi0: float, gesture: str, n: int) -> np.ndarray:
+        """``n`` candidate actions (n, 7), absolute phi."""
+        u = self.config.action_space.sample(rng, phi0, n)
+        if gesture in self.config.aligned_gestures:
+            u[:, 5] = phi0
+        return u
+
+    def feasible(self, actions: np.ndarray, centroid, gesture: str, occ: Occupancy) -> np.ndarray:
+        """Membership of the constraint set C for actions (N, 7) about ``centroid``: (N,) bool."""
+        cfg = self.config
+        R = orientations(actions[:, 3], actions[:, 4], actions[:, 5])
+        grasp = wrist_positions(centroid, actions, R)
+        pre = grasp + np.array([0.0, 0.0, cfg.pregrasp_height])
+        c, r = self.spheres.centers[gesture], self.spheres.radii[gesture]
+        # first pass: a hand whose every sphere is above the highest observed point is free
+        low = pre[:, 2:3] + R[:, 2, :] @ c.T - r[None]  # (N, M) lowest point of each sphere
+        top = occ.camera.height - float(occ.coarse.min())  # highest observed point [m]
+        ok = low.min(axis=1) >= max(top + cfg.object_clearance, cfg.table_clearance)
+        near = np.flatnonzero(~ok)
+        if len(near):
+            pts = pre[near, None, :] + c @ R[near].transpose(0, 2, 1)
+            ok[near] = ~sphere_collisions(pts, r, self._classes[gesture], occ, cfg.table_clearance,
+                                          cfg.object_clearance).any(axis=1)
+        arm = cfg.arm
+        base = np.asarray(arm.base, float)
+        for p in (pre, grasp):
+            dist = np.linalg.norm(p - base, axis=1)
+            ok &= (dist <= arm.reach) & (dist >= arm.min_reach) & (p[:, 2] > 0)
+        ok &= R[:, 2, 2] >= np.cos(arm.max_tilt)  # the back of the hand faces up
+        return ok
+
+    def score(self, images: Images, actions: np.ndarray, phi0: float, gesture: str) -> np.ndarray:
+        """DGQNN success probabilities (N,) of absolute actions (one batched pass)."""
+        net = self.dgqnn
+        a = action_input(actions, phi0, canonical=bool(net.view))
+        return net.predict(image_for(net, images.pooled, images.canonical), a, gestures.GESTURES.index(gesture))
+
+    def _refine(self, rng, images, occ, est, gesture, best_u, best_s, cand, scores):
+        cfg = self.config
+        lo, hi = self._bounds[:, 0].copy(), self._bounds[:, 1].copy()
+        lo[5] += est.phi0
+        hi[5] += est.phi0
+        aligned = gesture in cfg.aligned_gestures
+        order = np.argsort(-scores)[:cfg.cem_elite]
+        elite, elite_s = cand[order], scores[order]
+        for _ in range(cfg.cem_iterations):
+            mu, sd = elite.mean(0), elite.std(0) + 1e-3 * (hi - lo)
+            u = np.clip(mu + sd * rng.standard_normal((cfg.cem_samples, 7)), lo, hi)
+            if aligned:
+                u[:, 5] = est.phi0
+            ok = self.feasible(u, est.centroid, gesture, occ)
+            if not ok.any():
+                break
+            u = u[ok]
+            s = self.score(images, u, est.phi0, gesture)
+            k = int(np.argmax(s))
+            if s[k] > best_s:
+                best_u, best_s = u[k], float(s[k])
+            pool, pool_s = np.concatenate([elite, u]), np.concatenate([elite_s, s])
+            order = np.argsort(-pool_s)[:cfg.cem_elite]
+            elite, elite_s = pool[order], pool_s[order]
+        return best_u, best_s
+
+    def observe(self, depth: np.ndarray, gesture: str | None = None):
+        """Image processing and gesture selection: (images, estimate, gesture, probs, occupancy,
+        times). ``gesture`` given: the GSNN is not asked (probs is None)."""
+        t0 = time.perf_counter()
+        images, est = self.perceive(depth)
+        t1 = time.perf_counter()
+        if gesture is None:
+            gesture, probs = self.select_gesture(images)
+        else:
+            probs = None
+            gestures.check_gesture(gesture)
+        t2 = time.perf_counter()
+        return images, est, gesture, probs, Occupancy(np.asarray(depth, np.float32), self.camera), (t0, t1, t2)
+
+    def candidates(self, rng, est, gesture, occ) -> tuple[np.ndarray, int]:
+        """Feasible candidates (in C) and how many were drawn; PlanningError if none is."""
+        cand = self.sample(rng, est.phi0, gesture, self.config.n_candidates)
+        ok = self.feasible(cand, est.centroid, gesture, occ)
+        if not ok.any():
+            raise PlanningError(f"none of the {len(cand)} candidate grasps is in the constraint set")
+        return cand[ok], len(cand)
+
+    def plan(self, depth: np.ndarray, rng: np.random.Generator | None = None) -> Plan:
+        """Plan a grasp from a native depth image (H, W) [m] of the overhead camera."""
+        rng = rng if rng is not None else self.rng
+        torch.set_num_threads(self.config.threads)
+        images, est, gesture, probs, occ, (t0, t1, t2) = self.observe(depth)
+        cand, n_drawn = self.candidates(rng, est, gesture, occ)
+        scores = self.score(images, cand, est.phi0, gesture)
+        k = int(np.argmax(scores))
+        best_u, best_s = cand[k], float(scores[k])
+        if self.config.cem_iterations:
+            best_u, best_s = self._refine(rng, images, occ, est, gesture, best_u, best_s, cand, scores)
+        t3 = time.perf_counter()
+        timings = {"image_processing": t1 - t0, "gesture_selection": t2 - t1, "action_selection": t3 - t2,
+                   "total": t3 - t0}
+        return Plan(gesture=gesture, action=np.asarray(best_u, float), predicted_quality=best_s,
+                    timings=timings, centroid=est.centroid, phi0=est.phi0, gesture_probs=probs,
+                    n_feasible=len(cand), n_candidates=n_drawn)
+
+    def random_feasible(self, depth: np.ndarray, rng: np.random.Generator) -> Plan:
+        """The 'random' baseline: the GSNN gesture and a uniformly random action in C."""
+        images, est, gesture, probs, occ, (t0, _, _) = self.observe(depth)
+        cand, n_drawn = self.candidates(rng, est, gesture, occ)
+        u = cand[0]  # the candidates are i.i.d.: the first feasible one is a uniform draw from C
+        dt = time.perf_counter() - t0
+        return Plan(gesture, u, float("nan"), {"total": dt}, est.centroid, est.phi0, probs, len(cand), n_drawn)
+
+    def centroid_heuristic(self, depth: np.ndarray, theta: float = 0.25, q: float = 1.0) -> Plan:
+        """The 'centroid' baseline: the reference point at the perceived centroid, the hand
+        aligned with phi0 (no roll, pitch ``theta``), fully closed (q = 1), GSNN gesture."""
+        images, est, gesture, probs, occ, (t0, _, _) = self.observe(depth)
+        u = np.array([0.0, 0.0, 0.0, 0.0, theta, est.phi0, q])
+        n_ok = int(self.feasible(u[None], est.centroid, gesture, occ)[0])
+        dt = time.perf_counter() - t0
+        return Plan(gesture, u, float("nan"), {"total": dt}, est.centroid, est.phi0, probs, n_ok, 1)

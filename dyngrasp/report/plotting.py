@@ -1,0 +1,96 @@
+"""Saving figures reproducibly, and the small plots and plot data the stage notebooks share.
+
+The paper's figures themselves are drawn by :mod:`dyngrasp.report.figures` in the ``figures`` stage,
+from the plot data the stages save; this module is what the stages need, so that restyling a
+paper figure re-runs the ``figures`` stage only. Figures are saved at 150 dpi or more.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+
+MIN_DPI = 150
+
+
+def save_figure(fig, path: str | Path, dpi: int = MIN_DPI) -> Path:
+    """Write ``fig`` as a PNG whose bytes depend only on its content (at least 150 dpi)."""
+    if dpi < MIN_DPI:
+        raise ValueError(f"figures are saved at {MIN_DPI} dpi or more, got {dpi}")
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=dpi, metadata={"Software": None}, bbox_inches="tight", pad_inches=0.05)
+    return path
+
+
+def close(fig) -> None:
+    plt.close(fig)
+
+
+def scale_bar(ax, px_per_m: float | None, length_m: float = 0.05, color: str = "w") -> None:
+    """A ``length_m`` scale bar in the lower left of an image axis."""
+    if not px_per_m or not math.isfinite(px_per_m):
+        return
+    h = ax.get_ylim()[0]
+    n = length_m * px_per_m
+    x0, y0 = 0.06 * ax.get_xlim()[1], 0.92 * h
+    ax.plot([x0, x0 + n], [y0, y0], color=color, lw=3, solid_capstyle="butt")
+    ax.text(x0 + n / 2, y0 - 0.03 * h, f"{100 * length_m:.0f} cm", color=color, ha="center", va="bottom",
+            fontsize=7)
+
+
+def quality_histogram(df: pd.DataFrame, kinds, threshold: float, bins=np.linspace(-1, 1, 41)) -> pd.DataFrame:
+    """Plot data of Figure 4C: counts of Q per object type (and ``all``) in fixed bins, with the
+    success threshold on Q."""
+    rows = []
+    for kind in list(kinds) + ["all"]:
+        q = df["Q"] if kind == "all" else df.loc[df["object_type"] == kind, "Q"]
+        counts, edges = np.histogram(q, bins=bins)
+        rows += [{"object_type": kind, "bin_lo": float(a), "bin_hi": float(b), "count": int(c),
+                  "threshold": float(threshold)}
+                 for a, b, c in zip(edges[:-1], edges[1:], counts)]
+    return pd.DataFrame(rows)
+
+
+def heatmap_grid(cells: pd.DataFrame) -> pd.DataFrame:
+    """Success rate per cell (rows y, columns x, metres) from per-cell trial counts."""
+    c = cells.assign(rate=cells["successes"] / cells["trials"])
+    return c.pivot(index="y_m", columns="x_m", values="rate").sort_index().sort_index(axis=1)
+
+
+def panel_grid(panels: dict, ncols: int | None = None, title: str = "", label=None):
+    """Rendered panels side by side (for a stage notebook's inline view), each with its
+    scale bar when its metadata has ``px_per_m``; ``label(name, meta)`` gives each title."""
+    items = list(panels.items())
+    ncols = ncols or max(len(items), 1)
+    nrows = max(math.ceil(len(items) / ncols), 1)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(3.3 * ncols, 2.8 * nrows), squeeze=False)
+    for ax in axes.ravel():
+        ax.set_axis_off()
+    for ax, (name, (img, meta)) in zip(axes.ravel(), items):
+        ax.imshow(img)
+        scale_bar(ax, meta.get("px_per_m"))
+        ax.set_title(label(name, meta) if label else name, fontsize=8)
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    return fig
+
+
+def reliability(curves: dict, title: str = ""):
+    """Reliability diagram: observed success rate against the predicted score, per model
+    (``curves``: label -> ``training.calibration`` table)."""
+    fig, ax = plt.subplots(figsize=(4.8, 4.2))
+    ax.plot([0, 1], [0, 1], "k--", lw=1, label="perfectly calibrated")
+    for (label, c), style in zip(curves.items(), ("o-", "s--", "^-.")):
+        ok = c["n"] > 0
+        ax.plot(c.loc[ok, "mean_predicted"], c.loc[ok, "observed"], style, label=label)
+    ax.set(xlabel="predicted score", ylabel="observed success rate", xlim=(0, 1), ylim=(0, 1))
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    if title:
+        ax.set_title(title, fontsize=9)
+    return fig

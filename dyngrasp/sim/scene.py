@@ -1,0 +1,184 @@
+"""Scene assembly with ``mujoco.MjSpec``: table, overhead depth camera, hand, object.
+
+World frame: the table top is the plane z = 0, its centre at the origin; +z up.
+The overhead camera looks straight down at the table centre. The hand is carried
+by the arm of :mod:`dyngrasp.sim.arm`: six force-limited, compliant servo joints that stand
+in for the Kinova Gen3 at the wrist (see ``assets/hand/README.md``, section "Arm").
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from dyngrasp.sim import arm as arm_mod
+from dyngrasp.sim import hand as hand_mod
+from dyngrasp.sim.objects import ObjectModel
+
+HAND_PARK_POS = np.array([-0.32, 0.0, 0.25])
+"""Where the hand waits while the depth image is taken: outside the camera's view."""
+
+# contype/conaffinity bits: the hand (2/1) collides with world and objects (1/3), not itself
+WORLD_CONTYPE, WORLD_CONAFFINITY = 1, 3
+
+
+@dataclass(frozen=True)
+class CameraConfig:
+    """The overhead depth camera (a pinhole looking straight down at the table centre)."""
+
+    height: float = 0.5  # m above the table top
+    fovy_deg: float = 27.0  # vertical field of view
+    width: int = 320  # native resolution, pooled 10x to 32 x 24
+    height_px: int = 240
+
+    def __post_init__(self):
+        if not (0.1 <= self.height <= 3.0):
+            raise ValueError(f"camera height {self.height} m outside [0.1, 3] m")
+        if not (5.0 <= self.fovy_deg <= 120.0):
+            raise ValueError(f"camera fovy {self.fovy_deg} deg outside [5, 120] deg")
+        if self.width <= 0 or self.height_px <= 0:
+            raise ValueError("camera resolution must be positive")
+
+    @property
+    def focal_px(self) -> float:
+        return (self.height_px / 2) / np.tan(np.deg2rad(self.fovy_deg) / 2)
+
+
+@dataclass(frozen=True)
+class SceneConfig:
+    table_half_size: tuple[float, float] = (0.4, 0.4)
+    table_friction: float = 0.5
+    object_friction: float = 0.7
+    camera: CameraConfig = field(default_factory=CameraConfig)
+    timestep: float | None = None  # None: the hand model's
+    arm: arm_mod.ArmConfig = field(default_factory=arm_mod.ArmConfig)
+
+    @classmethod
+    def from_params(cls, params: dict) -> "SceneConfig":
+        """The scene of params ``scene`` (table and object friction, the overhead camera)."""
+        sc = params["scene"]
+        return cls(table_friction=float(sc["table_friction"]), object_friction=float(sc["object_friction"]),
+                   camera=CameraConfig(height=float(sc["camera_height_m"]), fovy_deg=float(sc["camera_fovy_deg"])))
+
+
+@dataclass
+class Scene:
+    """A compiled scene and the objects it holds."""
+
+    model: mujoco.MjModel
+    spec: mujoco.MjSpec
+    config: SceneConfig
+    obj: ObjectModel | None
+
+    def new_data(self) -> mujoco.MjData:
+        """Fresh data with the hand parked and the arm holding it there."""
+        data = mujoco.MjData(self.model)
+        arm_mod.Arm(self.model).hold(data)
+        mujoco.mj_forward(self.model, data)
+        return data
+
+
+def _add_object(spec: mujoco.MjSpec, obj: ObjectModel, pos_xy, yaw: float, friction: float) -> None:
+    body = spec.worldbody.add_body(name="object", pos=[float(pos_xy[0]), float(pos_xy[1]), 0.0],
+                                   quat=[np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
+    body.add_freejoint(name="object")
+    body.explicitinertial = True
+    body.mass = obj.mass
+    body.ipos = obj.com
+    I = obj.inertia
+    body.fullinertia = [I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]]
+    # visual: the surface mesh (what the depth camera sees), group 2
+    spec.add_mesh(name="object_visual", uservert=obj.mesh.vertices.astype(np.float32).ravel().tolist(),
+                  userface=obj.mesh.faces.astype(np.int32).ravel().tolist())
+    body.add_geom(name="object_visual", type=mujoco.mjtGeom.mjGEOM_MESH, meshname="object_visual",
+                  group=2, contype=0, conaffinity=0, density=0, rgba=[0.85, 0.45, 0.2, 1])
+    types = {"box": mujoco.mjtGeom.mjGEOM_BOX, "cylinder": mujoco.mjtGeom.mjGEOM_CYLINDER,
+             "sphere": mujoco.mjtGeom.mjGEOM_SPHERE, "capsule": mujoco.mjtGeom.mjGEOM_CAPSULE,
+             "ellipsoid": mujoco.mjtGeom.mjGEOM_ELLIPSOID}
+    for i, g in enumerate(obj.geoms):
+        kw = dict(name=f"object_collision_{i}", group=3, contype=WORLD_CONTYPE,
+                  conaffinity=WORLD_CONAFFINITY, condim=6, friction=[friction, 0.005, 0.0002],
+                  density=0, rgba=[0.2, 0.6, 0.9, 0.5], solref=[0.004, 1], solimp=[0.95, 0.99, 0.001, 0.5, 2])
+        if g.kind == "mesh":
+            mname = f"object_hull_{i}"
+            spec.add_mesh(name=mname, uservert=g.vertices.astype(np.float32).ravel().tolist(),
+                          userface=g.faces.astype(np.int32).ravel().tolist())
+            body.add_geom(type=mujoco.mjtGeom.mjGEOM_MESH, meshname=mname, **kw)
+        else:
+            size = np.zeros(3)
+            size[:len(g.size)] = g.size
+            body.add_geom(type=types[g.kind], size=size, pos=g.pos, quat=g.quat, **kw)
+
+
+def build_scene(obj: ObjectModel | None = None, pos_xy=(0.0, 0.0), yaw: float = 0.0,
+                config: SceneConfig | None = None) -> Scene:
+    """Assemble table, camera, light, the hand on its arm and optionally an object.
+
+    The object is placed in its resting pose with its footprint centre at
+    ``pos_xy`` (m, world) and rotated by ``yaw`` (rad) about the vertical.
+    """
+    config = config or SceneConfig()
+    spec = hand_mod.hand_spec()
+    spec.modelname = "dyngrasp_scene"
+    if config.timestep is not None:
+        if not (0 < config.timestep <= 0.01):
+            raise ValueError(f"timestep {config.timestep} s outside (0, 0.01] s")
+        spec.option.timestep = config.timestep
+    spec.visual.global_.offwidth = max(640, config.camera.width)
+    spec.visual.global_.offheight = max(480, config.camera.height_px)
+    spec.visual.map.znear = 0.01
+    spec.stat.extent = 1.0
+    spec.stat.center = [0, 0, 0.1]
+
+    spec.add_texture(name="sky", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
+                     builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT, rgb1=[0.75, 0.82, 0.9],
+                     rgb2=[0.3, 0.35, 0.42], width=256, height=256)
+    wb = spec.worldbody
+    hx, hy = config.table_half_size
+    wb.add_geom(name="table", type=mujoco.mjtGeom.mjGEOM_BOX, size=[hx, hy, 0.02], pos=[0, 0, -0.02],
+                contype=WORLD_CONTYPE, conaffinity=WORLD_CONAFFINITY, condim=3,
+                friction=[config.table_friction, 0.005, 0.0001], rgba=[0.55, 0.5, 0.45, 1],
+                solref=[0.004, 1], solimp=[0.95, 0.99, 0.001, 0.5, 2])
+    wb.add_light(name="top", pos=[0, -0.3, 1.2], dir=[0, 0.25, -1], diffuse=[0.8, 0.8, 0.8])
+    wb.add_light(name="fill", pos=[0.6, 0.6, 0.8], dir=[-0.5, -0.5, -0.6], diffuse=[0.3, 0.3, 0.3])
+    cam = config.camera
+    wb.add_camera(name="overhead", pos=[0, 0, cam.height], quat=[1, 0, 0, 0], fovy=cam.fovy_deg)
+    wb.add_camera(name="side", pos=[0.45, -0.45, 0.35], xyaxes=[1, 1, 0, -0.35, 0.35, 0.87], fovy=45)
+
+    # the arm carries the hand: six compliant, force-limited servo joints at the wrist
+    arm_mod.add_arm(spec, HAND_PARK_POS, config.arm)
+
+    if obj is not None:
+        _add_object(spec, obj, pos_xy, yaw, config.object_friction)
+    model = spec.compile()
+    return Scene(model=model, spec=spec, config=config, obj=obj)
+
+
+def set_wrist_pose(model: mujoco.MjModel, data: mujoco.MjData, pos, quat=(1.0, 0, 0, 0),
+                   teleport: bool = False) -> None:
+    """Command the wrist (the arm's servo targets) to ``pos`` (m) and ``quat`` (w, x, y, z).
+
+    With ``teleport`` the hand itself is put there at once, at rest (no dynamics), e.g. to
+    start an episode with the hand already in place.
+    """
+    arm = arm_mod.Arm(model)
+    q = arm_mod.joint_values(pos, quat)
+    if teleport:
+        arm.teleport(data, q)
+        mujoco.mj_forward(model, data)
+    else:
+        arm.command(data, q)
+
+
+def random_placement(rng: np.random.Generator, workspace_half: float) -> tuple[np.ndarray, float]:
+    """Footprint centre uniform in [-w, w]^2 (m) and yaw uniform in [-pi, pi) (rad)."""
+    xy = rng.uniform(-workspace_half, workspace_half, size=2)
+    yaw = float(rng.uniform(-np.pi, np.pi))
+    return xy, yaw
+
+
+def settle(scene: Scene, data: mujoco.MjData, seconds: float) -> None:
+    """Let the object come to rest on the table (the hand stays parked)."""
+    for _ in range(int(round(seconds / scene.model.opt.timestep))):
+        mujoco.mj_step(scene.model, data)

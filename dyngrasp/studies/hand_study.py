@@ -1,0 +1,570 @@
+"""Measured acceptance of the hand, the arm and the episode (the ``hand`` stage).
+
+* :func:`preshape_geometry`: where the thumb stands against the fingers and the grasp reference
+  point at q = 0 (opposition, aperture) and at mid closure, per gesture, in the hand frame.
+* :func:`plausible_trials`: grasps near the perceived centroid (x, y, z within 1 cm, theta
+  0.2-0.4, |dphi| <= 0.3, q 0.5-1) on medium training shapes and on the YCB development objects
+  (the 28 outside test50; never the test set).
+* :func:`label_agreement`: the dataset's fast episode settings against slow reference settings
+  (half the timestep, slower phases, more pushes, no early exit) on the same grasps.
+* :func:`card_trials`: sampled actions on random 1-2 mm cards, each card tried with many
+  actions (the best-of-sampled success per placement) and every success re-run at half the
+  timestep (the card result must not depend on the timestep).
+* :func:`gesture_gallery`, :func:`gallery_frames`, :func:`save_gallery`: the paper's Figure 2,
+  each gesture on a box, a sphere and a cylinder (:data:`GALLERY_OBJECTS`), rendered held.
+
+All draws are seeded per item (``default_rng([seed, i, ...])``): results do not depend on the
+number of workers. SI units.
+"""
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+import pandas as pd
+
+from dyngrasp.sim import episode, gestures, hand, objects
+from dyngrasp.datasets.dataset import GenConfig
+from dyngrasp.infra.parallel import pmap
+from dyngrasp.studies.probes import CARD_SIZES, place
+from dyngrasp.sim.render import px_per_m as render_px_per_m
+from dyngrasp.sim.scene import build_scene, set_wrist_pose
+from dyngrasp.sim.scene import random_placement
+from dyngrasp.sim import actions
+
+PLAUSIBLE = {"xyz": 0.01, "theta": (0.2, 0.4), "dphi": 0.3, "q": (0.5, 1.0)}
+"""The plausible-action box: offsets within 1 cm, theta 0.2-0.4 rad, |dphi| <= 0.3 rad, q 0.5-1."""
+MEDIUM_TYPES = ("box", "cylinder", "sphere", "prism", "capsule", "ellipsoid")
+"""Training types of the plausible-action check (cards are measured on their own)."""
+
+
+# --------------------------------------------------------------------------- geometry
+
+def _local(d, hand_id, p):
+    R = d.xmat[hand_id].reshape(3, 3)
+    return R.T @ (np.asarray(p) - d.xpos[hand_id])
+
+
+def preshape_geometry(qs=(0.0, 0.5), settle_s: float = 1.0) -> pd.DataFrame:
+    """Fingertip, thumb-tip and grasp-centre positions (hand frame, m) per gesture and q.
+
+    The hand is held in free air, pre-shaped like an episode, then driven to ``q`` and left to
+    settle. Columns: ``thumb_tip_below_fingertips_m`` (how far the thumb tip is below the mean
+    of the index and middle tips, along -z), ``aperture_m`` (thumb tip to the midpoint of the
+    index and middle tips), ``thumb_behind_center_m`` (grasp centre x minus thumb tip x: the
+    thumb stands on the wrist side of the grasp point when positive), ``fingers_beyond_center_m``
+    (index/middle tips' x minus the grasp centre's) and ``opposed`` (both positive: the grasp
+    point lies between thumb and fingers along the hand's x axis).
+    """
+    sc = build_scene(None)
+    m = sc.model
+    hid = m.body("hand").id
+    gc = hand.grasp_center_local()
+    rows = []
+    for g in gestures.GESTURES:
+        for q in qs:
+            d = sc.new_data()
+            set_wrist_pose(m, d, [0.0, 0.0, 0.3], teleport=True)
+            episode.preshape(m, d, g)
+            hand.apply_controls(m, d, hand.gesture_controls(m, g, float(q)))
+            for _ in range(int(round(settle_s / m.opt.timestep))):
+                mujoco.mj_step(m, d)
+            tips = {s: _local(d, hid, d.site(f"{s}_tip").xpos) for s in ("index", "middle", "thumb")}
+            fingers = 0.5 * (tips["index"] + tips["middle"])
+            rows.append({
+                "gesture": g, "q": float(q),
+                "thumb_tip_x_m": tips["thumb"][0], "thumb_tip_y_m": tips["thumb"][1], "thumb_tip_z_m": tips["thumb"][2],
+                "fingertips_x_m": fingers[0], "fingertips_z_m": fingers[2],
+                "thumb_tip_below_fingertips_m": float(fingers[2] - tips["thumb"][2]),
+                "aperture_m": float(np.linalg.norm(tips["thumb"] - fingers)),
+                "thumb_behind_center_m": float(gc[0] - tips["thumb"][0]),
+                "fingers_beyond_center_m": float(fingers[0] - gc[0]),
+                "thumb_below_center_m": float(gc[2] - tips["thumb"][2]),
+            })
+    df = pd.DataFrame(rows)
+    df["opposed"] = (df.thumb_behind_center_m > 0) & (df.fingers_beyond_center_m > 0)
+    return df
+
+
+def mid_closure_center(geometry: pd.DataFrame) -> np.ndarray:
+    """Midpoint of the thumb tip and the index/middle tips at q = 0.5, averaged over gestures
+    (hand frame, m): the geometric centre the grasp reference point stands for."""
+    g = geometry[np.isclose(geometry.q, 0.5)]
+    x = 0.5 * (g.thumb_tip_x_m + g.fingertips_x_m)
+    z = 0.5 * (g.thumb_tip_z_m + g.fingertips_z_m)
+    return np.array([float(x.mean()), float(g.thumb_tip_y_m.mean()), float(z.mean())])
+
+
+# --------------------------------------------------------------------------- episodes
+
+def plausible_action(rng: np.random.Generator, phi0: float) -> np.ndarray:
+    """One action of the plausible box around the perceived centroid and phi0."""
+    r = PLAUSIBLE["xyz"]
+    return np.array([*rng.uniform(-r, r, 3), rng.uniform(-0.2, 0.2), rng.uniform(*PLAUSIBLE["theta"]),
+                     phi0 + rng.uniform(-PLAUSIBLE["dphi"], PLAUSIBLE["dphi"]), rng.uniform(*PLAUSIBLE["q"])])
+
+
+def _medium_ranges(cfg: GenConfig) -> dict:
+    """The middle half of every training size range."""
+    out = {}
+    for kind, ranges in cfg.size_ranges.items():
+        out[kind] = {k: (lo + 0.25 * (hi - lo), hi - 0.25 * (hi - lo)) for k, (lo, hi) in ranges.items()}
+    return out
+
+
+def _run(p, action, rng, cfg: GenConfig, ep=None, rnd=None):
+    return episode.run_episode(p.scene, p.state, p.centroid, p.gesture, action, rng, ep or cfg.episode,
+                               rnd or episode.Randomization())
+
+
+def hand_force_on_object(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+    """Net contact force (N, world frame) the hand exerts on the object."""
+    ob = model.body("object").id
+    total = np.zeros(3)
+    f6 = np.zeros(6)
+    for i in range(data.ncon):
+        c = data.contact[i]
+        b1, b2 = model.geom_bodyid[c.geom1], model.geom_bodyid[c.geom2]
+        if ob not in (b1, b2):
+            continue
+        other = b2 if b1 == ob else b1
+        if not episode.is_hand_body(model, other):
+            continue
+        mujoco.mj_contactForce(model, data, i, f6)
+        f = c.frame.reshape(3, 3).T @ f6[:3]  # contact frame -> world: force on geom2 from geom1
+        total += f if b2 == ob else -f
+    return total
+
+
+class ClosingForce:
+    """Episode recorder: the hand's net vertical force on the object at the end of the grasp
+    (phase ``hold``, before the lift), in units of the object's weight (negative: pressing it
+    down onto the table), and which hand body touched the object first, in which phase."""
+
+    def __init__(self):
+        self.value = float("nan")
+        self.first_touch = ("", "")  # (phase, body name)
+
+    def __call__(self, phase, m, d):
+        if phase == "hold":
+            w = float(m.body_subtreemass[m.body("object").id]) * 9.81
+            self.value = float(hand_force_on_object(m, d)[2]) / w
+        if not self.first_touch[0]:
+            ob = m.body("object").id
+            for i in range(d.ncon):
+                b1, b2 = m.geom_bodyid[d.contact[i].geom1], m.geom_bodyid[d.contact[i].geom2]
+                if ob in (b1, b2):
+                    other = b2 if b1 == ob else b1
+                    if episode.is_hand_body(m, other):
+                        self.first_touch = (phase, m.body(other).name)
+                        break
+
+
+def _plausible_object(args):
+    cfg, source, i, per_object, seed = args
+    rng = np.random.default_rng([seed, i])
+    if source == "shape":
+        kind = MEDIUM_TYPES[i % len(MEDIUM_TYPES)]
+        obj = objects.random_training_object(rng, kind=kind, density=cfg.density, ranges=_medium_ranges(cfg))
+        name = kind
+    else:
+        obj = objects.load_ycb(source, rng=rng)
+        name = source
+    xy, yaw = random_placement(rng, cfg.workspace_half)
+    p = place(obj, xy, yaw, cfg)
+    out = []
+    for j in range(per_object):
+        g = np.random.default_rng([seed, i, j + 1])
+        u = plausible_action(g, p.phi0)
+        rec = ClosingForce()
+        r = episode.run_episode(p.scene, p.state, p.centroid, p.gesture, u, g, cfg.episode,
+                                episode.Randomization.draw(g, cfg.randomization), recorder=rec)
+        out.append({"set": "training" if source == "shape" else "ycb_dev", "object": name, "i": i, "grasp": j,
+                    "gesture": p.gesture, "success": r.success, "failure": r.failure,
+                    "closing_force_z_over_weight": rec.value, "first_touch_phase": rec.first_touch[0],
+                    "first_touch_body": rec.first_touch[1],
+                    **dict(zip(actions.ACTION_NAMES, u))})
+    return out
+
+
+def plausible_trials(cfg: GenConfig, n_shapes: int, n_ycb: int, per_object: int, seed: int,
+                     n_workers: int = 0, progress: bool = True) -> pd.DataFrame:
+    """Plausible actions on ``n_shapes`` medium training shapes and the first ``n_ycb`` YCB
+    development objects, ``per_object`` grasps each."""
+    ycb = objects.ycb_development()[:n_ycb]
+    jobs = [(cfg, "shape", i, per_object, seed) for i in range(n_shapes)]
+    jobs += [(cfg, name, n_shapes + k, per_object, seed) for k, name in enumerate(ycb)]
+    rows = pmap(_plausible_object, jobs, n_workers, desc="plausible grasps", progress=progress)
+    return pd.DataFrame([r for o in rows for r in o])
+
+
+def reference_config(fast: episode.EpisodeConfig) -> episode.EpisodeConfig:
+    """The slow reference settings: half the timestep, the reference phases and pushes."""
+    return dataclasses.replace(episode.REFERENCE_CONFIG, timestep=fast.timestep / 2,
+                               push_force_max=fast.push_force_max, lift_height=fast.lift_height,
+                               penetration_tol=fast.penetration_tol)
+
+
+def _agreement_item(args):
+    cfg, i, seed = args
+    rng = np.random.default_rng([seed, i])
+    obj = objects.random_training_object(rng, density=cfg.density, ranges=cfg.size_ranges)
+    xy, yaw = random_placement(rng, cfg.workspace_half)
+    g = np.random.default_rng([seed, i, 1])
+    # half sampled actions, half plausible ones (where grasps often succeed: a check that can fail)
+    fast_p = place(obj, xy, yaw, cfg)
+    u = cfg.action_space.sample(g, fast_p.phi0) if i % 2 else plausible_action(g, fast_p.phi0)
+    a = _run(fast_p, u, np.random.default_rng([seed, i, 2]), cfg)
+    slow_ep = reference_config(cfg.episode)
+    slow_p = place(obj, xy, yaw, dataclasses.replace(cfg, episode=slow_ep))
+    b = _run(slow_p, u, np.random.default_rng([seed, i, 2]), cfg, ep=slow_ep)
+    return {"i": i, "kind": obj.kind, "fast_success": a.success, "slow_success": b.success,
+            "fast_Q": a.Q, "slow_Q": b.Q, "fast_failure": a.failure, "slow_failure": b.failure}
+
+
+def label_agreement(cfg: GenConfig, n: int, seed: int, n_workers: int = 0, progress: bool = True) -> pd.DataFrame:
+    """``n`` grasps labelled with the dataset's settings and with :func:`reference_config`."""
+    return pd.DataFrame(pmap(_agreement_item, [(cfg, i, seed) for i in range(n)], n_workers,
+                             desc="label agreement", progress=progress))
+
+
+def _card(cfg: GenConfig, i: int, seed: int):
+    """Card ``i`` of a card study: its parameters, model and placement."""
+    rng = np.random.default_rng([seed, i])
+    params = objects.sample_params("card", rng, {"card": CARD_SIZES})
+    obj = objects.make_shape("card", params, rng, density=float(rng.uniform(700, 1200)), name=f"card_{i}")
+    xy, yaw = random_placement(rng, cfg.workspace_half)
+    return params, obj, xy, yaw
+
+
+def _card_item(args):
+    cfg, i, n_actions, seed = args
+    params, obj, xy, yaw = _card(cfg, i, seed)
+    p = place(obj, xy, yaw, cfg)
+    half = dataclasses.replace(cfg.episode, timestep=cfg.episode.timestep / 2)
+    p_half = None
+    out = []
+    for j in range(n_actions):
+        g = np.random.default_rng([seed, i, j + 1])
+        u = cfg.action_space.sample(g, p.phi0)
+        r = _run(p, u, np.random.default_rng([seed, i, j + 1, 1]), cfg)
+        row = {"card": i, "action": j, **params, "success": r.success, "failure": r.failure,
+               "lifted": bool(r.lift_rise_m > cfg.episode.lifted_min_rise), "half_dt_success": np.nan,
+               **dict(zip(actions.ACTION_NAMES, u)), "dphi": float(u[5] - p.phi0)}
+        if r.success:  # the same grasp at half the timestep
+            if p_half is None:
+                p_half = place(obj, xy, yaw, dataclasses.replace(cfg, episode=half))
+            rh = _run(p_half, u, np.random.default_rng([seed, i, j + 1, 1]), cfg, ep=half)
+            row["half_dt_success"] = float(rh.success)
+        out.append(row)
+    return out
+
+
+def card_trials(cfg: GenConfig, n_cards: int, n_actions: int, seed: int, n_workers: int = 0,
+                progress: bool = True) -> pd.DataFrame:
+    """``n_actions`` sampled actions (the paper's space) on each of ``n_cards`` 1-2 mm cards."""
+    rows = pmap(_card_item, [(cfg, i, n_actions, seed) for i in range(n_cards)], n_workers,
+                desc="cards", progress=progress)
+    return pd.DataFrame([r for o in rows for r in o])
+
+
+def card_grasp(cfg: GenConfig, i: int, j: int, seed: int, timestep: float | None = None,
+               frames: bool = False, **frame_kw):
+    """Re-run grasp ``j`` of card ``i`` of :func:`card_trials` exactly (same card, placement,
+    action and pushes), optionally at another ``timestep``. Returns the episode result, and with
+    ``frames`` also one rendered frame per phase."""
+    from dyngrasp.studies.probes import record_frames
+
+    if timestep is not None:
+        cfg = dataclasses.replace(cfg, episode=dataclasses.replace(cfg.episode, timestep=timestep))
+    _, obj, xy, yaw = _card(cfg, i, seed)
+    p = place(obj, xy, yaw, cfg)
+    u = cfg.action_space.sample(np.random.default_rng([seed, i, j + 1]), p.phi0)
+    push_rng = np.random.default_rng([seed, i, j + 1, 1])
+    if not frames:
+        return _run(p, u, push_rng, cfg)
+    frame_kw.setdefault("phases", ("approach", "close_fingers", "close_thumb", "hold_lifted"))
+    return record_frames(p, u, push_rng, cfg.episode, episode.Randomization(), **frame_kw)
+
+
+@dataclass(frozen=True)
+class Acceptance:
+    """The issue's measured targets for the hand (fractions)."""
+
+    sampled_success: float = 0.20
+    sampled_success_per_type: float = 0.05
+    plausible_success: float = 0.60
+    card_best_action_placements: float = 0.90
+    card_sampled_success: float = 0.05
+    label_agreement: float = 0.95
+
+
+def summarize(geometry: pd.DataFrame, plausible: pd.DataFrame, agreement: pd.DataFrame,
+              cards: pd.DataFrame) -> dict:
+    """The ``metrics/hand.json`` block."""
+    g0 = geometry[np.isclose(geometry.q, 0.0)].set_index("gesture")
+    per_card = cards.groupby("card").success.any()
+    succ = cards[cards.success]
+    return {
+        "thumb_tip_below_fingertips_m": {g: round(float(v), 4) for g, v in g0.thumb_tip_below_fingertips_m.items()},
+        "aperture_m": {g: round(float(v), 4) for g, v in g0.aperture_m.items()},
+        "thumb_behind_center_m": {g: round(float(v), 4) for g, v in g0.thumb_behind_center_m.items()},
+        "thumb_opposed_at_q0": {g: bool(v) for g, v in g0.opposed.items()},
+        "grasp_center_m": [round(float(v), 4) for v in hand.grasp_center_local()],
+        "mid_closure_center_m": [round(float(v), 4) for v in mid_closure_center(geometry)],
+        "plausible_success_fraction": float(plausible.success.mean()),
+        "plausible_success_by_set": {k: float(v) for k, v in plausible.groupby("set").success.mean().items()},
+        "plausible_n": int(len(plausible)),
+        # the hand's net vertical force on the object after closing, in object weights (median;
+        # negative presses it onto the table: the previous hand pressed at a median 28 weights)
+        "closing_force_z_over_weight_median": float(np.nanmedian(plausible.closing_force_z_over_weight)),
+        "closing_presses_down_fraction": float((plausible.closing_force_z_over_weight < -1.0).mean()),
+        # the previous hand's thumb landed on the object during the approach (35 of 35 failures)
+        "thumb_touches_first_in_approach_fraction": float(
+            ((plausible.first_touch_phase == "approach") & plausible.first_touch_body.str.startswith("thumb")).mean()),
+        "label_agreement_slow": float((agreement.fast_success == agreement.slow_success).mean()),
+        "label_agreement_n": int(len(agreement)),
+        "label_agreement_successes_fast_slow": [int(agreement.fast_success.sum()), int(agreement.slow_success.sum())],
+        "card_sampled_success_fraction": float(cards.success.mean()),
+        "card_lift_fraction": float(cards.lifted.mean()),
+        "card_best_action_placement_fraction": float(per_card.mean()),
+        "card_n_placements": int(len(per_card)),
+        "card_actions_per_placement": int(cards.groupby("card").size().max()) if len(cards) else 0,
+        "card_half_timestep_agreement": float(succ.half_dt_success.mean()) if len(succ) else float("nan"),
+        "card_half_timestep_n": int(len(succ)),
+    }
+
+
+# --------------------------------------------------------------------------- arm and prism
+
+def guarded_descent_trace(target_below_table: float = 0.03, guard: bool = True) -> pd.DataFrame:
+    """The open hand (power pre-shape) driven straight down onto the bare table, its palm
+    centre aimed ``target_below_table`` m below the table top, as an episode's approach would
+    if the action asked for it. Per step: time, palm height, the wrist's servo force, its speed
+    and whether the guard has stopped the descent (after which it presses with the guard force
+    only)."""
+    from dyngrasp.sim import arm as arm_mod
+
+    sc = build_scene(None)
+    m = sc.model
+    d = sc.new_data()
+    quat = np.array([1.0, 0, 0, 0])
+    start = np.array([0.0, 0.0, 0.15])
+    goal = np.array([0.0, 0.0, -target_below_table])
+    set_wrist_pose(m, d, start, quat, teleport=True)
+    episode.preshape(m, d, "power")
+    mujoco.mj_forward(m, d)
+    arm = arm_mod.Arm(m)
+    cfg = sc.config.arm
+    T = arm_mod.segment_duration(float(np.linalg.norm(goal - start)), cfg)
+    q0, q1 = arm_mod.joint_values(start, quat), arm_mod.joint_values(goal, quat)
+    n = int(round((T + 0.3) / m.opt.timestep))
+    stopped, rows = False, []
+    for k in range(n):
+        t = k * m.opt.timestep
+        f = arm.wrist_force(d)
+        if guard and not stopped and k > 0 and np.linalg.norm(f) > cfg.guard_force:
+            stopped = True
+            q_stop = arm.q(d)
+        if stopped:
+            arm.press(d, q_stop, cfg.guard_force)
+        else:
+            p, dp = arm_mod.min_jerk(t / T)
+            arm.command(d, q0 + p * (q1 - q0), dp / T * (q1 - q0))
+        mujoco.mj_step(m, d)
+        v = d.qvel[arm.vadr[:3]]
+        rows.append({"t_s": t, "palm_z_m": float(d.body("hand").xpos[2]), "force_z_n": float(f[2]),
+                     "force_n": float(np.linalg.norm(f)), "speed_m_s": float(np.linalg.norm(v)),
+                     "stopped": stopped})
+    return pd.DataFrame(rows)
+
+
+def _prism(cfg: GenConfig, k: int, seed: int):
+    """Placement and action ``k`` of :func:`prism_sampled`."""
+    from dyngrasp.studies.probes import heatmap_prism
+
+    rng = np.random.default_rng([seed, k])
+    obj, yaw = heatmap_prism(float(rng.uniform(-np.pi, np.pi)))
+    p = place(obj, rng.uniform(-cfg.workspace_half, cfg.workspace_half, 2), yaw, cfg)
+    return obj, p, cfg.action_space.sample(rng, p.phi0)
+
+
+def prism_frames(cfg: GenConfig, k: int, seed: int, **frame_kw) -> dict:
+    """Re-run prism grasp ``k`` of :func:`prism_sampled` exactly, one frame per phase."""
+    from dyngrasp.studies.probes import record_frames
+
+    _, p, u = _prism(cfg, k, seed)
+    frame_kw.setdefault("phases", ("approach", "close_fingers", "close_thumb", "hold_lifted"))
+    _, frames = record_frames(p, u, np.random.default_rng([seed, k, 1]), cfg.episode, **frame_kw)
+    return frames
+
+
+def _prism_item(args):
+    from dyngrasp.evaluate.evaluation import LastOnly, Q1AfterLift
+    from dyngrasp.sim.quality import object_radius
+
+    cfg, k, seed = args
+    obj, p, u = _prism(cfg, k, seed)
+    rec = Q1AfterLift(object_radius(obj))
+    r = episode.run_episode(p.scene, p.state, p.centroid, p.gesture, u, np.random.default_rng([seed, k, 1]),
+                            cfg.episode, recorder=LastOnly(rec))
+    return {"trial": k, "gesture": p.gesture, "success": r.success, "failure": r.failure,
+            "resting_face_contacts": rec.resting_face_fraction() if r.lifted else 0.0,
+            "n_contacts_after_lift": len(rec.contacts[0]) if r.lifted else 0,
+            **dict(zip(actions.ACTION_NAMES, u))}
+
+
+def prism_sampled(cfg: GenConfig, n: int, seed: int, n_workers: int = 0, progress: bool = True) -> pd.DataFrame:
+    """Sampled actions on random placements of the Figure 9 prism (5 x 10 cm, lying on a face),
+    with the share of each held grasp's contacts on the face it rested on."""
+    return pd.DataFrame(pmap(_prism_item, [(cfg, k, seed) for k in range(n)], n_workers,
+                             desc="prism", progress=progress))
+
+
+# --------------------------------------------------------------------------- gesture gallery
+# The paper's Figure 2: each gesture shown on a box, a sphere and a cylinder grasped in it.
+
+GALLERY_SHAPES = ("box", "sphere", "cylinder")
+GALLERY_DENSITY = 500.0
+"""kg/m^3 (inside the training range): mass = density x mesh volume, as for training shapes."""
+GALLERY_OBJECTS = {
+    # sizes in m, make_shape's parameters; every object rests on its largest face (lying down)
+    "medium_wrap": {"box": {"x": 0.025, "y": 0.025, "z": 0.12},
+                    "sphere": {"radius": 0.025},  # a sphere is never rod-shaped: the rule says power
+                    "cylinder": {"radius": 0.015, "length": 0.12}},
+    "power": {"box": {"x": 0.06, "y": 0.06, "z": 0.05},
+              "sphere": {"radius": 0.035},
+              "cylinder": {"radius": 0.03, "length": 0.08}},
+    "precision": {"box": {"x": 0.03, "y": 0.03, "z": 0.03},
+                  "sphere": {"radius": 0.015},
+                  "cylinder": {"radius": 0.012, "length": 0.035}},
+}
+"""Per gesture, a box, a sphere and a cylinder suited to it (the gallery's objects)."""
+GALLERY_PAIRS = tuple((g, s) for g in gestures.GESTURES for s in GALLERY_SHAPES)
+"""(gesture, shape) in gallery order; a pair's index seeds its tries."""
+GALLERY_XY = (0.0, 0.0)
+GALLERY_PHI0 = 0.0
+"""The placement: footprint centre at the table centre, long axis along world x (phi0 = 0)."""
+GALLERY_CAMERA = {"size": (240, 320), "distance": 0.28, "azimuth": 150.0, "elevation": -10.0}
+"""The gallery's free camera, looking at the object's centre of mass + 2 cm from ``distance`` m;
+``azimuth`` (deg) is relative to the hand's yaw ``phi`` (every panel sees the hand from the same
+side, whatever phi0 perception gave a round footprint); size (h, w) px."""
+GALLERY_PHASES = ("hold", "hold_lifted")
+"""Rendered phases (every 10th step): ``hold_lifted``, or the closed hand on the table before
+the lift when the object was not lifted (the earlier phases only when the episode stopped before)."""
+
+
+def gallery_object(gesture: str, shape: str) -> objects.ObjectModel:
+    """The gallery object of ``(gesture, shape)``, resting on its largest face (deterministic)."""
+    params = GALLERY_OBJECTS[gesture][shape]
+    e3 = objects.shape_extents(shape, params)[2]
+    best = None
+    for k in range(32):  # draw resting poses until it lies on its largest face
+        obj = objects.make_shape(shape, params, np.random.default_rng([k]), density=GALLERY_DENSITY,
+                                 name=f"{gesture}_{shape}")
+        if best is None or obj.height < best.height - 1e-9:
+            best = obj
+        if obj.height <= 1.02 * e3:
+            break
+    best.params = {**dict(params), "density": GALLERY_DENSITY}
+    return best
+
+
+def _gallery_place(cfg: GenConfig, gesture: str, shape: str):
+    obj = gallery_object(gesture, shape)
+    return obj, place(obj, GALLERY_XY, GALLERY_PHI0 - obj.long_axis_yaw, cfg)
+
+
+def _gallery_item(args):
+    cfg, k, seed, tries = args
+    gesture, shape = GALLERY_PAIRS[k]
+    obj, p = _gallery_place(cfg, gesture, shape)
+    row = {"pair": k, "gesture": gesture, "shape": shape,
+           "sizes": dict(GALLERY_OBJECTS[gesture][shape]),
+           "extents_m": [round(float(e), 5) for e in sorted(obj.extents, reverse=True)],
+           "mass_kg": float(obj.mass), "rule_gesture": p.gesture, "phi0": float(p.phi0),
+           "px_per_m": render_px_per_m(p.scene.model, GALLERY_CAMERA["distance"],
+                                       GALLERY_CAMERA["size"][0])}
+    for t in range(tries):
+        rng = np.random.default_rng([seed, k, t])
+        u = plausible_action(rng, p.phi0)
+        r = episode.run_episode(p.scene, p.state, p.centroid, gesture, u, rng, cfg.episode,
+                                episode.Randomization())
+        row.update({"tries_used": t + 1, "success": bool(r.success), "Q": float(r.Q),
+                    "lifted": bool(r.lifted), "failure": r.failure,
+                    **{n: float(v) for n, v in zip(actions.ACTION_NAMES, u)},
+                    "dphi": float(u[5] - p.phi0)})
+        if r.success:
+            break
+    return row
+
+
+def gesture_gallery(cfg: GenConfig, seed: int, tries: int = 12, n_workers: int = 0, progress: bool = True,
+                    pairs=None) -> pd.DataFrame:
+    """Every (gesture, shape) of :data:`GALLERY_OBJECTS` grasped in its gesture (not the rule's).
+
+    Each pair's object lies at :data:`GALLERY_XY` with phi0 = :data:`GALLERY_PHI0`; up to
+    ``tries`` plausible actions are tried, try ``t`` of pair ``k`` drawn (action, then pushes)
+    from ``default_rng([seed, k, t])`` with nominal randomisation, stopping at the first
+    success. ``pairs``: optional subset of :data:`GALLERY_PAIRS` (the seeds do not change).
+    One row per pair: the gesture, shape, sizes, the rule's gesture for the object, the tries
+    used, the last try's outcome and action (``phi`` absolute, ``dphi = phi - phi0``) and the
+    scale ``px_per_m`` of :func:`gallery_frames`' image at the object.
+    """
+    if tries < 1:
+        raise ValueError(f"tries must be >= 1, got {tries}")
+    ks = range(len(GALLERY_PAIRS)) if pairs is None else [GALLERY_PAIRS.index(tuple(p)) for p in pairs]
+    rows = pmap(_gallery_item, [(cfg, k, seed, int(tries)) for k in ks], n_workers,
+                desc="gesture gallery", progress=progress)
+    return pd.DataFrame(rows)
+
+
+def gallery_frames(cfg: GenConfig, seed: int, row, camera: dict | None = None):
+    """Re-run the chosen try of a :func:`gesture_gallery` row exactly (same object, placement,
+    action and pushes) and render it. Returns (episode result, image): the ``hold_lifted``
+    frame, or the last phase reached when the grasp failed earlier."""
+    from dyngrasp.studies.probes import record_frames
+
+    cam = {**GALLERY_CAMERA, **(camera or {})}
+    k, t = int(row["pair"]), int(row["tries_used"]) - 1
+    gesture, shape = GALLERY_PAIRS[k]
+    _, p = _gallery_place(cfg, gesture, shape)
+    rng = np.random.default_rng([seed, k, t])
+    u = plausible_action(rng, p.phi0)
+    p = dataclasses.replace(p, gesture=gesture)  # the given gesture, not the rule's
+    kw = dict(size=tuple(cam["size"]), distance=cam["distance"], elevation=cam["elevation"],
+              azimuth=float(cam["azimuth"] + np.degrees(u[5])))
+    r, frames = record_frames(p, u, rng, cfg.episode, episode.Randomization(), phases=GALLERY_PHASES, **kw)
+    if not frames:  # stopped before the hold: replay, rendering the closing phases instead
+        rng = np.random.default_rng([seed, k, t])
+        plausible_action(rng, p.phi0)  # the same draws: the action, then the pushes
+        r, frames = record_frames(p, u, rng, cfg.episode, episode.Randomization(),
+                                  phases=("approach", "close_fingers", "close_thumb"), **kw)
+    if not frames:
+        raise RuntimeError(f"gallery pair {gesture}/{shape}: no frame recorded ({r.failure})")
+    reached = list(frames)  # in the order the phases ran
+    return r, frames[reached[-1]]
+
+
+GALLERY_META = ("gesture", "shape", "success", "Q", "q", "failure", "lifted", "tries_used", "sizes", "extents_m",
+                "mass_kg", "rule_gesture", "px_per_m")
+
+
+def save_gallery(df: pd.DataFrame, frames, out_dir):
+    """Save the gallery as panels ``<gesture>_<shape>.png`` plus their index (via
+    :func:`dyngrasp.sim.render.save_panels`). ``frames``: the images in ``df``'s row order, or a
+    dict by panel name or by row index."""
+    from dyngrasp.infra.metrics import clean
+    from dyngrasp.sim.render import save_panels
+
+    panels = {}
+    for i, (idx, row) in enumerate(df.iterrows()):
+        name = f"{row['gesture']}_{row['shape']}"
+        if isinstance(frames, dict):
+            img = frames[name] if name in frames else frames[idx]
+        else:
+            img = frames[i]
+        panels[name] = (np.asarray(img), {c: clean(row[c]) for c in GALLERY_META if c in row.index})
+    return save_panels(out_dir, panels)
