@@ -88,7 +88,7 @@ def main(argv=None) -> None:
     if args.epochs:
         base = replace(base, epochs=args.epochs)
     df = dataset.load(REPO_ROOT / "data" / "grasps",
-                      columns=["object_id", "depth", "canonical", "gesture", "success", *inputs.GRASP_ACTION_COLUMNS])
+                      columns=["object_id", "depth", "canonical", "gesture", "success", *learn_inputs.GRASP_ACTION_COLUMNS])
     splits = training.split_by_object(df["object_id"], params["train"]["split"], params["train"]["split_seed"])
     cache = {}
     todo = designs(base)
