@@ -1,5 +1,6 @@
-# The pipeline: each stage executes a notebook with papermill. Parameters come from
-# params.yaml through DVC templating (${section.key}), so DVC tracks every one of them.
+# The pipeline: each stage executes a notebook with papermill. A notebook takes params.yaml itself
+# (`-p params_file params.yaml`, plus output paths) and reads every value from it; each stage's
+# `params:` lists the sections and keys its notebook reads, so DVC re-runs it when one of them changes.
 # Executed notebooks, metrics (results only; wall times go to timings/), plot data (plots/),
 # figures, RESULTS.md and the trained checkpoints (models/, each under 1 MB) are small uncached
 # outputs committed with dvc.lock; the datasets (data/) are cached outputs.
@@ -8,12 +9,6 @@ stages:
     cmd: >-
       papermill notebooks/00_world.ipynb reports/00_world.ipynb -k python3 --no-progress-bar
       -p params_file params.yaml
-      -p n_perception_objects ${world.n_perception_objects}
-      -p perception_seed ${world.perception_seed}
-      -p settle_s ${world.settle_s}
-      -p workspace_half_m ${scene.workspace_half_m}
-      -p camera_height_m ${scene.camera_height_m}
-      -p camera_fovy_deg ${scene.camera_fovy_deg}
     deps:
       - notebooks/00_world.ipynb
       - dyngrasp/paths.py
@@ -65,16 +60,6 @@ stages:
     cmd: >-
       papermill notebooks/00b_hand.ipynb reports/00b_hand.ipynb -k python3 --no-progress-bar
       -p params_file params.yaml
-      -p n_shapes ${hand_study.n_shapes}
-      -p n_ycb ${hand_study.n_ycb}
-      -p per_object ${hand_study.per_object}
-      -p agreement_episodes ${hand_study.agreement_episodes}
-      -p card_placements ${hand_study.card_placements}
-      -p card_actions ${hand_study.card_actions}
-      -p prism_actions ${hand_study.prism_actions}
-      -p seed ${hand_study.seed}
-      -p gallery_tries ${hand_study.gallery_tries}
-      -p n_workers ${hand_study.n_workers}
     deps:
       - notebooks/00b_hand.ipynb
       - dyngrasp/paths.py
@@ -132,17 +117,6 @@ stages:
     cmd: >-
       papermill notebooks/01_generate_data.ipynb reports/01_generate_data.ipynb -k python3 --no-progress-bar
       -p params_file params.yaml
-      -p n_grasp_objects ${data.n_grasp_objects}
-      -p grasps_per_object ${data.grasps_per_object}
-      -p n_gesture_images ${data.n_gesture_images}
-      -y "gesture_balance: ${data.gesture_balance}"
-      -p n_workers ${data.n_workers}
-      -p executor_kind ${executor.kind}
-      -p executor_address "${executor.address}"
-      -p executor_retries ${executor.retries}
-      -p heatmap_step_m ${data.heatmap_step_m}
-      -p heatmap_trials ${data.heatmap_trials}
-      -p card_trials ${data.card_trials}
     deps:  # the modules this stage runs (a new module elsewhere does not redo the data)
       - notebooks/01_generate_data.ipynb
       - dyngrasp/paths.py
@@ -176,6 +150,7 @@ stages:
       - randomization
       - action_space
       - data
+      - executor  # where the shards run (the data do not depend on it)
     outs:
       # persist: an interrupted run resumes from its finished shards; the library wipes
       # shards made with other parameters (their config hash differs)
@@ -206,14 +181,6 @@ stages:
     cmd: >-
       papermill notebooks/02_train_gsnn.ipynb reports/02_train_gsnn.ipynb -k python3 --no-progress-bar
       -p params_file params.yaml
-      -p lr ${train.gsnn.lr}
-      -p batch_size ${train.gsnn.batch_size}
-      -p epochs ${train.gsnn.epochs}
-      -p momentum ${train.gsnn.momentum}
-      -p dropout ${train.gsnn.dropout}
-      -p view_cell_m ${train.gsnn.view_cell_m}
-      -p class_weight ${train.gsnn.class_weight}
-      -y "flip_augment: ${train.gsnn.flip_augment}"
     deps:
       - notebooks/02_train_gsnn.ipynb
       - data/gestures
@@ -265,24 +232,6 @@ stages:
     cmd: >-
       papermill notebooks/03_train_dgqnn.ipynb reports/03_train_dgqnn.ipynb -k python3 --no-progress-bar
       -p params_file params.yaml
-      -p lr ${train.dgqnn.lr}
-      -p batch_size ${train.dgqnn.batch_size}
-      -p epochs ${train.dgqnn.epochs}
-      -p momentum ${train.dgqnn.momentum}
-      -p dropout ${train.dgqnn.dropout}
-      -p view_cell_m ${train.dgqnn.view_cell_m}
-      -p class_weight ${train.dgqnn.class_weight}
-      -p members ${train.dgqnn.members}
-      -p kappa ${train.dgqnn.kappa}
-      -p table2_lr ${train.dgqnn_table2.lr}
-      -p table2_epochs ${train.dgqnn_table2.epochs}
-      -p onpolicy_rounds ${train.onpolicy.rounds}
-      -p onpolicy_objects ${train.onpolicy.n_objects}
-      -p onpolicy_n_top ${train.onpolicy.n_top}
-      -p n_workers ${data.n_workers}
-      -p executor_kind ${executor.kind}
-      -p executor_address "${executor.address}"
-      -p executor_retries ${executor.retries}
     deps:
       - notebooks/03_train_dgqnn.ipynb
       - data/grasps
@@ -330,6 +279,7 @@ stages:
       - action_space
       - data.n_workers
       - data.objects_per_shard
+      - executor  # where the on-policy rounds' shards run
     outs:
       # persist: an interrupted round resumes from its finished shards (config hash guarded)
       - data/onpolicy:
@@ -406,23 +356,6 @@ stages:
     cmd: >-
       papermill notebooks/04_evaluate.ipynb reports/04_evaluate.ipynb -k python3 --no-progress-bar
       -p params_file params.yaml
-      -p trials ${evaluate.trials}
-      -p seed ${evaluate.seed}
-      -p n_workers ${evaluate.n_workers}
-      -p executor_kind ${executor.kind}
-      -p executor_address "${executor.address}"
-      -p executor_retries ${executor.retries}
-      -p n_candidates ${evaluate.n_candidates}
-      -p cem_iterations ${evaluate.cem_iterations}
-      -p static_samples ${evaluate.static_samples}
-      -p static_anneal ${evaluate.static_anneal}
-      -p gsnn_checkpoint ${evaluate.gsnn_checkpoint}
-      -p dgqnn_checkpoint ${evaluate.dgqnn_checkpoint}
-      -p max_objects ${evaluate.max_objects}
-      -p dgqnn_round0_checkpoint ${evaluate.dgqnn_round0_checkpoint}
-      -p study_top ${evaluate.study_top}
-      -p study_random ${evaluate.study_random}
-      -p study_trials ${evaluate.study_trials}
     deps:
       - notebooks/04_evaluate.ipynb
       - models/gsnn.pt
@@ -466,6 +399,7 @@ stages:
       - episode
       - action_space
       - evaluate
+      - executor  # where the trials run
     outs:
       - reports/04_evaluate.ipynb:
           cache: false
@@ -496,12 +430,6 @@ stages:
     cmd: >-
       papermill notebooks/05_q1_comparison.ipynb reports/05_q1_comparison.ipynb -k python3 --no-progress-bar
       -p params_file params.yaml
-      -p prism_trials ${q1.prism_trials}
-      -p seed ${q1.seed}
-      -p static_samples ${evaluate.static_samples}
-      -p static_anneal ${evaluate.static_anneal}
-      -p gsnn_checkpoint ${evaluate.gsnn_checkpoint}
-      -p dgqnn_checkpoint ${evaluate.dgqnn_checkpoint}
     deps:
       - notebooks/05_q1_comparison.ipynb
       - metrics/evaluation_trials.csv
@@ -568,13 +496,6 @@ stages:
     cmd: >-
       papermill notebooks/07_hardware.ipynb reports/07_hardware.ipynb -k python3 --no-progress-bar
       -p params_file params.yaml
-      -p backend twin
-      -p placements ${hardware_twin.placements}
-      -p seed ${hardware_twin.seed}
-      -p n_workers ${hardware_twin.n_workers}
-      -p calibration_poses ${hardware_twin.calibration_poses}
-      -p gsnn_checkpoint ${evaluate.gsnn_checkpoint}
-      -p dgqnn_checkpoint ${evaluate.dgqnn_checkpoint}
     deps:
       - notebooks/07_hardware.ipynb
       - models/gsnn.pt

@@ -6,7 +6,7 @@
 ``--objects`` training objects (drawn as the grasp dataset draws them, with seed ``--seed``, not
 the dataset's), ``--grasps`` uniform grasp actions each: every episode is simulated by
 :func:`dyngrasp.datasets.dataset.object_rows_uniform` (MuJoCo on this CPU) and by
-:func:`dyngrasp.sim.episode.mjwarp.object_rows` (one MJWarp batch of ``--grasps`` worlds per object), with the same
+:func:`dyngrasp.datasets.mjwarp.object_rows` (one MJWarp batch of ``--grasps`` worlds per object), with the same
 objects, placements, actions, randomisations and push forces. MJWarp is float32 and not
 bit-deterministic on a GPU, so agreement is measured, not identity: the fraction of episodes with
 the same success label, the Pearson correlation of Q, the agreement of the failure reasons.
@@ -38,7 +38,8 @@ import pandas as pd  # noqa: E402
 
 from dyngrasp import config
 from dyngrasp.datasets import dataset
-from dyngrasp.sim.episode import mjwarp as gpu
+from dyngrasp.datasets import mjwarp as warp_data
+from dyngrasp.sim.episode import mjwarp
 from dyngrasp.infra.metrics import write_metrics
 from dyngrasp.infra.paths import REPO_ROOT
 from dyngrasp.report import published
@@ -57,7 +58,7 @@ def _pair(cfg, i: int, device: str, cache: Path) -> dict:
     cpu = dataset.object_rows_uniform(cfg, i)
     t_cpu = time.perf_counter() - t
     t = time.perf_counter()
-    warp = gpu.object_rows(cfg, i, device=device)
+    warp = warp_data.object_rows(cfg, i, device=device)
     t_warp = time.perf_counter() - t
     rows = [{**{k: c[k] for k in ID_KEYS + LABEL_KEYS}, **{f"warp_{k}": w[k] for k in LABEL_KEYS},
              "push_forces_equal": bool(np.array_equal(c["push_forces"], w["push_forces"]))}
@@ -79,10 +80,10 @@ def _throughput(cfg, worlds: int, device: str) -> float:
     actions = [cfg.action_space.sample(rng, ps.est.phi0) for _ in range(worlds)]
     rngs = [np.random.default_rng([cfg.seed, 0, 10**6, j]) for j in range(worlds)]
     rnds = [Randomization.draw(r, cfg.randomization) for r in rngs]
-    gpu.run_batch(ps.scene, state, ps.est.centroid, ps.label, actions[:8], rngs[:8], cfg.episode, rnds[:8],
+    mjwarp.run_batch(ps.scene, state, ps.est.centroid, ps.label, actions[:8], rngs[:8], cfg.episode, rnds[:8],
                   device=device)  # compile and warm up
     t = time.perf_counter()
-    gpu.run_batch(ps.scene, state, ps.est.centroid, ps.label, actions, rngs, replace(cfg.episode, early_exit=False),
+    mjwarp.run_batch(ps.scene, state, ps.est.centroid, ps.label, actions, rngs, replace(cfg.episode, early_exit=False),
                   rnds, device=device)
     return worlds / (time.perf_counter() - t)
 
@@ -145,9 +146,9 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     if args.objects < 1 or args.grasps < 1:
         ap.error("--objects and --grasps must be positive")
-    if not gpu.available():
+    if not mjwarp.available():
         raise SystemExit("the MJWarp backend needs the gpu extra: pip install -e '.[gpu]'")
-    device = args.device or gpu.default_device()
+    device = args.device or mjwarp.default_device()
     params = config.load_params()
     cfg = replace(GenConfig.from_params(params, "grasp", n_objects=args.objects, seed=args.seed),
                   grasps_per_object=args.grasps)
@@ -167,7 +168,7 @@ def main(argv=None) -> int:
     import warp
 
     metrics = {**s, "objects": args.objects, "grasps_per_object": args.grasps, "seed": args.seed,
-               "device": device, "gpu": gpu.gpu_name() if on_gpu else None,
+               "device": device, "gpu": mjwarp.gpu_name() if on_gpu else None,
                # the contract names this rate here; null unless measured on a GPU (timings/ has all rates)
                "gpu_episodes_per_s": gpu_rate,
                "versions": {"mujoco": mujoco.__version__, "mujoco_warp": getattr(mujoco_warp, "__version__", "4.0.0"),

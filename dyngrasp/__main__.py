@@ -75,22 +75,18 @@ def missing_checkpoint_message(path: Path) -> str:
 
 
 def _evaluate(args) -> int:
+    """``evaluate``: the arguments checked, :func:`~dyngrasp.evaluate.evaluation.evaluate_folder` run,
+    its table printed."""
     os.environ.setdefault("MUJOCO_GL", "egl")  # before anything imports mujoco; inherited by the workers
-    from dataclasses import replace
-
-    import pandas as pd
-
     from dyngrasp import config
     from dyngrasp.evaluate import evaluation
-    from dyngrasp.sim import objects
+    from dyngrasp.infra.executors import ExecutorConfig
 
     if args.trials < 1:
         return _error(f"--trials must be a positive number of placements per object, got {args.trials}")
     workers = default_workers() if args.workers is None else args.workers
     if workers < 0:
         return _error(f"--workers must be 0 (this process) or a positive number of processes, got {workers}")
-    from dyngrasp.infra.executors import ExecutorConfig
-
     try:
         executor = (ExecutorConfig("dask", address=args.scheduler) if args.scheduler else
                     ExecutorConfig("local", workers))
@@ -100,81 +96,25 @@ def _evaluate(args) -> int:
         if v is not None and not v > 0:
             return _error(f"{name} must be positive, got {v}")
     try:
-        params = config.load_params(args.params)
-        cfg = EvalConfig.from_params(params)
+        cfg = EvalConfig.from_params(config.load_params(args.params))
     except (ValueError, FileNotFoundError) as exc:
         return _error(str(exc))
-    ckpt = Path(args.checkpoints) if args.checkpoints else REPO_ROOT / "models"
     methods = tuple(m.strip() for m in args.methods.split(",") if m.strip()) if args.methods else ("ours",)
-    names = {"gsnn_checkpoint": "gsnn.pt", "dgqnn_checkpoint": Path(cfg.dgqnn_checkpoint).name}
-    if "ours_round0" in methods:
-        names["dgqnn_round0_checkpoint"] = Path(cfg.dgqnn_round0_checkpoint).name
-    for name in names.values():
-        if not (ckpt / name).is_file():
-            return _error(missing_checkpoint_message(ckpt / name))
     try:
-        cfg = replace(cfg, trials=args.trials, methods=methods, seed=args.seed,
-                      **{k: str(ckpt / n) for k, n in names.items()})
-        selected = evaluation.read_name_list(args.list) if args.list else None
-        sources = evaluation.folder_sources(args.objects, scale=args.scale, density=args.density, mass=args.mass,
-                                            test50=args.test50, names=selected, decomposition=args.decomposition)
-    except (ValueError, FileNotFoundError) as exc:
-        return _error(str(exc))
-    if not sources:
-        what = "selected by --test50/--list" if args.test50 or args.list else "(OBJ/STL files or folders with mesh.stl)"
-        return _error(f"no objects {what} in {args.objects}")
-
-    # convex decompositions first, in parallel: loading an object then costs no CoACD run
-    pre = objects.predecompose(evaluation.decomposition_meshes(sources), preset=args.decomposition,
-                               n_workers=workers, progress=not args.quiet)
-    settings = objects.decomposition_settings(args.decomposition)
-    print(f"convex decomposition: preset {args.decomposition} ({', '.join(f'{k} {v}' for k, v in settings.items())}); "
-          f"{len(pre['decomposed'])} decomposed now, {len(pre['cached'])} cached, {len(pre['convex'])} convex, "
-          f"{len(sources) - len(evaluation.decomposition_meshes(sources))} with hull files")
-    for path, err in pre["failed"].items():
-        print(f"convex decomposition of {path} failed: {err}", file=sys.stderr)
-
-    decomposed = dict(evaluation.decomposition_meshes(sources))
-    jobs, skipped, built = evaluation.trial_jobs({"files": sources}, cfg)  # as evaluation.evaluate runs them
-    info = {}
-    for src in sources:
-        obj = built.get(("files", src.name))
-        if obj is None:
-            continue  # skipped: a broken mesh
-        mesh_file = str(Path(src.path) / "mesh.stl") if Path(src.path).is_dir() else str(Path(src.path))
-        collision = ("hull files" if mesh_file not in decomposed else
-                     "convex mesh" if mesh_file in pre["convex"] else f"CoACD ({src.decomposition})")
-        info[src.name] = {"object": src.name, "path": src.path, "mass_kg": float(obj.mass),
-                          "mass_source": src.mass_source, "collision": collision, "n_hulls": len(obj.geoms)}
-        if src.mass_source == "density x volume":
-            info[src.name]["density_kg_m3"] = src.density
-    for s in skipped:
-        print(f"skipped {s['object']}: {s['error']}", file=sys.stderr)
-    df = pd.DataFrame(evaluation.run_trials(jobs, workers, progress=not args.quiet, executor=executor))
-    if len(df):
-        df["mass_source"] = df["object"].map(lambda n: info[n]["mass_source"])
-    summary = evaluation.summarize(df, skipped) if len(df) else {"methods": {}, "skipped_objects": skipped}
-    head = {}
-    for method, m in summary["methods"].items():
-        for o in m["per_object"]:
-            o.update({k: info[o["object"]][k] for k in ("mass_kg", "mass_source")})
-        times = summary.get("planning_time_s", {}).get(method) or m.get("planning_time_s", {})
-        head[method] = {"success_rate": m["overall"]["success_rate"], "n_trials": m["overall"]["n_trials"],
-                        "ci95": m["overall"]["ci95"], "planning_time_s": times}
-    extra = {"success_rate": head.get(methods[0], {}).get("success_rate"), "by_method": head,
-             "objects_dir": str(args.objects), "config": evaluation.config_dict(cfg),
-             "objects": list(info.values()), "workers": workers,
-             "selection": {"test50": bool(args.test50), "list": str(args.list) if args.list else None},
-             "decomposition": {"preset": args.decomposition, "settings": settings,
-                               **{k: pre[k] for k in ("decomposed", "cached", "convex", "failed")}}}
-    evaluation.save_results(args.out, df, summary, extra)
+        res = evaluation.evaluate_folder(
+            args.objects, cfg, Path(args.checkpoints) if args.checkpoints else REPO_ROOT / "models", args.out,
+            methods=methods, trials=args.trials, seed=args.seed, scale=args.scale, density=args.density,
+            mass=args.mass, test50=args.test50, name_list=args.list, decomposition=args.decomposition,
+            workers=workers, executor=executor, progress=not args.quiet)
+    except evaluation.FolderEvaluationError as exc:
+        return _error(missing_checkpoint_message(exc.checkpoint) if exc.checkpoint else str(exc))
     print(f"{'object':32s} {'mass kg':>8s} {'mass from':16s} {'method':10s} {'success':>9s}  failures")
-    for method, m in summary["methods"].items():
+    for method, m in res["summary"]["methods"].items():
         for o in m["per_object"]:
             fails = ", ".join(f"{k} x{v}" for k, v in o["failures"].items()) or "-"
             print(f"{o['object'][:32]:32s} {o['mass_kg']:8.4f} {o['mass_source']:16s} {method:10s} "
                   f"{o['successes']:>3d}/{o['trials']:<5d}  {fails}")
-    for method, h in head.items():
+    for method, h in res["by_method"].items():
         lo, hi = h["ci95"]
         med = h["planning_time_s"].get("median", float("nan"))
         print(f"{method}: success {h['success_rate']:.3f} over {h['n_trials']} trials "

@@ -28,12 +28,12 @@ def checkpoints(tmp_path_factory):
     """Untrained GSNN and DGQNN checkpoints (the plumbing of planning needs no trained weights)."""
     import torch
 
-    from dyngrasp.learn import training
+    from dyngrasp.learn.checkpoints import save_checkpoint  # (this fixture's name hides the module's)
     from dyngrasp.learn.nets import DGQNN, GSNN
 
     d = tmp_path_factory.mktemp("ckpt")
     torch.manual_seed(0)
     cfg = schedule.TrainConfig(lr=0.01, batch_size=8, epochs=1, momentum=0.0, dropout=0.5)
-    checkpoints.save_checkpoint(d / "gsnn.pt", GSNN(), cfg)
-    checkpoints.save_checkpoint(d / "dgqnn.pt", DGQNN(), cfg)
+    save_checkpoint(d / "gsnn.pt", GSNN(), cfg)
+    save_checkpoint(d / "dgqnn.pt", DGQNN(), cfg)
     return d

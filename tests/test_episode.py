@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from dyngrasp.sim import episode, objects, scene
-from dyngrasp.config import gen_config, load_params
+from dyngrasp.config import load_params
+from dyngrasp.datasets.dataset import GenConfig
 from dyngrasp.studies.probes import place
 from dyngrasp.datasets.dataset import GenConfig
 from dyngrasp.sim import actions
@@ -13,7 +14,7 @@ from dyngrasp.sim import actions
 
 @pytest.fixture(scope="module")
 def cfg():
-    return gen_config(load_params(), "grasp")
+    return GenConfig.from_params(load_params(), "grasp")
 
 
 @pytest.fixture(scope="module")

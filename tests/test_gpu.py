@@ -8,7 +8,8 @@ import pytest
 
 from dyngrasp import config
 from dyngrasp.datasets import dataset
-from dyngrasp.sim.episode import mjwarp as gpu
+from dyngrasp.datasets import mjwarp as warp_data
+from dyngrasp.sim.episode import mjwarp
 from dyngrasp.datasets.dataset import GenConfig
 
 pytest.importorskip("mujoco_warp")
@@ -19,7 +20,7 @@ CFG = replace(GenConfig.from_params(config.load_params(), "grasp", n_objects=2, 
 @pytest.fixture(scope="module")
 def pair():
     """Object 1 of CFG (a sphere): its 4 grasps on the CPU and as one MJWarp batch."""
-    return dataset.object_rows_uniform(CFG, 1), gpu.object_rows(CFG, 1, device="cpu")
+    return dataset.object_rows_uniform(CFG, 1), warp_data.object_rows(CFG, 1, device="cpu")
 
 
 def test_mjwarp_labels_agree_with_the_cpu_episode(pair):
@@ -54,20 +55,20 @@ def test_masked_worlds_leave_the_batch_with_their_own_outcome(pair):
     from dyngrasp.sim.episode.cpu import Randomization
 
     rnds = [Randomization.draw(r, CFG.randomization) for r in rngs]
-    res = gpu.run_batch(ps.scene, state, ps.est.centroid, ps.label, [a_held, a_miss, a_inside], rngs, CFG.episode,
+    res = mjwarp.run_batch(ps.scene, state, ps.est.centroid, ps.label, [a_held, a_miss, a_inside], rngs, CFG.episode,
                         rnds, device="cpu")
     assert res[0].success and res[1].failure == "not_lifted" and res[2].failure == "infeasible_pregrasp"
     assert res[2].n_steps == 0 and res[1].n_steps < res[0].n_steps
     assert res[0].Q == pytest.approx(held["Q"], abs=0.05)
     with pytest.raises(ValueError, match="generators"):
-        gpu.run_batch(ps.scene, state, ps.est.centroid, ps.label, [a_held], [], CFG.episode)
+        mjwarp.run_batch(ps.scene, state, ps.est.centroid, ps.label, [a_held], [], CFG.episode)
 
 
 def test_a_mjwarp_dataset_has_its_own_hash_and_the_cpu_columns(tmp_path):
     small = replace(CFG, n_objects=1, grasps_per_object=2)
-    with pytest.raises(ValueError, match="dyngrasp.sim.episode.mjwarp.generate"):
+    with pytest.raises(ValueError, match="dyngrasp.datasets.mjwarp.generate"):
         dataset.generate(replace(small, backend="mjwarp"), tmp_path / "x", progress=False)
-    man = gpu.generate(small, tmp_path / "warp", progress=False)
+    man = warp_data.generate(small, tmp_path / "warp", progress=False)
     assert man["params_hash"] == replace(small, backend="mjwarp").hash() != small.hash()
     cpu = dataset.load(dataset.generate(small, tmp_path / "cpu", progress=False) and tmp_path / "cpu")
     warp = dataset.load(tmp_path / "warp")

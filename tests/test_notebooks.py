@@ -1,10 +1,20 @@
-"""Every notebook executes with papermill on tiny parameters (a broken notebook fails CI)."""
+"""Every notebook executes with papermill on tiny parameters (a broken notebook fails CI).
+
+A notebook takes one params file (``params_file``) and output paths: the tiny parameters are the
+repository's ``params.yaml`` with tiny overrides merged in (:func:`dyngrasp.config.profiles.merge`),
+written into the test's tmp folder.
+"""
+import ast
 import json
 from pathlib import Path
 
 import nbformat
 import papermill
 import pytest
+import yaml
+
+from dyngrasp import config
+from dyngrasp.config import profiles
 from dyngrasp.evaluate.evaluation import EvalConfig
 from dyngrasp.learn import checkpoints
 from dyngrasp.learn import schedule
@@ -12,23 +22,41 @@ from dyngrasp.learn import schedule
 REPO = Path(__file__).resolve().parents[1]
 NOTEBOOKS = sorted((REPO / "notebooks").glob("*.ipynb"))
 
+
+def tiny_params(tmp, overrides: dict, whole: dict | None = None) -> dict:
+    """``params.yaml`` with ``overrides`` merged in key by key and the ``whole`` entries
+    (``{"section.key": value}``) replaced as they are, validated and written to ``tmp``:
+    the notebook's ``params_file`` parameter."""
+    params = profiles.merge(yaml.safe_load((REPO / "params.yaml").read_text()), overrides)
+    for dotted, value in (whole or {}).items():
+        *sections, key = dotted.split(".")
+        node = params
+        for sec in sections:
+            node = node[sec]
+        assert key in node, dotted
+        node[key] = value
+    config.validate(params, "tiny notebook params")
+    f = tmp / "tiny_params.yaml"
+    f.write_text(yaml.safe_dump(params, sort_keys=False))
+    return {"params_file": str(f)}
+
+
 # tiny parameters per notebook; output paths are redirected into the test's tmp folder
 TINY = {
-    "00_world.ipynb": lambda tmp: {
-        "params_file": str(REPO / "params.yaml"), "n_perception_objects": 7, "settle_s": 0.2,
+    "00_world.ipynb": lambda tmp: tiny_params(tmp, {"world": {"n_perception_objects": 7, "settle_s": 0.2}}) | {
         "fig_dir": str(tmp / "figures"), "metrics_file": str(tmp / "metrics" / "world.json"),
         "errors_file": str(tmp / "metrics" / "perception_errors.csv"),
     },
-    "00b_hand.ipynb": lambda tmp: {
-        "params_file": str(REPO / "params.yaml"), "n_shapes": 2, "n_ycb": 1, "per_object": 1,
-        "agreement_episodes": 2, "card_placements": 1, "card_actions": 2, "prism_actions": 2, "n_workers": 0,
-        "gallery_tries": 1, "plots_dir": str(tmp / "plots"),
-        "fig_dir": str(tmp / "figures"), "metrics_file": str(tmp / "metrics" / "hand.json"),
+    "00b_hand.ipynb": lambda tmp: tiny_params(tmp, {"hand_study": {
+        "n_shapes": 2, "n_ycb": 1, "per_object": 1, "agreement_episodes": 2, "card_placements": 1, "card_actions": 2,
+        "prism_actions": 2, "n_workers": 0, "gallery_tries": 1}}) | {
+        "plots_dir": str(tmp / "plots"), "fig_dir": str(tmp / "figures"),
+        "metrics_file": str(tmp / "metrics" / "hand.json"),
     },
-    "01_generate_data.ipynb": lambda tmp: {
-        "params_file": str(REPO / "params.yaml"), "n_grasp_objects": 6, "grasps_per_object": 2,
-        "n_gesture_images": 10, "n_workers": 0, "heatmap_step_m": 0.03, "heatmap_trials": 1,
-        "card_trials": 3, "data_dir": str(tmp / "data"), "fig_dir": str(tmp / "figures"),
+    "01_generate_data.ipynb": lambda tmp: tiny_params(tmp, {"data": {
+        "n_grasp_objects": 6, "grasps_per_object": 2, "n_gesture_images": 10, "n_workers": 0, "heatmap_step_m": 0.03,
+        "heatmap_trials": 1, "card_trials": 3}}) | {
+        "data_dir": str(tmp / "data"), "fig_dir": str(tmp / "figures"),
         "metrics_file": str(tmp / "metrics" / "data.json"),
     },
 }
@@ -49,17 +77,19 @@ def _tiny_data(tmp):
 
 def _train_params(tmp, net):
     root = _tiny_data(tmp)
-    common = {"params_file": str(REPO / "params.yaml"), "epochs": 2, "fig_dir": str(tmp / "figures"),
+    common = {"fig_dir": str(tmp / "figures"),
               "model_file": str(tmp / "models" / f"{net}.pt"), "metrics_file": str(tmp / "metrics" / f"{net}.json"),
               "history_file": str(tmp / "metrics" / f"{net}_history.csv")}
     if net == "gsnn":
-        return common | {"data_dir": str(root / "gestures")}
-    return common | {"data_dir": str(root / "grasps"), "table2_epochs": 1,
-                     "members": 2, "onpolicy_rounds": 1, "onpolicy_objects": 2, "onpolicy_n_top": 1, "n_workers": 0,
-                     "onpolicy_dir": str(tmp / "data" / "onpolicy"),
-                     "round0_model_file": str(tmp / "models" / "dgqnn_round0.pt"),
-                     "ablation_dir": str(tmp / "models" / "ablation"),
-                     "calibration_file": str(tmp / "metrics" / "cal.csv")}
+        return tiny_params(tmp, {"train": {"gsnn": {"epochs": 2}}}) | common | {"data_dir": str(root / "gestures")}
+    tiny = {"train": {"dgqnn": {"epochs": 2, "members": 2}, "dgqnn_table2": {"epochs": 1},
+                      "onpolicy": {"rounds": 1, "n_objects": 2, "n_top": 1}},
+            "data": {"n_workers": 0}}
+    return tiny_params(tmp, tiny) | common | {"data_dir": str(root / "grasps"),
+                                              "onpolicy_dir": str(tmp / "data" / "onpolicy"),
+                                              "round0_model_file": str(tmp / "models" / "dgqnn_round0.pt"),
+                                              "ablation_dir": str(tmp / "models" / "ablation"),
+                                              "calibration_file": str(tmp / "metrics" / "cal.csv")}
 
 
 TINY["02_train_gsnn.ipynb"] = lambda tmp: _train_params(tmp, "gsnn")
@@ -84,10 +114,13 @@ def _tiny_models(tmp):
 
 def _eval_params(tmp):
     m = _tiny_models(tmp)
-    return {"params_file": str(REPO / "params.yaml"), "trials": 1, "n_workers": 0, "max_objects": 1,
-            "methods": "ours,ours_cem,ours_round0,random,centroid,static", "static_samples": 20, "static_anneal": 10,
-            "gsnn_checkpoint": str(m / "gsnn.pt"), "dgqnn_checkpoint": str(m / "dgqnn.pt"),
-            "dgqnn_round0_checkpoint": str(m / "dgqnn_paper_input.pt"), "study_top": 2, "study_random": 2,
+    tiny = {"evaluate": {"trials": 1, "n_workers": 0, "max_objects": 1,
+                         "methods": ["ours", "ours_cem", "ours_round0", "random", "centroid", "static"],
+                         "static_samples": 20, "static_anneal": 10, "gsnn_checkpoint": str(m / "gsnn.pt"),
+                         "dgqnn_checkpoint": str(m / "dgqnn.pt"),
+                         "dgqnn_round0_checkpoint": str(m / "dgqnn_paper_input.pt"), "study_top": 2,
+                         "study_random": 2}}
+    return tiny_params(tmp, tiny) | {
             "ablation_dir": str(tmp / "no-ablation"),
             "plots_dir": str(tmp / "plots"), "timings_file": str(tmp / "timings" / "evaluation.json"),
             "metrics_file": str(tmp / "metrics" / "evaluation.json"),
@@ -98,7 +131,6 @@ def _q1_params(tmp):
     """The Q1 notebook reads the evaluation's per-trial table: make a tiny one first."""
     from dataclasses import replace
 
-    from dyngrasp import config
     from dyngrasp.evaluate import evaluation
 
     m = _tiny_models(tmp)
@@ -111,26 +143,31 @@ def _q1_params(tmp):
         df, _ = evaluation.evaluate({"thin": evaluation.set_sources("thin")[:1]}, cfg, progress=False)
         trials.parent.mkdir(parents=True, exist_ok=True)
         df.to_csv(trials, index=False)
-    return {"params_file": str(REPO / "params.yaml"), "prism_trials": 1, "static_samples": 20, "static_anneal": 10,
-            "gsnn_checkpoint": str(m / "gsnn.pt"), "dgqnn_checkpoint": str(m / "dgqnn.pt"),
+    tiny = {"q1": {"prism_trials": 1},
+            "evaluate": {"static_samples": 20, "static_anneal": 10, "gsnn_checkpoint": str(m / "gsnn.pt"),
+                         "dgqnn_checkpoint": str(m / "dgqnn.pt")}}
+    return tiny_params(tmp, tiny) | {
             "trials_file": str(trials), "metrics_file": str(tmp / "metrics" / "q1.json"),
             "curve_file": str(tmp / "metrics" / "q1_vs_mu.csv"), "fig_dir": str(tmp / "figures")}
 
 
 def _figures_params(tmp):
     """The figures notebook draws the checkout's committed plot data into the test's folder."""
-    return {"params_file": str(REPO / "params.yaml"), "fig_dir": str(tmp / "figures"),
-            "plots_dir": str(REPO / "plots"), "metrics_dir": str(REPO / "metrics"),
-            "timings_dir": str(REPO / "timings"), "reports_dir": str(REPO / "reports"),
-            "results_file": str(tmp / "RESULTS.md"), "stages_file": str(tmp / "stages.json"),
-            "results_root": str(REPO)}
+    return tiny_params(tmp, {}) | {
+        "fig_dir": str(tmp / "figures"), "plots_dir": str(REPO / "plots"), "metrics_dir": str(REPO / "metrics"),
+        "timings_dir": str(REPO / "timings"), "reports_dir": str(REPO / "reports"),
+        "results_file": str(tmp / "RESULTS.md"), "stages_file": str(tmp / "stages.json"),
+        "results_root": str(REPO)}
 
 
 def _hardware_params(tmp):
     """The twin on one object, one placement, two perturbations of two levels (the committed checkpoints)."""
-    return {"params_file": str(REPO / "params.yaml"), "placements": 1, "n_workers": 0, "calibration_poses": 15,
-            "objects": "d_cups", "levels": json.dumps({"calibration_mm": [0, 10], "hand_strength": [1.0, 0.4]}),
-            "gsnn_checkpoint": str(REPO / "models" / "gsnn.pt"), "dgqnn_checkpoint": str(REPO / "models" / "dgqnn.pt"),
+    tiny = {"hardware_twin": {"placements": 1, "n_workers": 0, "calibration_poses": 15},
+            "evaluate": {"gsnn_checkpoint": str(REPO / "models" / "gsnn.pt"),
+                         "dgqnn_checkpoint": str(REPO / "models" / "dgqnn.pt")}}
+    whole = {"hardware_twin.objects": ["d_cups"],
+             "hardware_twin.levels": {"calibration_mm": [0, 10], "hand_strength": [1.0, 0.4]}}
+    return tiny_params(tmp, tiny, whole) | {
             "run_dir": str(tmp / "runs"), "metrics_file": str(tmp / "metrics" / "hardware_twin.json"),
             "trials_file": str(tmp / "metrics" / "hardware_twin_trials.csv"),
             "figure_file": str(tmp / "figures" / "hardware_twin_robustness.png"),
@@ -155,6 +192,58 @@ def test_source_notebook_is_clean(nb):
     node = nbformat.read(nb, as_version=4)
     assert all(not c.get("outputs") for c in node.cells if c.cell_type == "code")
     assert any("parameters" in c.metadata.get("tags", []) for c in node.cells)
+
+
+# What a parameters cell may hold besides params_file: paths (name ending so, or a value with a "/"),
+# never a value of params.yaml (a notebook reads those from params_file, so nothing can drift).
+PATH_SUFFIXES = ("_file", "_dir", "_root")
+# 07_hardware only: which rig runs and how to reach a real one (README "Running on the real robot"),
+# not values of params.yaml; dvc.yaml passes none of them (the twin is the default)
+RIG_OPTIONS = {"backend", "dry_run", "confirm", "flange_hand", "rig_checked", "kinova_ip", "hand_port",
+               "camera_serial"}
+
+
+def _keys(node) -> set[str]:
+    """Every key of a params mapping, at any depth."""
+    if not isinstance(node, dict):
+        return set()
+    return set(node).union(*(_keys(v) for v in node.values()))
+
+
+def _code(cell) -> str:
+    """A code cell's source without IPython magics and shell escapes."""
+    return "\n".join(ln for ln in cell.source.splitlines() if not ln.lstrip().startswith(("%", "!")))
+
+
+@pytest.mark.parametrize("nb", NOTEBOOKS, ids=lambda p: p.name)
+def test_parameters_cell_holds_only_the_params_file_and_paths(nb):
+    cells = [c for c in nbformat.read(nb, as_version=4).cells if "parameters" in c.metadata.get("tags", [])]
+    assert len(cells) == 1, f"{nb.name}: one cell tagged parameters"
+    keys = _keys(yaml.safe_load((REPO / "params.yaml").read_text()))
+    names = {}
+    for node in ast.parse(_code(cells[0])).body:
+        assert isinstance(node, ast.Assign) and len(node.targets) == 1 and isinstance(node.targets[0], ast.Name), (
+            f"{nb.name}: the parameters cell only assigns names, not {ast.unparse(node)!r}")
+        names[node.targets[0].id] = node.value
+    assert "params_file" in names, f"{nb.name} takes no params_file"
+    for name, value in names.items():
+        if name == "params_file" or (nb.name == "07_hardware.ipynb" and name in RIG_OPTIONS):
+            continue
+        assert name not in keys, f"{nb.name}: parameter {name} copies a params.yaml value: read it from params_file"
+        path = isinstance(value, ast.Constant) and isinstance(value.value, str) and (
+            name.endswith(PATH_SUFFIXES) or "/" in value.value)
+        assert path, f"{nb.name}: parameter {name} = {ast.unparse(value)} is neither params_file nor a path"
+
+
+@pytest.mark.parametrize("nb", NOTEBOOKS, ids=lambda p: p.name)
+def test_notebook_cells_define_no_functions(nb):
+    """Logic lives in the library: no code cell defines a function or a class (lambdas are expressions)."""
+    for i, cell in enumerate(nbformat.read(nb, as_version=4).cells):
+        if cell.cell_type != "code":
+            continue
+        defs = [n.name for n in ast.walk(ast.parse(_code(cell)))
+                if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef))]
+        assert not defs, f"{nb.name} cell {i} defines {defs}: move them into dyngrasp"
 
 
 @pytest.mark.parametrize("nb", NOTEBOOKS, ids=lambda p: p.name)

@@ -22,7 +22,7 @@ import json
 import os
 import shutil
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from functools import partial
 from pathlib import Path
 
@@ -34,6 +34,8 @@ import pyarrow.parquet as pq
 
 from dyngrasp.sim import objects, perception
 from dyngrasp.infra.executors import ExecutorConfig, run_shards
+from dyngrasp.infra.io import atomic_path, atomic_write_text, file_sha256
+from dyngrasp.infra.rng import grasp_key, stream
 from dyngrasp.sim.gestures import GESTURES
 from dyngrasp.sim.actions import ACTION_NAMES
 from dyngrasp.sim.episode.cpu import EpisodeConfig, Randomization, run_episode
@@ -55,7 +57,37 @@ BACKENDS = ("cpu", "mjwarp")
 
 @dataclass
 class GenConfig:
-    """Everything that determines a generated dataset (hashed into its manifest)."""
+    """Everything that determines a generated dataset (hashed into its manifest).
+
+    Args:
+        kind: ``"grasp"`` (labelled grasp episodes) or ``"gesture"`` (one depth image and
+            gesture label per object).
+        n_objects: Number of objects; object ``i`` draws from ``default_rng([seed, i])``.
+        grasps_per_object: Grasp episodes per object (grasp set; 1 for a gesture set).
+        seed: Seed of the whole dataset (non-negative).
+        objects_per_shard: Objects per Parquet shard (the unit of work and of resumption).
+        object_types: Training shape types drawn from (some of ``objects.TRAINING_TYPES``).
+        size_ranges: Size ranges (m) per type (default ``objects.DEFAULT_SIZE_RANGES``).
+        density: Range of the object density (kg/m^3), drawn uniformly per object.
+        workspace_half: Half side (m) of the square the object's footprint centre is placed in.
+        settle_s: Time (s) the object is left to settle before the depth image.
+        action_space: The sampling space of grasp actions (an ``ActionSpace`` or its dict).
+        randomization: Ranges of ``friction_scale``, ``mass_scale`` and ``actuator_scale``
+            drawn per episode, or ``None`` for none.
+        depth_noise: Range (m) of the standard deviation of Gaussian depth noise, drawn per
+            object (at most 1 cm).
+        episode: The grasp episode's settings (:class:`~dyngrasp.sim.episode.cpu.EpisodeConfig`).
+        scene: The scene (table, friction, camera) (:class:`~dyngrasp.sim.scene.SceneConfig`).
+        balance_gestures: Gesture set: redraw object ``i`` until its label is
+            ``GESTURES[i % 3]``, so the classes are equally frequent.
+        policy: Grasp set: who chooses the actions; ``None`` for uniform actions, else the
+            on-policy round's dict (:func:`dyngrasp.datasets.onpolicy.round_config`).
+        backend: Who simulates the episodes: ``"cpu"`` (MuJoCo, bit-reproducible) or
+            ``"mjwarp"`` (MuJoCo Warp batches, :func:`dyngrasp.datasets.mjwarp.generate`).
+
+    Raises:
+        ValueError: A field is out of range or unknown (the message names it).
+    """
 
     kind: str  # "grasp" or "gesture"
     n_objects: int
@@ -75,7 +107,7 @@ class GenConfig:
     balance_gestures: bool = False  # gesture set: object i is drawn until its label is GESTURES[i % 3]
     policy: dict | None = None  # grasp set: who chooses the actions (None: uniform; see dyngrasp.datasets.onpolicy)
     # who simulates the episodes: "cpu" (MuJoCo, bit-reproducible) or "mjwarp" (batched MuJoCo Warp,
-    # float32, dyngrasp.sim.episode.mjwarp.generate): in the hash, so the two never share a folder
+    # float32, dyngrasp.datasets.mjwarp.generate): in the hash, so the two never share a folder
     backend: str = "cpu"
 
     def __post_init__(self):
@@ -197,8 +229,7 @@ def draw_object(cfg: GenConfig, i: int, rng: np.random.Generator) -> objects.Obj
 
 def settled_scene(obj, xy, yaw: float, cfg: GenConfig):
     """The scene of ``obj`` placed at ``xy``, ``yaw``, at the episode timestep, settled."""
-    sc = build_scene(obj, pos_xy=xy, yaw=yaw, config=cfg.scene)
-    sc.model.opt.timestep = cfg.episode.timestep
+    sc = build_scene(obj, pos_xy=xy, yaw=yaw, config=replace(cfg.scene, timestep=cfg.episode.timestep))
     data = sc.new_data()
     settle(sc, data, cfg.settle_s)
     return sc, data
@@ -229,12 +260,40 @@ class PlacedSample:
 def place_sample(cfg: GenConfig, i: int) -> PlacedSample:
     """Object ``i`` of ``cfg``'s set, all of it drawn from ``default_rng([seed, i])``: the same
     object, placement and noise whatever the number of workers (and in every kind of set)."""
-    rng = np.random.default_rng([cfg.seed, i])
+    rng = stream(cfg.seed, i)
     obj = draw_object(cfg, i, rng)
     xy, yaw = random_placement(rng, cfg.workspace_half)
     sc, data = settled_scene(obj, xy, yaw, cfg)
     depth, pooled, canonical, est, sigma = perceive_scene(sc, data, rng, cfg.depth_noise)
     return PlacedSample(obj, sc, data, depth, pooled, canonical, est, sigma, gesture_label(obj.extents))
+
+
+@dataclass
+class GraspDraw:
+    """The draws of one grasp of a grasp set, from its own generator (which then draws the push forces)."""
+
+    rng: np.random.Generator
+    phi0: float
+    action: np.ndarray
+    randomization: Randomization
+
+
+def grasp_draws(cfg: GenConfig, i: int, est) -> list[GraspDraw]:
+    """The uniform actions and randomisations of object ``i``'s grasps (``est``: its perceived pose or None)."""
+    out = []
+    for j in range(cfg.grasps_per_object):
+        g_rng = stream(cfg.seed, i, grasp_key(j))
+        phi0 = 0.0 if est is None else est.phi0
+        action = cfg.action_space.sample(g_rng, phi0)
+        out.append(GraspDraw(g_rng, phi0, action, Randomization.draw(g_rng, cfg.randomization)))
+    return out
+
+
+def perception_failed_row() -> dict:
+    """The episode columns of a grasp that was never run: the object was not found in the depth image."""
+    return {"Q": -1.0, "success": False, "x_cm2": np.inf, "lifted": False, "lift_rise_m": 0.0,
+            "failure": "perception_failed", "sim_time_s": 0.0, "wall_time_s": 0.0, "n_steps": 0,
+            "max_penetration_m": 0.0, "detail": "", "push_forces": []}
 
 
 def object_rows_uniform(cfg: GenConfig, i: int) -> list[dict]:
@@ -246,18 +305,12 @@ def object_rows_uniform(cfg: GenConfig, i: int) -> list[dict]:
         return [{"sample": i, **base}]
     state = physics_state(sc, data)
     rows = []
-    for j in range(cfg.grasps_per_object):
-        g_rng = np.random.default_rng([cfg.seed, i, j + 1])
-        phi0 = 0.0 if est is None else est.phi0
-        action = cfg.action_space.sample(g_rng, phi0)
-        rnd = Randomization.draw(g_rng, cfg.randomization)
+    for j, g in enumerate(grasp_draws(cfg, i, est)):
         if est is None:
-            res = {"Q": -1.0, "success": False, "x_cm2": np.inf, "lifted": False, "lift_rise_m": 0.0,
-                   "failure": "perception_failed", "sim_time_s": 0.0, "wall_time_s": 0.0, "n_steps": 0,
-                   "max_penetration_m": 0.0, "detail": "", "push_forces": []}
+            res = perception_failed_row()
         else:
-            res = run_episode(sc, state, est.centroid, label, action, g_rng, cfg.episode, rnd).as_row()
-        rows.append(grasp_row(i * cfg.grasps_per_object + j, j, base, action, phi0, rnd, res))
+            res = run_episode(sc, state, est.centroid, label, g.action, g.rng, cfg.episode, g.randomization).as_row()
+        rows.append(grasp_row(i * cfg.grasps_per_object + j, j, base, g.action, g.phi0, g.randomization, res))
     return rows
 
 
@@ -303,15 +356,6 @@ def _shard_path(out: Path, s: int) -> Path:
     return out / f"shard-{s:05d}.parquet"
 
 
-def file_sha256(path: str | Path) -> str:
-    """The sha256 of a file's bytes (hex)."""
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for chunk in iter(lambda: f.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
-
-
 def compute_shard(cfg: GenConfig, s: int, object_rows=None) -> tuple[int, pa.Table, dict]:
     """The rows of shard ``s`` as an Arrow table, with its wall-clock timing: (s, table, timing).
 
@@ -339,12 +383,11 @@ def write_shard(out: Path, s: int, table: pa.Table, timing: dict) -> int:
     """Write shard ``s`` into ``out`` atomically (a temporary file renamed into place, so a kill
     leaves the whole shard or none of it); its timing goes beside the data. Returns its rows."""
     final = _shard_path(Path(out), s)
-    tmp = final.with_name(f".{final.name}.{os.getpid()}.tmp")
-    pq.write_table(table, tmp, compression="zstd", write_statistics=False)
-    tdir = timing_dir(out)
-    tdir.mkdir(parents=True, exist_ok=True)
-    (tdir / f"timing-{s:05d}.json").write_text(json.dumps(timing))
-    os.replace(tmp, final)
+    with atomic_path(final) as tmp:  # .shard-NNNNN.parquet.<pid>.tmp until it is whole
+        pq.write_table(table, tmp, compression="zstd", write_statistics=False)
+        tdir = timing_dir(out)
+        tdir.mkdir(parents=True, exist_ok=True)
+        (tdir / f"timing-{s:05d}.json").write_text(json.dumps(timing))
     return table.num_rows
 
 
@@ -376,13 +419,36 @@ def generate(cfg: GenConfig, out: str | Path, n_workers: int = 0, progress: bool
     or a worker) keeps every finished shard; the bytes do not depend on the executor.
     ``object_rows``: see :func:`compute_shard` (what it does must be fixed by ``cfg``, whose
     hash guards the folder).
+
+    Args:
+        cfg: What to generate; its hash guards the folder (a different configuration's
+            leftovers in ``out`` are deleted, never mixed in).
+        out: The dataset folder (created if missing); finished shards in it are kept and skipped.
+        n_workers: Local worker processes when ``executor`` is not given (0 or 1: this process).
+        progress: Show a progress bar counting shards.
+        object_rows: ``object_rows(cfg, i)`` makes the rows of object ``i`` (a module-level
+            function); ``None`` for uniform actions, or the gesture set's one image.
+        executor: Where the shards are computed (:class:`~dyngrasp.infra.executors.ExecutorConfig`:
+            the local process pool or a Dask cluster); ``None`` for ``n_workers`` local processes.
+        client: An open ``distributed.Client`` to reuse (Dask executor only).
+
+    Returns:
+        The manifest (also written to ``out/manifest.json``): ``kind``, ``version``,
+        ``params_hash``, ``seed``, ``n_objects``, ``n_rows``, ``grasps_per_object``,
+        ``objects_per_shard`` and ``shards`` (``file``, ``rows``, ``sha256`` of each). An
+        already complete, verified dataset is returned as it is.
+
+    Raises:
+        ValueError: ``n_workers`` is not a non-negative integer, or ``cfg.backend`` is not
+            ``"cpu"`` without an ``object_rows`` (MJWarp data come from its own generator).
+        dyngrasp.infra.executors.ShardError: A shard kept failing after its retries.
     """
     out = Path(out)
     if isinstance(n_workers, bool) or not isinstance(n_workers, (int, np.integer)) or n_workers < 0:
         raise ValueError(f"n_workers must be a non-negative integer, got {n_workers!r}")
     executor = executor or ExecutorConfig("local", int(n_workers))
     if cfg.backend != "cpu" and object_rows is None:
-        raise ValueError(f"a {cfg.backend} dataset is generated by dyngrasp.sim.episode.mjwarp.generate (the gpu extra)")
+        raise ValueError(f"a {cfg.backend} dataset is generated by dyngrasp.datasets.mjwarp.generate (the gpu extra)")
     cfg_json = cfg.to_json()
     digest = cfg.hash()
     out.mkdir(parents=True, exist_ok=True)
@@ -423,9 +489,7 @@ def _write_manifest(cfg: GenConfig, out: Path, digest: str) -> dict:
     man = {"kind": cfg.kind, "version": DATASET_VERSION, "params_hash": digest, "seed": cfg.seed,
            "n_objects": cfg.n_objects, "n_rows": n_rows, "grasps_per_object": cfg.grasps_per_object,
            "objects_per_shard": cfg.objects_per_shard, "shards": shards}
-    tmp = out / ".manifest.json.tmp"
-    tmp.write_text(json.dumps(man, indent=2, sort_keys=True))
-    os.replace(tmp, out / "manifest.json")
+    atomic_write_text(out / "manifest.json", json.dumps(man, indent=2, sort_keys=True))
     return man
 
 

@@ -20,13 +20,21 @@ they never collide with the uniform set's.
 """
 from __future__ import annotations
 
-from dataclasses import replace
+import time
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
-from dyngrasp.datasets.dataset import (GenConfig, file_sha256, generate, grasp_row, object_record,
+from dyngrasp.datasets.dataset import (GenConfig, generate, grasp_row, load, object_record,
     physics_state, place_sample)
+from dyngrasp.infra.io import file_sha256
+from dyngrasp.infra.rng import EXPLORE, POLICY, grasp_key, stream
+from dyngrasp.learn.checkpoints import save_checkpoint
+from dyngrasp.learn.inputs import grasp_arrays
+from dyngrasp.learn.schedule import TrainConfig
+from dyngrasp.learn.training import GraspData, train_dgqnn
 from dyngrasp.sim.episode.cpu import Randomization, run_episode
 from dyngrasp.plan.planner import Planner, PlannerConfig, PlanningError
 
@@ -79,7 +87,7 @@ def policy_rows(cfg: GenConfig, i: int) -> list[dict]:
     pl = _planner(cfg)
     try:  # the planner's own view of the same depth image
         images, est, gesture, _, occ, _ = pl.observe(ps.depth, gesture=label)
-        cand, _ = pl.candidates(np.random.default_rng([cfg.seed, i, 0]), est, gesture, occ)
+        cand, _ = pl.candidates(stream(cfg.seed, i, POLICY), est, gesture, occ)
     except PlanningError:
         return []  # nothing perceived, or nothing in C: the planner would not grasp it either
     scores = pl.score(images, cand, est.phi0, gesture)
@@ -87,7 +95,7 @@ def policy_rows(cfg: GenConfig, i: int) -> list[dict]:
     n_top = min(pol["n_top"], len(cand))
     rest = order[n_top:]
     n_explore = min(cfg.grasps_per_object - n_top, len(rest))
-    explore = np.random.default_rng([cfg.seed, i, 0, 1]).choice(rest, n_explore, replace=False) if n_explore else []
+    explore = stream(cfg.seed, i, POLICY, EXPLORE).choice(rest, n_explore, replace=False) if n_explore else []
     picks = [("top", int(k), r) for r, k in enumerate(order[:n_top])] + \
             [("explore", int(k), r) for r, k in enumerate(explore)]
     oid = pol["id_offset"] + i
@@ -96,7 +104,7 @@ def policy_rows(cfg: GenConfig, i: int) -> list[dict]:
     state = physics_state(sc, data)
     rows = []
     for j, (policy, k, rank) in enumerate(picks):
-        g_rng = np.random.default_rng([cfg.seed, i, j + 1])
+        g_rng = stream(cfg.seed, i, grasp_key(j))
         rnd = Randomization.draw(g_rng, cfg.randomization)
         res = run_episode(sc, state, est.centroid, label, cand[k], g_rng, cfg.episode, rnd).as_row()
         rows.append(grasp_row(oid * cfg.grasps_per_object + j, j, base, cand[k], est.phi0, rnd, res,
@@ -114,4 +122,67 @@ def generate_round(cfg: GenConfig, out: str | Path, n_workers: int = 0, progress
     return generate(cfg, out, n_workers=n_workers, progress=progress, object_rows=policy_rows, executor=executor)
 
 
-__all__ = ["round_config", "generate_round", "policy_rows", "ID_OFFSET", "file_sha256"]
+@dataclass
+class Rounds:
+    """What :func:`run_rounds` gives back."""
+
+    model: object  # the DGQNN after the last round (the round-0 model when there are no rounds)
+    history: pd.DataFrame  # its training history
+    wall_s: float  # its training wall time [s]
+    rows: list[dict]  # per round: objects, rows, first-choice / top / explore success, timings, scores
+    frames: list[pd.DataFrame]  # per round: its rows as loaded (``columns``)
+
+
+def run_rounds(base: GenConfig, data: GraspData, train_cfg: TrainConfig, model, history: pd.DataFrame,
+               checkpoint: str | Path, wall_s: float, rounds: int, n_objects: int, seed: int, n_top: int,
+               grasps_per_object: int, out_dir: str | Path, ablation_dir: str | Path, columns: list[str],
+               executor=None) -> Rounds:
+    """The on-policy rounds of the DGQNN stage: round ``r`` (1 .. ``rounds``) is generated with
+    the model of the round before (``checkpoint`` for round 1) into ``out_dir/round-r``; the
+    DGQNN is then re-trained (``train_cfg``) on the uniform training split of ``data`` plus
+    every round's rows so far, and saved as ``ablation_dir/onpolicy_round{r}.pt``.
+
+    Round ``r`` has ``n_objects`` new objects from seed ``seed + r - 1`` and executes
+    ``grasps_per_object`` grasps of each, the ``n_top`` best of the model's candidates among them
+    (:func:`round_config`). ``base`` is the uniform set's configuration, ``model``, ``history``
+    and ``wall_s`` the round-0 model, its history and training time (returned as they are when
+    ``rounds`` is 0); ``columns``: the dataset columns loaded of each round; ``executor``: where
+    the rounds' shards run (:func:`generate_round`).
+
+    Each round's summary row: its objects and rows, the success of the previous model's first
+    choices (rank 0), of its top and explore grasps, the mean predicted score of its first
+    choices, the generation and re-training times [s], and the re-trained model's validation
+    and test ROC AUC and average precision on the uniform data (:meth:`GraspData.lever_row`).
+    """
+    view = train_cfg.view_cell_m
+    prev = checkpoint
+    rows, frames = [], []
+    for r in range(1, int(rounds) + 1):
+        rcfg = round_config(base, prev, r, int(n_objects), int(seed) + r - 1, int(n_top))
+        rcfg = replace(rcfg, grasps_per_object=int(grasps_per_object))
+        t0 = time.perf_counter()
+        generate_round(rcfg, Path(out_dir) / f"round-{r}", executor=executor)
+        gen_wall = time.perf_counter() - t0
+        rdf = load(Path(out_dir) / f"round-{r}", columns=list(columns))
+        frames.append(rdf)
+        top, exp = rdf[rdf["policy"] == "top"], rdf[rdf["policy"] == "explore"]
+        first = top[top["rank"] == 0]
+        allop = pd.concat(frames, ignore_index=True)
+        t0 = time.perf_counter()
+        model, history = train_dgqnn(*data.split_inputs(view, grasp_arrays(allop, view)), train_cfg,
+                                     desc=f"DGQNN after round {r}")
+        wall_s = time.perf_counter() - t0
+        ckpt = Path(ablation_dir) / f"onpolicy_round{r}.pt"
+        save_checkpoint(ckpt, model, train_cfg, {"rounds": r, "onpolicy_rows": len(allop)})
+        rows.append({"round": r, "objects": int(rdf["object_id"].nunique()), "rows": len(rdf),
+                     "first_choice_success": float(first["success"].mean()) if len(first) else float("nan"),
+                     "top_success": float(top["success"].mean()) if len(top) else float("nan"),
+                     "explore_success": float(exp["success"].mean()) if len(exp) else float("nan"),
+                     "first_choice_predicted": float(first["predicted"].mean()) if len(first) else float("nan"),
+                     "generation_s": gen_wall, "retrain_s": time.perf_counter() - t0,
+                     **{k: v for k, v in data.lever_row(model, view, 0.0).items() if k != "train s"}})
+        prev = ckpt
+    return Rounds(model, history, wall_s, rows, frames)
+
+
+__all__ = ["round_config", "generate_round", "policy_rows", "run_rounds", "Rounds", "ID_OFFSET", "file_sha256"]

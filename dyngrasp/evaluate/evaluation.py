@@ -33,7 +33,8 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import asdict, dataclass, field
+import sys
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -46,7 +47,9 @@ from dyngrasp.sim.gestures import gesture_label
 from dyngrasp.sim.episode.cpu import EpisodeConfig, run_episode
 from dyngrasp.infra.executors import ExecutorConfig, run_shards
 from dyngrasp.infra.parallel import pmap
+from dyngrasp.infra.rng import CANDIDATES, PLAN, PUSH, stream
 from dyngrasp.sim.perception import DepthCamera
+from dyngrasp.sim.scene import random_placement
 from dyngrasp.plan.planner import Planner, PlannerConfig, PlanningError
 from dyngrasp.infra.metrics import wilson_interval
 from dyngrasp.studies.probes import Placed
@@ -317,10 +320,7 @@ def observed_scene(obj, xy, yaw: float, cfg: EvalConfig):
 
 def place_trial(obj, cfg: EvalConfig, set_index: int, k: int, t: int):
     """Placement of trial ``t`` of object ``k``: settled scene, its state, the depth image."""
-    rng = np.random.default_rng([cfg.seed, set_index, k, t])
-    half = cfg.gen.workspace_half
-    xy = rng.uniform(-half, half, 2)
-    yaw = float(rng.uniform(-np.pi, np.pi))
+    xy, yaw = random_placement(stream(cfg.seed, set_index, k, t), cfg.gen.workspace_half)
     sc, d, depth = observed_scene(obj, xy, yaw, cfg)
     return sc, d, depth, xy, yaw
 
@@ -363,8 +363,8 @@ def run_trial(args) -> list[dict]:
             "longest_m": float(obj.extents.max()), "label_gesture": gesture_label(obj.extents)}
     rows = []
     for method in cfg.methods:
-        plan_rng = np.random.default_rng([cfg.seed, set_index, k, t, 2, METHODS.index(method)])
-        push_rng = np.random.default_rng([cfg.seed, set_index, k, t, 1])
+        plan_rng = stream(cfg.seed, set_index, k, t, PLAN, METHODS.index(method))
+        push_rng = stream(cfg.seed, set_index, k, t, PUSH)
         row = {**base, "method": method}
         try:
             g, u, centroid, pred, ptime, timings, extra = _plan(method, cfg, pls, sc, d, state, obj,
@@ -399,6 +399,25 @@ def evaluate(sources_by_set: dict[str, list[ObjectSource]], cfg: EvalConfig, n_w
     An object that cannot be built (a broken mesh) is reported in the skipped list, never
     stops the run. ``executor``: where the trials run (default: ``n_workers`` local processes);
     the rows do not depend on it.
+
+    Args:
+        sources_by_set: The objects of each test set, by set name (``"unseen"``, ``"ycb"``,
+            ``"thin"``, or any other name, e.g. ``"files"`` for the CLI's meshes).
+        cfg: Trials per object, seed, methods, checkpoints and the episode's world.
+        n_workers: Local worker processes when ``executor`` is not given (0 or 1: this process).
+        progress: Show a progress bar counting trials.
+        executor: Where the trials run (:class:`~dyngrasp.infra.executors.ExecutorConfig`:
+            the local process pool or a Dask cluster); ``None`` for ``n_workers`` local processes.
+        client: An open ``distributed.Client`` to reuse (Dask executor only).
+
+    Returns:
+        ``(rows, skipped)``: a DataFrame with one row per trial and method (test set, object,
+        trial, placement, planned gesture and action, planning times, success, failure reason,
+        ``Q``, Q1 after the lift, ...), in job order, and a list of ``{"test_set", "object",
+        "error"}`` dicts for the objects that could not be built.
+
+    Raises:
+        dyngrasp.infra.executors.ShardError: A trial kept failing after its retries.
     """
     jobs, skipped, _ = trial_jobs(sources_by_set, cfg)
     return pd.DataFrame(run_trials(jobs, n_workers, progress, executor, client)), skipped
@@ -526,16 +545,141 @@ def save_results(path: str | Path, df: pd.DataFrame, summary: dict, extra: dict 
     return write_metrics(path, payload)
 
 
+class FolderEvaluationError(ValueError):
+    """Bad input to :func:`evaluate_folder`, found before anything runs; ``checkpoint``: the
+    missing network checkpoint when that is the problem (else None)."""
+
+    def __init__(self, message: str, checkpoint: Path | None = None):
+        super().__init__(message)
+        self.checkpoint = checkpoint
+
+
+def evaluate_folder(objects_dir: str | Path, cfg: EvalConfig, checkpoints: str | Path,
+                    out: str | Path = "results.json", methods: tuple[str, ...] = ("ours",), trials: int = 5,
+                    seed: int = 11, scale: float = 1.0, density: float = 500.0, mass: float | None = None,
+                    test50: bool = False, name_list: str | Path | None = None, decomposition: str = "default",
+                    workers: int = 0, executor: ExecutorConfig | None = None, progress: bool = True) -> dict:
+    """Evaluate the planner (and the baselines of ``methods``) on every object of a folder and
+    write the results JSON: what ``python -m dyngrasp evaluate`` runs.
+
+    The objects are those of :func:`folder_sources` (a broken mesh is reported on standard error
+    and skipped). Meshes without collision hulls are decomposed first (CoACD, cached; in parallel
+    on ``workers`` processes), then the trials run as :func:`evaluate` runs them. The decomposition
+    and the skipped objects are printed as they happen.
+
+    Args:
+        objects_dir: an object folder (``mesh.stl`` plus its ``hull_*.stl``) or a folder of mesh
+            files (OBJ/STL) and object folders.
+        cfg: the evaluation of a params file (:meth:`EvalConfig.from_params`): the world, the
+            planner and the baselines' budgets; its trials, methods, seed and checkpoints are
+            replaced by the arguments here.
+        checkpoints: the folder holding ``gsnn.pt`` and the DGQNN checkpoints (named as in ``cfg``;
+            the round-0 one only when ``methods`` has ``ours_round0``).
+        out: the results JSON file (:func:`save_results`).
+        methods: the methods to run (some of :data:`METHODS`); the first is the headline's.
+        trials: random placements per object.
+        seed: the placements' and pushes' seed.
+        scale: mesh coordinate factor (0.001 for millimetres).
+        density: kg/m^3, for objects with neither ``mass`` nor a mass in the folder's objects.json.
+        mass: kg, for every object (overrides objects.json); None: objects.json, else density.
+        test50: only the objects whose objects.json entry has ``test50`` true.
+        name_list: a file of object names to evaluate (:func:`read_name_list`); None: all.
+        decomposition: the CoACD preset for meshes without hull files (``default`` or ``fast``).
+        workers: processes for the decompositions (0: this one), also recorded in the results.
+        executor: where the trials run (default: ``workers`` local processes).
+        progress: progress bars.
+
+    Returns:
+        ``{"summary", "by_method", "objects", "trials", "config", "out"}``: the summary of
+        :func:`summarize` (each method's ``per_object`` rows with the objects' ``mass_kg`` and
+        ``mass_source``), per method its overall success rate, trials, 95 % interval and planning
+        times, one record per object (path, mass and where it came from, collision geometry), the
+        per-trial rows (a DataFrame), the evaluated :class:`EvalConfig` and the results file.
+
+    Raises:
+        FolderEvaluationError: a missing checkpoint (its ``checkpoint``), an unknown method, a
+            missing folder or name list, an unknown name, ``test50`` without an objects.json, or
+            no objects to evaluate.
+    """
+    checkpoints = Path(checkpoints)
+    methods = tuple(methods)
+    names = {"gsnn_checkpoint": "gsnn.pt", "dgqnn_checkpoint": Path(cfg.dgqnn_checkpoint).name}
+    if "ours_round0" in methods:
+        names["dgqnn_round0_checkpoint"] = Path(cfg.dgqnn_round0_checkpoint).name
+    for name in names.values():
+        if not (checkpoints / name).is_file():
+            raise FolderEvaluationError(f"checkpoint {checkpoints / name} not found", checkpoints / name)
+    try:
+        cfg = replace(cfg, trials=trials, methods=methods, seed=seed,
+                      **{k: str(checkpoints / n) for k, n in names.items()})
+        selected = read_name_list(name_list) if name_list else None
+        sources = folder_sources(objects_dir, scale=scale, density=density, mass=mass, test50=test50,
+                                 names=selected, decomposition=decomposition)
+    except (ValueError, FileNotFoundError) as exc:
+        raise FolderEvaluationError(str(exc)) from exc
+    if not sources:
+        what = "selected by --test50/--list" if test50 or name_list else "(OBJ/STL files or folders with mesh.stl)"
+        raise FolderEvaluationError(f"no objects {what} in {objects_dir}")
+    executor = executor or ExecutorConfig("local", int(workers))
+
+    # convex decompositions first, in parallel: loading an object then costs no CoACD run
+    pre = objects.predecompose(decomposition_meshes(sources), preset=decomposition, n_workers=workers,
+                               progress=progress)
+    settings = objects.decomposition_settings(decomposition)
+    print(f"convex decomposition: preset {decomposition} ({', '.join(f'{k} {v}' for k, v in settings.items())}); "
+          f"{len(pre['decomposed'])} decomposed now, {len(pre['cached'])} cached, {len(pre['convex'])} convex, "
+          f"{len(sources) - len(decomposition_meshes(sources))} with hull files")
+    for path, err in pre["failed"].items():
+        print(f"convex decomposition of {path} failed: {err}", file=sys.stderr)
+
+    decomposed = dict(decomposition_meshes(sources))
+    jobs, skipped, built = trial_jobs({"files": sources}, cfg)  # as evaluate runs them
+    info = {}
+    for src in sources:
+        obj = built.get(("files", src.name))
+        if obj is None:
+            continue  # skipped: a broken mesh
+        mesh_file = str(Path(src.path) / "mesh.stl") if Path(src.path).is_dir() else str(Path(src.path))
+        collision = ("hull files" if mesh_file not in decomposed else
+                     "convex mesh" if mesh_file in pre["convex"] else f"CoACD ({src.decomposition})")
+        info[src.name] = {"object": src.name, "path": src.path, "mass_kg": float(obj.mass),
+                          "mass_source": src.mass_source, "collision": collision, "n_hulls": len(obj.geoms)}
+        if src.mass_source == "density x volume":
+            info[src.name]["density_kg_m3"] = src.density
+    for s in skipped:
+        print(f"skipped {s['object']}: {s['error']}", file=sys.stderr)
+    df = pd.DataFrame(run_trials(jobs, workers, progress=progress, executor=executor))
+    if len(df):
+        df["mass_source"] = df["object"].map(lambda n: info[n]["mass_source"])
+    summary = summarize(df, skipped) if len(df) else {"methods": {}, "skipped_objects": skipped}
+    head = {}
+    for method, m in summary["methods"].items():
+        for o in m["per_object"]:
+            o.update({k: info[o["object"]][k] for k in ("mass_kg", "mass_source")})
+        times = summary.get("planning_time_s", {}).get(method) or m.get("planning_time_s", {})
+        head[method] = {"success_rate": m["overall"]["success_rate"], "n_trials": m["overall"]["n_trials"],
+                        "ci95": m["overall"]["ci95"], "planning_time_s": times}
+    extra = {"success_rate": head.get(methods[0], {}).get("success_rate"), "by_method": head,
+             "objects_dir": str(objects_dir), "config": config_dict(cfg),
+             "objects": list(info.values()), "workers": workers,
+             "selection": {"test50": bool(test50), "list": str(name_list) if name_list else None},
+             "decomposition": {"preset": decomposition, "settings": settings,
+                               **{k: pre[k] for k in ("decomposed", "cached", "convex", "failed")}}}
+    path = save_results(out, df, summary, extra)
+    return {"summary": summary, "by_method": head, "objects": list(info.values()), "trials": df, "config": cfg,
+            "out": path}
+
+
 def replay(source: ObjectSource, cfg: EvalConfig, set_index: int, k: int, t: int, method: str):
     """Re-run one evaluated trial of ``method`` exactly, returning (Placed, gesture, action,
     push rng) for recording frames (the figures)."""
     obj = source.build(cfg.seed)
     sc, d, depth, _, _ = place_trial(obj, cfg, set_index, k, t)
     state = physics_state(sc, d)
-    plan_rng = np.random.default_rng([cfg.seed, set_index, k, t, 2, METHODS.index(method)])
+    plan_rng = stream(cfg.seed, set_index, k, t, PLAN, METHODS.index(method))
     g, u, centroid, *_ = _plan(method, cfg, planners(cfg), sc, d, state, obj, depth, plan_rng)
     placed = Placed(sc, state, np.asarray(centroid), 0.0, g)
-    return placed, g, u, np.random.default_rng([cfg.seed, set_index, k, t, 1])
+    return placed, g, u, stream(cfg.seed, set_index, k, t, PUSH)
 
 
 def config_dict(cfg: EvalConfig) -> dict:
@@ -573,7 +717,7 @@ def _placed_candidates(source, cfg: EvalConfig, set_index: int, k: int, t: int, 
     obj = source.build(cfg.seed)
     sc, d, depth, _, _ = place_trial(obj, cfg, set_index, k, t)
     state = physics_state(sc, d)
-    rng = np.random.default_rng([cfg.seed, set_index, k, t, 3])
+    rng = stream(cfg.seed, set_index, k, t, CANDIDATES)
     try:
         images, est, gesture, _, occ, _ = pl.observe(depth)
         cand, _ = pl.candidates(rng, est, gesture, occ)
@@ -597,7 +741,7 @@ def _study_trial(args) -> list[dict]:
                                                                        replace=False))]
     rows = []
     for kind, i, r in picks:
-        res = run_episode(sc, state, est.centroid, gesture, cand[i], np.random.default_rng([cfg.seed, set_index, k, t, 1]),
+        res = run_episode(sc, state, est.centroid, gesture, cand[i], stream(cfg.seed, set_index, k, t, PUSH),
                           cfg.episode)
         rows.append({"test_set": source.test_set, "object": source.name, "trial": t, "gesture": gesture, "pick": kind,
                      "rank": r, "score": float(scores[i]), "success": bool(res.success), "failure": res.failure})
@@ -659,7 +803,7 @@ def _ablation_trial(args) -> list[dict]:
         pl = _ablation_planner(path, cfg)
         scores = pl.score(images, cand, est.phi0, gesture)
         i = int(np.argmax(scores))
-        res = run_episode(sc, state, est.centroid, gesture, cand[i], np.random.default_rng([cfg.seed, set_index, k, t, 1]),
+        res = run_episode(sc, state, est.centroid, gesture, cand[i], stream(cfg.seed, set_index, k, t, PUSH),
                           cfg.episode)
         rows.append({"test_set": source.test_set, "object": source.name, "trial": t, "gesture": gesture,
                      "variant": name, "score": float(scores[i]), "success": bool(res.success), "failure": res.failure})

@@ -288,7 +288,7 @@ def hand_eye_poses(n: int, T_table_base: np.ndarray, rng: np.random.Generator, c
     for _ in range(n):
         yaw = np.deg2rad(rng.uniform(-max_yaw_deg, max_yaw_deg))
         ax, ay = np.deg2rad(rng.uniform(-max_tilt_deg, max_tilt_deg, 2))
-        R = tf.rot_z(yaw) @ tf.rot_y(ay) @ tf.rot_x(ax)
+        R = tf.euler_zyx_to_mat(yaw, ay, ax)
         p = [center[0] + rng.uniform(-0.06, 0.06), center[1] + rng.uniform(-0.06, 0.06), rng.uniform(*heights)]
         out.append(tf.inv(T_table_base) @ tf.make(R, p))
     return out

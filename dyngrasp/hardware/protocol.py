@@ -37,6 +37,7 @@ import numpy as np
 
 from dyngrasp.sim import episode
 from dyngrasp.infra import metrics
+from dyngrasp.infra.rng import stream
 from dyngrasp.sim.episode.cpu import EpisodeConfig
 from dyngrasp.sim.scene import HAND_PARK_POS
 from . import transforms as tf
@@ -270,7 +271,7 @@ def run_session(devices: Devices, planner, calibration: Calibration, guard: Safe
         for k, name in enumerate(objects):
             ask(f"Place {name} on the table, in the camera's view, then press Enter")
             rep = run_grasp(devices, planner, calibration, guard, RunLog(Path(run_dir) / f"{k:02d}_{name}",
-                            clock=devices.clock), np.random.default_rng([seed, k]), cfg)
+                            clock=devices.clock), stream(seed, k), cfg)
             rows.append({"object": name, **rep.as_row()})
     finally:
         for dev in (devices.arm, devices.hand, devices.camera):

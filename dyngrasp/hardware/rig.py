@@ -6,6 +6,7 @@ parameter and then only uses the :class:`.protocol.Devices` it gets back.
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,8 +31,7 @@ def open_twin(obj, xy, yaw: float, gen, geometry: RigGeometry = RigGeometry(),
     if obj is None:
         from dyngrasp.sim.scene import build_scene
 
-        sc = build_scene(None, config=gen.scene)
-        sc.model.opt.timestep = gen.episode.timestep
+        sc = build_scene(None, config=replace(gen.scene, timestep=gen.episode.timestep))
         d = sc.new_data()
     else:
         sc, d = dataset.settled_scene(obj, xy, yaw, gen)

@@ -21,6 +21,7 @@ import pandas as pd
 
 from dyngrasp.datasets import dataset
 from dyngrasp.infra import metrics
+from dyngrasp.infra.rng import TWIN_CALIBRATION, TWIN_PLACEMENT, TWIN_PLAN, TWIN_PUSH, TWIN_RIG, stream
 from dyngrasp.sim import testsets
 from dyngrasp.sim.episode.cpu import run_episode
 from dyngrasp.evaluate.evaluation import planners
@@ -148,12 +149,13 @@ def placement(study: "TwinStudyConfig", eval_cfg, k: int, t: int):
     """Object ``k`` of the study and its placement ``t``: (object, xy [m], yaw [rad])."""
     names = testsets.test_set_names(testsets.DEVELOPMENT_SET)
     obj = testsets.test_object(testsets.DEVELOPMENT_SET, names.index(study.objects[k]))
-    xy, yaw = random_placement(trial_rng(study.seed, k, t, 0), eval_cfg.gen.workspace_half)
+    xy, yaw = random_placement(trial_rng(study.seed, k, t, TWIN_PLACEMENT), eval_cfg.gen.workspace_half)
     return obj, xy, yaw
 
 
-def trial_rng(seed: int, k: int, t: int, stream: int) -> np.random.Generator:
-    return np.random.default_rng([seed, k, t, stream])
+def trial_rng(seed: int, k: int, t: int, tag: int) -> np.random.Generator:
+    """The stream ``tag`` (``rng.TWIN_*``) of placement ``t`` of object ``k``."""
+    return stream(seed, k, t, tag)
 
 
 def run_trial(job) -> dict:
@@ -169,23 +171,23 @@ def run_trial(job) -> dict:
         with DepthCamera(sc) as cam:
             depth = cam.render(d)
         try:
-            p = planner.plan(depth, trial_rng(study.seed, k, t, 4))
-            r = run_episode(sc, state, p.centroid, p.gesture, p.action, trial_rng(study.seed, k, t, 5),
+            p = planner.plan(depth, trial_rng(study.seed, k, t, TWIN_PLAN))
+            r = run_episode(sc, state, p.centroid, p.gesture, p.action, trial_rng(study.seed, k, t, TWIN_PUSH),
                             eval_cfg.episode)
             row.update(eval_success=bool(r.success), eval_lifted=bool(r.lifted), eval_gesture=p.gesture)
         except PlanningError as exc:  # no object seen or no feasible grasp
             row.update(eval_success=False, eval_lifted=False, eval_gesture="", eval_detail=str(exc))
     pert = cond.perturbation()
-    rig = TwinRig(sc, d, study.geometry, pert, rng=trial_rng(study.seed, k, t, 3))
+    rig = TwinRig(sc, d, study.geometry, pert, rng=trial_rng(study.seed, k, t, TWIN_RIG))
     arm, hand, camera = rig.devices()
-    believed = perturbed_calibration(cal, pert, trial_rng(study.seed, k, t, 1))
+    believed = perturbed_calibration(cal, pert, trial_rng(study.seed, k, t, TWIN_CALIBRATION))
     guard = SafetyGuard(study.safety, believed.T_table_base)
     guard.confirm("yes")  # the twin: the stage's runs are confirmed by construction
     log = RunLog(log_dir, clock=lambda: rig.time)
     devices = Devices(arm, hand, camera, sleep=rig.sleep, clock=lambda: rig.time)
     z0 = rig.object_height()
     try:
-        rep = run_grasp(devices, planner, believed, guard, log, trial_rng(study.seed, k, t, 4), study.protocol,
+        rep = run_grasp(devices, planner, believed, guard, log, trial_rng(study.seed, k, t, TWIN_PLAN), study.protocol,
                         judge=twin_judge(rig, z0, eval_cfg.episode.lifted_min_rise))
         outcome, detail, gesture = rep.outcome, rep.detail, rep.gesture
     except (SafetyError, HardwareError, ReprojectionError) as exc:  # a stop or a refused view: reported
@@ -213,7 +215,7 @@ def study_key(study: TwinStudyConfig, eval_cfg, cal: Calibration) -> str:
     the checkpoints' bytes and the calibration (the cache of :func:`run_study` is keyed by it)."""
     import hashlib
 
-    from dyngrasp.datasets.dataset import file_sha256
+    from dyngrasp.infra.io import file_sha256
 
     h = hashlib.sha256()
     h.update(repr(study).encode())
@@ -230,13 +232,10 @@ def _cached_trial(job_and_file) -> dict:
     row = run_trial(job)
     if path is not None:
         import json
-        import os
-        from pathlib import Path
 
-        p = Path(path)
-        tmp = p.with_name(f".{p.name}.{os.getpid()}.tmp")
-        tmp.write_text(json.dumps(metrics.clean(row)))
-        os.replace(tmp, p)  # atomic: an interrupted run never leaves half a row
+        from dyngrasp.infra.io import atomic_write_text
+
+        atomic_write_text(path, json.dumps(metrics.clean(row)))  # an interrupted run never leaves half a row
     return row
 
 

@@ -17,6 +17,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from dyngrasp.sim import geometry
+from dyngrasp.sim.geometry import euler_zyx_to_mat, mat_to_euler_zyx
+
+# the rotations about the axes are the simulator's (sim.geometry), also under these names here
+rot_x, rot_y, rot_z = geometry.rot_x, geometry.rot_y, geometry.rot_z
+
 
 def make(R=None, p=None) -> np.ndarray:
     """The 4 x 4 transform of rotation ``R`` (3 x 3) and translation ``p`` (3,)."""
@@ -52,36 +58,15 @@ def apply(T, points) -> np.ndarray:
     return np.asarray(points, float) @ T[:3, :3].T + T[:3, 3]
 
 
-def rot_x(a):
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
-
-
-def rot_y(a):
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
-
-
-def rot_z(a):
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
-
-
 def from_euler_xyz_deg(x, y, z, theta_x, theta_y, theta_z) -> np.ndarray:
     """A Kortex pose (m, degrees) as a transform."""
-    R = rot_z(np.deg2rad(theta_z)) @ rot_y(np.deg2rad(theta_y)) @ rot_x(np.deg2rad(theta_x))
+    R = euler_zyx_to_mat(np.deg2rad(theta_z), np.deg2rad(theta_y), np.deg2rad(theta_x))
     return make(R, [x, y, z])
 
 
 def euler_xyz_deg(T) -> tuple[float, float, float, float, float, float]:
     """``(x, y, z, theta_x, theta_y, theta_z)`` of a transform (m, degrees), Kortex's convention."""
-    R = np.asarray(T, float)[:3, :3]
-    ty = float(np.arcsin(np.clip(-R[2, 0], -1.0, 1.0)))
-    if abs(R[2, 0]) < 1.0 - 1e-9:
-        tx = float(np.arctan2(R[2, 1], R[2, 2]))
-        tz = float(np.arctan2(R[1, 0], R[0, 0]))
-    else:  # gimbal lock: the whole rotation about z
-        tx, tz = 0.0, float(np.arctan2(-R[0, 1], R[1, 1]))
+    tz, ty, tx = mat_to_euler_zyx(np.asarray(T, float)[:3, :3])  # gimbal lock: the whole rotation about z
     p = np.asarray(T, float)[:3, 3]
     return (float(p[0]), float(p[1]), float(p[2]), float(np.rad2deg(tx)), float(np.rad2deg(ty)),
             float(np.rad2deg(tz)))

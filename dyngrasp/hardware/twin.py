@@ -27,6 +27,7 @@ from scipy.ndimage import maximum_filter, minimum_filter
 from dyngrasp.sim import arm as arm_mod
 from dyngrasp.plan.planner import ArmReach
 from dyngrasp.sim import hand as hand_mod
+from dyngrasp.sim.geometry import mat_to_quat
 from . import transforms as tf
 from .interfaces import (HAND_ACTUATORS, Arm, ArmState, DepthCamera, DepthFrame, Hand, HandReading,
                          HardwareError, Intrinsics, MoveResult, denormalise, normalise)
@@ -152,7 +153,7 @@ class TwinRig:
 
     def hand_object_contacts(self) -> int:
         """How many contacts the hand has with the object now."""
-        from dyngrasp.sim.episode.cpu import is_hand_body
+        from dyngrasp.sim.hand import is_hand_body
 
         m, d = self.model, self.data
         ob = m.body("object").id
@@ -207,9 +208,7 @@ class TwinArm(Arm):
         if self.fault:
             raise HardwareError(f"arm in fault: {self.fault}")
         T = self.T_table_base @ tf.check(pose, "arm target")
-        quat = np.zeros(4)
-        mujoco.mju_mat2Quat(quat, np.ascontiguousarray(T[:3, :3]).ravel())
-        q1 = arm_mod.joint_values(T[:3, 3] + self.offset, quat)
+        q1 = arm_mod.joint_values(T[:3, 3] + self.offset, mat_to_quat(T[:3, :3]))
         q0 = d.ctrl[self.arm.act].copy()
         dq = q1 - q0
         dq[3:] = _wrap(dq[3:])

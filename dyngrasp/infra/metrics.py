@@ -7,6 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
+from dyngrasp.infra.io import atomic_write_text
+
 
 def clean(x, digits: int | None = None):
     """A JSON-ready copy of ``x``: numpy scalars and arrays as Python values, non-finite floats
@@ -32,10 +34,7 @@ def clean(x, digits: int | None = None):
 def write_metrics(path: str | Path, metrics: dict, digits: int = 6) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(clean(metrics, digits), indent=2, sort_keys=True) + "\n")
-    tmp.replace(path)
-    return path
+    return atomic_write_text(path, json.dumps(clean(metrics, digits), indent=2, sort_keys=True) + "\n")
 
 
 def wilson_interval(successes: int, n: int, z: float = 1.959964) -> tuple[float, float]:

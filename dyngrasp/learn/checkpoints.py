@@ -7,6 +7,7 @@ from pathlib import Path
 
 import torch
 from torch import nn
+from dyngrasp.infra.io import atomic_path
 from dyngrasp.learn.schedule import TrainConfig
 from dyngrasp.learn import nets
 from dyngrasp.learn.schedule import set_determinism
@@ -40,9 +41,10 @@ def save_checkpoint(path: str | Path, model: nn.Module, train_cfg: TrainConfig, 
                "state_dict": {k: v.detach().clone() for k, v in model.state_dict().items()},
                "train_config": asdict(train_cfg), "extra": extra or {},
                "init": model.init_kwargs() if hasattr(model, "init_kwargs") else {}}
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    torch.save(payload, tmp)
-    tmp.replace(path)
+    # torch.save records its file's name, less the extension, in the archive: "<name>.tmp" keeps the
+    # bytes those of a file saved as <name> (the default temporary name would change them)
+    with atomic_path(path, tmp=path.with_suffix(path.suffix + ".tmp")) as tmp:
+        torch.save(payload, tmp)
     return path
 
 

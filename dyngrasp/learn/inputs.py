@@ -40,7 +40,6 @@ GRASP_ACTION_COLUMNS = ("x", "y", "z", "psi", "theta", "phi", "dphi", "q")
 def gesture_arrays(df: pd.DataFrame, view_cell_m: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """(images (N, 24, 32) float32, gesture class (N,) int64) from a gesture dataset frame;
     ``view_cell_m`` picks the image (:func:`dyngrasp.datasets.dataset.network_images`)."""
-    from dyngrasp.datasets.dataset import network_images
 
     cls = df["gesture"].map({g: i for i, g in enumerate(GESTURES)})
     if cls.isna().any():

@@ -18,6 +18,7 @@ import pandas as pd
 import torch
 from torch import nn
 
+from dyngrasp.learn import inputs as net_inputs
 from dyngrasp.learn import nets
 from dyngrasp.infra.progress import bar as progress_bar
 from dyngrasp.learn.scores import average_precision
@@ -131,6 +132,65 @@ def train_dgqnn(inputs: dict[str, tuple], targets: dict[str, np.ndarray], cfg: T
     for dst, src in zip(ens.members, members):
         dst.load_state_dict(src.state_dict())
     return ens.eval(), pd.concat(hists, ignore_index=True)
+
+
+def fit_gsnn(cfg: TrainConfig, images: np.ndarray, labels: np.ndarray, splits: dict[str, np.ndarray],
+             ) -> tuple[nn.Module, pd.DataFrame, float, np.ndarray]:
+    """A GSNN trained on the training split of ``images`` / ``labels`` (the gesture dataset's
+    network images and gesture indices; ``splits``: row indices per split, :func:`split_by_object`),
+    normalised on the training images. Returns the model, its history, the training wall time
+    [s] and its predicted gesture index for every test image."""
+    model = new_model("GSNN", cfg)
+    model.set_normalisation(images[splits["train"]])
+    split_inputs = {k: (images[v],) for k, v in splits.items()}
+    targets = {k: labels[v] for k, v in splits.items()}
+    t0 = time.perf_counter()
+    hist = train(model, split_inputs, targets, cfg)
+    wall = time.perf_counter() - t0
+    pred = model.predict(images[splits["test"]]).argmax(1)
+    return model, hist, wall, pred
+
+
+class GraspData:
+    """The grasp dataset's rows ``df`` by object split (``splits``: row indices per split,
+    :func:`split_by_object`), as the DGQNN's inputs for any input view: the arrays of
+    :func:`dyngrasp.learn.inputs.grasp_arrays` are computed once per ``view_cell_m``."""
+
+    def __init__(self, df: pd.DataFrame, splits: dict[str, np.ndarray]):
+        self.df, self.splits = df, splits
+        self._arrays: dict[float, tuple] = {}
+
+    def arrays(self, view: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(images, actions, gesture, success) of every row for the input ``view`` (``view_cell_m``)."""
+        if view not in self._arrays:
+            self._arrays[view] = net_inputs.grasp_arrays(self.df, view)
+        return self._arrays[view]
+
+    def split_inputs(self, view: float, extra: tuple | None = None) -> tuple[dict[str, tuple], dict[str, np.ndarray]]:
+        """Inputs and targets per split; ``extra`` (the arrays of other rows, such as the on-policy
+        rounds') joins the training split only."""
+        a = self.arrays(view)
+        split_inputs = {k: tuple(x[v] for x in a[:3]) for k, v in self.splits.items()}
+        targets = {k: a[3][v] for k, v in self.splits.items()}
+        if extra is not None:
+            split_inputs["train"] = tuple(np.concatenate([x, e]) for x, e in zip(split_inputs["train"], extra[:3]))
+            targets["train"] = np.concatenate([targets["train"], extra[3]])
+        return split_inputs, targets
+
+    def scores(self, model: nn.Module, view: float, split: str) -> np.ndarray:
+        """``model``'s predicted success probability of every row of ``split``."""
+        return model.predict(*self.split_inputs(view)[0][split])
+
+    def lever_row(self, model: nn.Module, view: float, wall: float) -> dict:
+        """ROC AUC and average precision of ``model`` on the validation and test splits, and its
+        training time ``wall`` [s] (``train s``): one row of the notebook's lever table."""
+        out = {}
+        for split in ("val", "test"):
+            p, y = self.scores(model, view, split), self.arrays(view)[3][self.splits[split]]
+            out[f"{split} ROC AUC"] = roc_auc(p, y)
+            out[f"{split} AP"] = average_precision(p, y)
+        out["train s"] = wall
+        return out
 
 
 def learning_curve(arch: str, inputs: dict[str, tuple], targets: dict[str, np.ndarray], groups, cfg: TrainConfig,

@@ -70,7 +70,6 @@ from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
-from scipy.spatial import ConvexHull, QhullError
 
 from dyngrasp.sim import arm, gestures, hand, quality
 from dyngrasp.sim.actions import ActionSpace
@@ -452,24 +451,6 @@ _AXES = np.vstack([np.eye(6), -np.eye(6)])
 _N_FACETS_KEPT = 8
 
 
-def _hull_q1(w: np.ndarray) -> tuple[float, np.ndarray | None]:
-    """:func:`dyngrasp.sim.quality.q1` of the edge wrenches ``w`` (the same computation) and the
-    unit normals of the hull facets nearest the origin (directions for later upper bounds)."""
-    if len(w) < 7:
-        return 0.0, None
-    try:
-        hull = ConvexHull(w)
-    except (QhullError, ValueError):
-        return 0.0, None
-    eq = hull.equations
-    offsets = eq[:, -1]
-    near = np.argsort(offsets)[::-1][:_N_FACETS_KEPT]  # largest offset = nearest facet
-    facets = eq[near, :-1]
-    if np.any(offsets >= -1e-12):
-        return 0.0, facets
-    return float(-offsets.max()), facets
-
-
 class _DirectionPool:
     """Unit wrench directions for upper bounds on Q1: the nearest-facet normals of the hulls
     computed so far in one search (most recent first, at most ``size``)."""
@@ -563,7 +544,7 @@ class StaticGraspPlanner:
             return _Eval(gesture, pose6, g, mus, 0.0, self._non_fc_score(g))
         if ub <= threshold:
             return _Eval(gesture, pose6, g, mus, np.nan, ub)
-        q, facets = _hull_q1(w)
+        q, facets = quality.wrench_q1(w, _N_FACETS_KEPT)  # Q1 and directions for later bounds
         return _Eval(gesture, pose6, g, mus, q, q if q > 0 else self._non_fc_score(g), facets)
 
     def plan(self, rng: np.random.Generator, mu: float | None = None, initial=()) -> StaticPlan:

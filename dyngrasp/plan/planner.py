@@ -48,7 +48,9 @@ from scipy.ndimage import minimum_filter
 from dyngrasp.sim import gestures, perception
 from dyngrasp.sim.actions import ActionSpace
 from dyngrasp.sim.actions import GRASP_CENTER_LOCAL
-from dyngrasp.sim.episode.cpu import is_hand_body, preshape
+from dyngrasp.sim.geometry import euler_zyx_to_mats
+from dyngrasp.sim.hand import is_hand_body
+from dyngrasp.sim.episode.cpu import preshape
 from dyngrasp.learn.nets import DGQNN, GSNN, action_input, image_for
 from dyngrasp.sim.scene import CameraConfig, build_scene, set_wrist_pose
 from dyngrasp.learn.checkpoints import load_checkpoint
@@ -176,20 +178,7 @@ def hand_spheres() -> HandSpheres:
 
 def orientations(psi, theta, phi) -> np.ndarray:
     """Batched ``episode.hand_orientation``: (N, 3, 3) = Rz(phi - pi/2) Ry(theta) Rx(psi)."""
-    psi, theta, phi = (np.asarray(a, float) for a in (psi, theta, phi))
-    a = phi - np.pi / 2
-    cx, sx, cy, sy, cz, sz = np.cos(psi), np.sin(psi), np.cos(theta), np.sin(theta), np.cos(a), np.sin(a)
-    R = np.empty(psi.shape + (3, 3))
-    R[..., 0, 0] = cz * cy
-    R[..., 0, 1] = cz * sy * sx - sz * cx
-    R[..., 0, 2] = cz * sy * cx + sz * sx
-    R[..., 1, 0] = sz * cy
-    R[..., 1, 1] = sz * sy * sx + cz * cx
-    R[..., 1, 2] = sz * sy * cx - cz * sx
-    R[..., 2, 0] = -sy
-    R[..., 2, 1] = cy * sx
-    R[..., 2, 2] = cy * cx
-    return R
+    return euler_zyx_to_mats(np.asarray(phi, float) - np.pi / 2, theta, psi)
 
 
 def wrist_positions(centroid, actions, R) -> np.ndarray:
@@ -290,7 +279,19 @@ class PlanningError(RuntimeError):
 
 
 class Planner:
-    """pi(y): plans a grasp from a native overhead depth image (see the module docstring)."""
+    """pi(y): plans a grasp from a native overhead depth image (see the module docstring).
+
+    Args:
+        gsnn: The gesture network, or ``None`` for a planner whose gesture comes from
+            elsewhere (pass it to :meth:`observe`; :meth:`plan` then raises
+            :class:`PlanningError`). It is put in eval mode.
+        dgqnn: The grasp-quality network (a ``DGQNN`` or a ``DGQNNEnsemble``), put in eval mode.
+        camera: The overhead depth camera the images come from; ``None`` for the default
+            :class:`~dyngrasp.sim.scene.CameraConfig`.
+        config: Sampling, constraint and refinement settings; ``None`` for the default
+            :class:`PlannerConfig` (1000 candidates, no CEM refinement).
+        seed: Seed of the planner's own generator, used when :meth:`plan` gets no ``rng``.
+    """
 
     def __init__(self, gsnn: GSNN | None, dgqnn: DGQNN, camera: CameraConfig | None = None,
                  config: PlannerConfig | None = None, seed: int = 0):
@@ -305,7 +306,22 @@ class Planner:
 
     @classmethod
     def from_checkpoints(cls, gsnn_path: str | Path | None, dgqnn_path: str | Path, **kw) -> "Planner":
-        """A planner from saved networks (a DGQNN or an ensemble of them; no GSNN: ``None``)."""
+        """A planner from saved networks (a DGQNN or an ensemble of them; no GSNN: ``None``).
+
+        Args:
+            gsnn_path: Checkpoint of the GSNN (``models/gsnn.pt``), or ``None`` for no GSNN.
+            dgqnn_path: Checkpoint of a DGQNN or a DGQNN ensemble (``models/dgqnn.pt``).
+            **kw: Passed on to :class:`Planner` (``camera``, ``config``, ``seed``).
+
+        Returns:
+            The planner with both networks loaded (weights only) and in eval mode.
+
+        Raises:
+            FileNotFoundError: A checkpoint file does not exist.
+            dyngrasp.learn.checkpoints.CheckpointError: A file is not a readable dyngrasp
+                checkpoint of the right network.
+            ValueError: ``dgqnn_path`` holds neither a DGQNN nor an ensemble.
+        """
         gsnn = load_checkpoint(gsnn_path, "GSNN")[0] if gsnn_path is not None else None
         dgqnn, payload = load_checkpoint(dgqnn_path)
         if payload["arch"] not in ("DGQNN", "DGQNNEnsemble"):
@@ -424,7 +440,27 @@ class Planner:
         return cand[ok], len(cand)
 
     def plan(self, depth: np.ndarray, rng: np.random.Generator | None = None) -> Plan:
-        """Plan a grasp from a native depth image (H, W) [m] of the overhead camera."""
+        """Plan a grasp from a native depth image (H, W) [m] of the overhead camera.
+
+        Args:
+            depth: Metric depth image of the overhead camera at its native resolution,
+                shape ``(camera.height_px, camera.width)``, finite values in metres.
+            rng: Generator the candidate actions are drawn from; ``None`` for the planner's
+                own (seeded by ``seed``), so that successive calls draw new candidates.
+
+        Returns:
+            The :class:`Plan`: the GSNN's gesture, the best action (7,) ``(x, y, z, psi,
+            theta, phi, q)`` about the perceived centroid (phi absolute), the DGQNN's
+            predicted success probability, the timings (s) of image processing, gesture
+            selection, action selection and in total, the perceived centroid and yaw
+            ``phi0``, the GSNN's probabilities and how many candidates were feasible /
+            drawn. It unpacks as ``gesture, action, predicted_quality, timings``.
+
+        Raises:
+            ValueError: The image has the wrong shape or non-finite values.
+            PlanningError: No object is seen, there is no GSNN, or no candidate is in the
+                constraint set C.
+        """
         rng = rng if rng is not None else self.rng
         torch.set_num_threads(self.config.threads)
         images, est, gesture, probs, occ, (t0, t1, t2) = self.observe(depth)

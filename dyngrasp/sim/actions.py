@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from dyngrasp.sim import hand
-from dyngrasp.sim.geometry import mat_to_quat
+from dyngrasp.sim.geometry import euler_zyx_to_mat, mat_to_quat
 from dyngrasp.infra.checks import config_range
 
 
@@ -33,14 +33,7 @@ def hand_orientation(psi: float, theta: float, phi: float) -> np.ndarray:
     across it, which is what "aligned with phi0" means for a wrap. ``theta`` pitches about the
     knuckle line (positive: fingertips down), ``psi`` rolls about the finger direction.
     """
-    phi = phi - np.pi / 2
-    cx, sx = np.cos(psi), np.sin(psi)
-    cy, sy = np.cos(theta), np.sin(theta)
-    cz, sz = np.cos(phi), np.sin(phi)
-    Rx = np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
-    Ry = np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]])
-    Rz = np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
-    return Rz @ Ry @ Rx
+    return euler_zyx_to_mat(phi - np.pi / 2, theta, psi)
 
 
 def wrist_pose(centroid, action) -> tuple[np.ndarray, np.ndarray]:

@@ -26,6 +26,7 @@ import mujoco
 import numpy as np
 
 from dyngrasp.sim import hand
+from dyngrasp.sim.geometry import mat_to_euler_zyx, quat_to_mat
 
 ARM_JOINTS: tuple[str, ...] = ("arm_x", "arm_y", "arm_z", "arm_yaw", "arm_pitch", "arm_roll")
 """Arm joint names; each has a position actuator of the same name."""
@@ -113,17 +114,8 @@ def add_arm(spec: mujoco.MjSpec, park_pos, cfg: ArmConfig = DEFAULT_ARM) -> None
 
 def joint_values(pos, quat) -> np.ndarray:
     """Arm joint values ``(x, y, z, yaw, pitch, roll)`` of a hand pose (pos m, quat w x y z)."""
-    R = np.zeros(9)
-    mujoco.mju_quat2Mat(R, np.asarray(quat, float) / np.linalg.norm(quat))
-    R = R.reshape(3, 3)
-    # R = Rz(yaw) Ry(pitch) Rx(roll)
-    pitch = float(np.arcsin(np.clip(-R[2, 0], -1.0, 1.0)))
-    if abs(R[2, 0]) < 1.0 - 1e-9:
-        yaw = float(np.arctan2(R[1, 0], R[0, 0]))
-        roll = float(np.arctan2(R[2, 1], R[2, 2]))
-    else:  # gimbal lock: put the whole rotation about z into yaw
-        yaw = float(np.arctan2(-R[0, 1], R[1, 1]))
-        roll = 0.0
+    R = quat_to_mat(np.asarray(quat, float) / np.linalg.norm(quat))
+    yaw, pitch, roll = mat_to_euler_zyx(R)  # R = Rz(yaw) Ry(pitch) Rx(roll); gimbal lock: all in yaw
     p = np.asarray(pos, float)
     return np.array([p[0], p[1], p[2], yaw, pitch, roll])
 

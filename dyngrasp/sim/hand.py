@@ -150,3 +150,33 @@ def finger_angles(model: mujoco.MjModel, data: mujoco.MjData) -> dict[str, float
             d = _COORD_DIGIT[coord]
             out[coord] = float(data.tendon(TENDONS[d]).length[0]) / params[d].radius_sum
     return out
+
+
+# --------------------------------------------------------------------------- contacts with the hand
+
+def is_hand_body(model: mujoco.MjModel, b: int) -> bool:
+    """True if body ``b`` is the hand or one of its descendants (palm, digits, nails)."""
+    root = model.body("hand").id
+    while b > 0:
+        if b == root:
+            return True
+        b = model.body_parentid[b]
+    return False
+
+
+def hand_geom_mask(model: mujoco.MjModel) -> np.ndarray:
+    """Per geom: whether it belongs to the hand."""
+    hand_body = np.array([is_hand_body(model, b) for b in range(model.nbody)])
+    return hand_body[model.geom_bodyid]
+
+
+def body_geom_mask(model: mujoco.MjModel, body: str = "object") -> np.ndarray:
+    """Per geom: whether it belongs to body ``body`` (default: the object)."""
+    return model.geom_bodyid == model.body(body).id
+
+
+def contact_mask(mask_a: np.ndarray, mask_b: np.ndarray, geom1: np.ndarray, geom2: np.ndarray) -> np.ndarray:
+    """Per contact (its two geoms ``geom1``, ``geom2``): one geom in ``mask_a`` and the other in ``mask_b``.
+
+    The one hand-object contact test: ``contact_mask(hand_geom_mask(m), body_geom_mask(m), g1, g2)``."""
+    return (mask_a[geom1] & mask_b[geom2]) | (mask_a[geom2] & mask_b[geom1])

@@ -13,14 +13,15 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import trimesh
 
+from dyngrasp.infra.io import atomic_path
 from dyngrasp.infra.paths import CACHE_DIR, YCB_DIR
+from dyngrasp.sim.geometry import mat_to_quat_trimesh, quat_to_mat_trimesh, rotation_between
 
 TRAINING_TYPES: tuple[str, ...] = ("box", "cylinder", "sphere", "prism", "card", "capsule", "ellipsoid")
 """The seven basic training shape types (paper Figure 4A)."""
@@ -80,12 +81,6 @@ class ObjectModel:
 
 # --------------------------------------------------------------------------- geometry helpers
 
-def _quat_from_matrix(R: np.ndarray) -> np.ndarray:
-    q = trimesh.transformations.quaternion_from_matrix(np.vstack([np.hstack([R, np.zeros((3, 1))]),
-                                                                  [0, 0, 0, 1]]))
-    return np.asarray(q, dtype=float)  # (w, x, y, z), as MuJoCo
-
-
 def min_area_rectangle(points_xy: np.ndarray) -> tuple[float, float, float]:
     """Minimum-area bounding rectangle of 2-D points: ``(long_axis_angle, length, width)``.
 
@@ -128,9 +123,10 @@ def _mass_properties(mesh: trimesh.Trimesh, mass: float) -> tuple[np.ndarray, np
     return np.asarray(m.center_mass, float), np.asarray(m.moment_inertia, float)
 
 
-def _finish(name, kind, mesh, geoms, mass, params, symmetric_footprint=False, rest=np.eye(4),
-            com=None, inertia=None) -> ObjectModel:
-    """Apply the resting transform, centre the footprint, fill footprint orientation data."""
+def finish_object(name, kind, mesh, geoms, mass, params, symmetric_footprint=False, rest=np.eye(4),
+                  com=None, inertia=None) -> ObjectModel:
+    """An object model from a mesh, its collision geoms and mass: apply the resting transform,
+    centre the footprint, fill footprint orientation data."""
     mesh = mesh.copy()
     mesh.apply_transform(rest)
     geoms = [_transform_geom(g, rest) for g in geoms]
@@ -167,25 +163,11 @@ def _transform_geom(g: CollisionGeom, T: np.ndarray) -> CollisionGeom:
     R, t = T[:3, :3], T[:3, 3]
     if g.kind == "mesh":
         return CollisionGeom("mesh", vertices=g.vertices @ R.T + t, faces=g.faces)
-    Rg = trimesh.transformations.quaternion_matrix(g.quat)[:3, :3]
-    return CollisionGeom(g.kind, pos=R @ g.pos + t, quat=_quat_from_matrix(R @ Rg), size=g.size)
+    Rg = quat_to_mat_trimesh(g.quat)
+    return CollisionGeom(g.kind, pos=R @ g.pos + t, quat=mat_to_quat_trimesh(R @ Rg), size=g.size)
 
 
-def _rot(axis_from: np.ndarray, axis_to: np.ndarray) -> np.ndarray:
-    T = np.eye(4)
-    a = np.asarray(axis_from, float) / np.linalg.norm(axis_from)
-    b = np.asarray(axis_to, float) / np.linalg.norm(axis_to)
-    v = np.cross(a, b)
-    c = float(a @ b)
-    if np.linalg.norm(v) < 1e-12:
-        if c > 0:
-            return T
-        perp = np.array([1.0, 0, 0]) if abs(a[0]) < 0.9 else np.array([0, 1.0, 0])
-        return trimesh.transformations.rotation_matrix(np.pi, np.cross(a, perp))
-    return trimesh.transformations.rotation_matrix(np.arccos(np.clip(c, -1, 1)), v)
-
-
-def _stable_rest(mesh: trimesh.Trimesh, rng: np.random.Generator) -> np.ndarray:
+def stable_rest(mesh: trimesh.Trimesh, rng: np.random.Generator) -> np.ndarray:
     """A stable resting transform of a convex mesh, drawn with trimesh's pose probabilities."""
     transforms, probs = trimesh.poses.compute_stable_poses(mesh.convex_hull, n_samples=1)
     probs = np.asarray(probs, float)
@@ -268,13 +250,13 @@ def make_shape(kind: str, params: dict, rng: np.random.Generator, density: float
             size = np.array([p["length"], p["width"], p["thickness"]])
         mesh = trimesh.creation.box(size)
         geoms = [CollisionGeom("box", size=size / 2)]
-        rest = _stable_rest(mesh, rng) if kind == "box" else np.eye(4)
+        rest = stable_rest(mesh, rng) if kind == "box" else np.eye(4)
     elif kind == "cylinder":
         r, h = p["radius"], p["length"]
         mesh = trimesh.creation.cylinder(radius=r, height=h, sections=48)
         geoms = [CollisionGeom("cylinder", size=np.array([r, h / 2]))]
         # standing on its cap or lying on its side, with trimesh's probabilities
-        rest = _stable_rest(trimesh.creation.cylinder(radius=r, height=h, sections=16), rng)
+        rest = stable_rest(trimesh.creation.cylinder(radius=r, height=h, sections=16), rng)
         sym_fp = abs(rest[2, 2]) > 0.99  # axis vertical
     elif kind == "sphere":
         r = p["radius"]
@@ -287,14 +269,14 @@ def make_shape(kind: str, params: dict, rng: np.random.Generator, density: float
         cyl = max(L - 2 * r, 1e-4)
         mesh = trimesh.creation.capsule(height=cyl, radius=r, count=[24, 24])
         geoms = [CollisionGeom("capsule", size=np.array([r, cyl / 2]))]
-        rest = _rot([0, 0, 1], [1, 0, 0])  # lying down: its only stable pose
+        rest = rotation_between([0, 0, 1], [1, 0, 0])  # lying down: its only stable pose
     elif kind == "ellipsoid":
         ax = np.array([p["a"], p["b"], p["c"]])
         mesh = trimesh.creation.icosphere(subdivisions=3, radius=1.0)
         mesh.apply_scale(ax)
         geoms = [CollisionGeom("ellipsoid", size=ax)]
         # the only stable pose: shortest axis vertical
-        rest = _rot(np.eye(3)[int(np.argmin(ax))], [0, 0, 1])
+        rest = rotation_between(np.eye(3)[int(np.argmin(ax))], [0, 0, 1])
         horiz = np.delete(ax, int(np.argmin(ax)))
         sym_fp = bool(horiz.max() / horiz.min() < 1.15)
     elif kind == "prism":
@@ -304,13 +286,13 @@ def make_shape(kind: str, params: dict, rng: np.random.Generator, density: float
         verts = np.array([[x, y, z] for z in (-L / 2, L / 2) for x, y in tri])
         mesh = trimesh.Trimesh(verts, process=True).convex_hull
         geoms = [CollisionGeom("mesh", vertices=mesh.vertices.copy(), faces=mesh.faces.copy())]
-        rest = _stable_rest(mesh, rng)
+        rest = stable_rest(mesh, rng)
         if abs(rest[2, 2]) > 0.99:  # standing on a triangular end: 3-fold footprint
             sym_period = np.pi / 3  # 2pi/3 symmetry of a line direction (mod pi)
     else:
         raise ValueError(f"unknown object type {kind!r}; expected one of {', '.join(TRAINING_TYPES)}")
     mass = float(density * mesh.volume)
-    obj = _finish(name, kind, mesh, geoms, mass, p, symmetric_footprint=sym_fp, rest=rest)
+    obj = finish_object(name, kind, mesh, geoms, mass, p, symmetric_footprint=sym_fp, rest=rest)
     if sym_period is not None:
         obj.yaw_symmetry = sym_period
     return obj
@@ -451,12 +433,11 @@ def convex_decomposition(mesh: trimesh.Trimesh, max_hulls: int = 8, threshold: f
                             max_convex_hull=st["max_hulls"], seed=0, **extra)
     hulls = [trimesh.Trimesh(v, f).convex_hull for v, f in parts]
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(f".{os.getpid()}.tmp.npz")  # one per process: parallel runs never share it
     arrays = {"n": np.array(len(hulls))}
     for i, hm in enumerate(hulls):
         arrays[f"v{i}"], arrays[f"f{i}"] = hm.vertices, hm.faces
-    np.savez(tmp, **arrays)
-    tmp.replace(path)  # atomic: an interrupted run never leaves a half-written cache entry
+    with atomic_path(path, suffix=".npz") as tmp:  # an interrupted run never leaves a half-written cache entry
+        np.savez(tmp, **arrays)
     return hulls
 
 
@@ -550,9 +531,9 @@ def load_mesh_object(path: str | Path, mass: float | None = None, density: float
     probs = np.asarray(probs, float)
     idx = int(np.argmax(probs)) if rng is None else int(rng.choice(len(probs), p=probs / probs.sum()))
     geoms = [CollisionGeom("mesh", vertices=hm.vertices.copy(), faces=hm.faces.copy()) for hm in hulls]
-    return _finish(name or path.stem, "mesh", mesh, geoms, mass,
-                   {"file": str(path), "scale": scale, "pose_probability": float(probs[idx])},
-                   rest=transforms[idx], com=com, inertia=inertia)
+    return finish_object(name or path.stem, "mesh", mesh, geoms, mass,
+                         {"file": str(path), "scale": scale, "pose_probability": float(probs[idx])},
+                         rest=transforms[idx], com=com, inertia=inertia)
 
 
 # --------------------------------------------------------------------------- YCB

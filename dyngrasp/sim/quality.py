@@ -70,17 +70,29 @@ def q1(points, normals, mu, center, torque_scale: float | None = None, n_edges: 
 
     ``mu`` is one friction coefficient, or one per contact (as MuJoCo reports them).
     """
-    w = contact_wrenches(points, normals, mu, center, torque_scale, n_edges)
+    return wrench_q1(contact_wrenches(points, normals, mu, center, torque_scale, n_edges))[0]
+
+
+def wrench_q1(w: np.ndarray, n_facets: int = 0) -> tuple[float, np.ndarray | None]:
+    """Q1 of edge wrenches ``w`` (M, 6) (:func:`contact_wrenches`): the hull step of :func:`q1`,
+    which is ``wrench_q1(contact_wrenches(...))[0]``. With ``n_facets`` > 0 also the unit normals
+    (up to ``n_facets``, nearest first) of the hull facets nearest the origin, for the static
+    planner's upper bounds on later hulls (:mod:`dyngrasp.plan.baselines`); else None. Both are
+    None when there is no hull (fewer than 7 wrenches, or a degenerate set)."""
     if len(w) < 7:
-        return 0.0
+        return 0.0, None
     try:
         hull = ConvexHull(w)
     except (QhullError, ValueError):
-        return 0.0  # coplanar or otherwise degenerate wrench set: no 6-D volume
+        return 0.0, None  # coplanar or otherwise degenerate wrench set: no 6-D volume
     offsets = hull.equations[:, -1]  # facet planes: normal . x + offset <= 0 inside
+    facets = None
+    if n_facets > 0:
+        near = np.argsort(offsets)[::-1][:n_facets]  # largest offset = nearest facet
+        facets = hull.equations[near, :-1]
     if np.any(offsets >= -1e-12):
-        return 0.0  # the origin is on or outside the hull: not force-closure
-    return float(-offsets.max())
+        return 0.0, facets  # the origin is on or outside the hull: not force-closure
+    return float(-offsets.max()), facets
 
 
 def object_radius(obj) -> float:

@@ -8,16 +8,22 @@ in for the Kinova Gen3 at the wrist (see ``assets/hand/README.md``, section "Arm
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import mujoco
 import numpy as np
 
 from dyngrasp.sim import arm as arm_mod
 from dyngrasp.sim import hand as hand_mod
+from dyngrasp.sim.geometry import yaw_quat
 from dyngrasp.sim.objects import ObjectModel
+from dyngrasp.infra.paths import HAND_XML
 
 HAND_PARK_POS = np.array([-0.32, 0.0, 0.25])
 """Where the hand waits while the depth image is taken: outside the camera's view."""
+
+SCENE_ARM_XML = HAND_XML.parent / "scene_arm.xml"
+"""The exported scene as simulated, arm included (written by :func:`export_scene_xml`)."""
 
 # contype/conaffinity bits: the hand (2/1) collides with world and objects (1/3), not itself
 WORLD_CONTYPE, WORLD_CONAFFINITY = 1, 3
@@ -81,7 +87,7 @@ class Scene:
 
 def _add_object(spec: mujoco.MjSpec, obj: ObjectModel, pos_xy, yaw: float, friction: float) -> None:
     body = spec.worldbody.add_body(name="object", pos=[float(pos_xy[0]), float(pos_xy[1]), 0.0],
-                                   quat=[np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
+                                   quat=yaw_quat(yaw))
     body.add_freejoint(name="object")
     body.explicitinertial = True
     body.mass = obj.mass
@@ -155,6 +161,53 @@ def build_scene(obj: ObjectModel | None = None, pos_xy=(0.0, 0.0), yaw: float = 
     return Scene(model=model, spec=spec, config=config, obj=obj)
 
 
+_EXPORT_COMMENT = (" The scene as simulated: hand (hand.xml), the arm added by dyngrasp.sim.arm.add_arm, table,"
+                   " lights and cameras, exported from dyngrasp.sim.scene.build_scene. Generated: do not edit;"
+                   " regenerate with `python -m dyngrasp.sim.scene`. ")
+
+
+def scene_xml(obj: ObjectModel | None = None, pos_xy=(0.0, 0.0), yaw: float = 0.0,
+              config: SceneConfig | None = None) -> str:
+    """The MJCF text of the scene that :func:`build_scene` compiles with the same arguments.
+
+    Args:
+        obj: Object to place in the scene, or ``None`` (the default) for the bare scene.
+        pos_xy: Footprint centre of the object (m, world), as in :func:`build_scene`.
+        yaw: Object rotation about the vertical (rad), as in :func:`build_scene`.
+        config: Scene configuration; ``None`` for the default :class:`SceneConfig`.
+
+    Returns:
+        The XML written by ``MjSpec.to_xml`` (MuJoCo's own float precision, about 6
+        significant digits) with a header comment saying it is generated. The hand has no
+        mesh files and an object's meshes are inline vertices, so the text references no
+        file and loads from any folder.
+    """
+    spec = build_scene(obj, pos_xy, yaw, config).spec
+    spec.comment = _EXPORT_COMMENT
+    return spec.to_xml()
+
+
+def export_scene_xml(path: str | Path | None = None, obj: ObjectModel | None = None,
+                     config: SceneConfig | None = None) -> Path:
+    """Write the simulated scene (hand on its arm, table, lights, cameras) as an MJCF file.
+
+    The file can be opened with ``python -m mujoco.viewer --mjcf assets/hand/scene_arm.xml``;
+    ``build_scene`` itself is unchanged (the pipeline still assembles its scenes in code).
+    Regenerate the committed file with ``python -m dyngrasp.sim.scene``.
+
+    Args:
+        path: Where to write; ``None`` for :data:`SCENE_ARM_XML` (``assets/hand/scene_arm.xml``).
+        obj: Object to include, or ``None`` (the default) for the scene without an object.
+        config: Scene configuration; ``None`` for the default :class:`SceneConfig`.
+
+    Returns:
+        The path written.
+    """
+    path = Path(path) if path is not None else SCENE_ARM_XML
+    path.write_text(scene_xml(obj, config=config), encoding="utf-8")
+    return path
+
+
 def set_wrist_pose(model: mujoco.MjModel, data: mujoco.MjData, pos, quat=(1.0, 0, 0, 0),
                    teleport: bool = False) -> None:
     """Command the wrist (the arm's servo targets) to ``pos`` (m) and ``quat`` (w, x, y, z).
@@ -182,3 +235,7 @@ def settle(scene: Scene, data: mujoco.MjData, seconds: float) -> None:
     """Let the object come to rest on the table (the hand stays parked)."""
     for _ in range(int(round(seconds / scene.model.opt.timestep))):
         mujoco.mj_step(scene.model, data)
+
+
+if __name__ == "__main__":  # python -m dyngrasp.sim.scene: regenerate assets/hand/scene_arm.xml
+    print(f"wrote {export_scene_xml()}")

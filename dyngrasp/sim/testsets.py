@@ -35,9 +35,11 @@ from __future__ import annotations
 import numpy as np
 import trimesh
 
+from dyngrasp.infra.rng import sample_rng
 from dyngrasp.sim import objects
+from dyngrasp.sim.geometry import quat_z_to, yaw_quat
 from dyngrasp.sim.objects import (MAX_EXTENT_M, MIN_EXTENT_M, MIN_THICKNESS_M, CollisionGeom, ObjectModel,
-    _finish, _rot, _stable_rest, make_shape)
+                                  finish_object, make_shape, stable_rest)
 
 UNSEEN_KINDS: tuple[str, ...] = ("torus", "cone", "hex_prism", "l_block", "mug")
 """Shape kinds of the unseen set that are not training types."""
@@ -170,15 +172,6 @@ def _check_extent(kind: str, obj: ObjectModel) -> ObjectModel:
 
 # --------------------------------------------------------------------------- geometry helpers
 
-def _quat_z_to(direction) -> np.ndarray:
-    """MuJoCo quaternion (w, x, y, z) turning the geom's local z axis onto ``direction``."""
-    return np.asarray(trimesh.transformations.quaternion_from_matrix(_rot([0, 0, 1], direction)), float)
-
-
-def _quat_yaw(theta: float) -> np.ndarray:
-    return np.array([np.cos(theta / 2), 0.0, 0.0, np.sin(theta / 2)])
-
-
 def _mesh_geom(mesh: trimesh.Trimesh) -> CollisionGeom:
     hull = mesh.convex_hull
     return CollisionGeom("mesh", vertices=hull.vertices.copy(), faces=hull.faces.copy())
@@ -230,21 +223,21 @@ def _torus(p, rng, density, name):
         theta = (2 * k + 1) * half
         radial = np.array([np.cos(theta), np.sin(theta), 0.0])
         tangent = np.array([-np.sin(theta), np.cos(theta), 0.0])
-        geoms.append(CollisionGeom("capsule", pos=r_end * np.cos(half) * radial, quat=_quat_z_to(tangent),
+        geoms.append(CollisionGeom("capsule", pos=r_end * np.cos(half) * radial, quat=quat_z_to(tangent),
                                    size=np.array([r, r_end * np.sin(half)])))
-    return _finish(name, "torus", mesh, geoms, density * float(mesh.volume), p, symmetric_footprint=True)
+    return finish_object(name, "torus", mesh, geoms, density * float(mesh.volume), p, symmetric_footprint=True)
 
 
 def _cone(p, rng, density, name):
     mesh = trimesh.creation.cone(radius=p["radius"], height=p["height"], sections=32)  # base at z = 0
-    return _finish(name, "cone", mesh, [_mesh_geom(mesh)], density * float(mesh.volume), p,
-                   symmetric_footprint=True)
+    return finish_object(name, "cone", mesh, [_mesh_geom(mesh)], density * float(mesh.volume), p,
+                         symmetric_footprint=True)
 
 
 def _hex_prism(p, rng, density, name):
     mesh = trimesh.creation.cylinder(radius=p["side"], height=p["length"], sections=6)  # convex
-    rest = _stable_rest(mesh, rng)  # standing on a hexagon or lying on a side face
-    obj = _finish(name, "hex_prism", mesh, [_mesh_geom(mesh)], density * float(mesh.volume), p, rest=rest)
+    rest = stable_rest(mesh, rng)  # standing on a hexagon or lying on a side face
+    obj = finish_object(name, "hex_prism", mesh, [_mesh_geom(mesh)], density * float(mesh.volume), p, rest=rest)
     if abs(rest[2, 2]) > 0.99:  # standing: a hexagonal footprint, 6-fold
         obj.yaw_symmetry = np.pi / 3
     return obj
@@ -262,7 +255,7 @@ def _l_block(p, rng, density, name):
     geoms = [CollisionGeom("box", pos=np.array([L / 2, w / 2, t / 2]), size=np.array([L / 2, w / 2, t / 2])),
              CollisionGeom("box", pos=np.array([w / 2, (S + w) / 2, t / 2]),
                            size=np.array([w / 2, (S - w) / 2, t / 2]))]
-    return _finish(name, "l_block", mesh, geoms, density * float(mesh.volume), p)
+    return finish_object(name, "l_block", mesh, geoms, density * float(mesh.volume), p)
 
 
 def _mug(p, rng, density, name):
@@ -288,10 +281,10 @@ def _mug(p, rng, density, name):
     for k in range(n):
         theta = 2 * k * half
         geoms.append(CollisionGeom("box", pos=np.array([rc * np.cos(theta), rc * np.sin(theta), H / 2]),
-                                   quat=_quat_yaw(theta), size=np.array([box_t / 2, R * np.sin(half), H / 2])))
+                                   quat=yaw_quat(theta), size=np.array([box_t / 2, R * np.sin(half), H / 2])))
     # mass properties of the solid pieces: the bottom disc and the wall tube above it
     mass, com, inertia = _combine([_tube(0.0, R, b, 0.0, density), _tube(R - w, R, H - b, b, density)])
-    return _finish(name, "mug", mesh, geoms, mass, p, symmetric_footprint=True, com=com, inertia=inertia)
+    return finish_object(name, "mug", mesh, geoms, mass, p, symmetric_footprint=True, com=com, inertia=inertia)
 
 
 def _disc(p, rng, density, name):
@@ -300,7 +293,7 @@ def _disc(p, rng, density, name):
         raise ValueError(f"disc thickness {t} m is below {MIN_THICKNESS_M} m")
     mesh = trimesh.creation.cylinder(radius=r, height=t, sections=48)  # lying flat: axis vertical
     geoms = [CollisionGeom("cylinder", size=np.array([r, t / 2]))]
-    return _finish(name, "disc", mesh, geoms, density * float(mesh.volume), p, symmetric_footprint=True)
+    return finish_object(name, "disc", mesh, geoms, density * float(mesh.volume), p, symmetric_footprint=True)
 
 
 def _tri_plate(p, rng, density, name):
@@ -311,7 +304,7 @@ def _tri_plate(p, rng, density, name):
     tri = np.array([[-s / 2, -h / 3], [s / 2, -h / 3], [0, 2 * h / 3]])
     verts = np.array([[x, y, z] for z in (0.0, t) for x, y in tri])
     mesh = trimesh.Trimesh(verts, process=True).convex_hull  # lying on its triangular face
-    obj = _finish(name, "tri_plate", mesh, [_mesh_geom(mesh)], density * float(mesh.volume), p)
+    obj = finish_object(name, "tri_plate", mesh, [_mesh_geom(mesh)], density * float(mesh.volume), p)
     obj.yaw_symmetry = np.pi / 3  # a triangular footprint (as a standing training prism)
     return obj
 
@@ -419,7 +412,7 @@ def test_object(which: str, index: int, seed: int = 0) -> ObjectModel:
         obj.params = {"test_set": which, "spec_kind": "ycb", **obj.params}
         return obj
     name, kind, params = _specs(which)[index]
-    return build_spec(which, name, kind, params, np.random.default_rng([int(seed), int(index)]))
+    return build_spec(which, name, kind, params, sample_rng(seed, index))
 
 
 def test_set(which: str, seed: int = 0) -> list[ObjectModel]:

@@ -21,8 +21,10 @@ import pandas as pd
 
 from dyngrasp.sim import quality
 from dyngrasp.infra.progress import bar as progress_bar
+from dyngrasp.infra.rng import PLAN, PUSH, stream
 from dyngrasp.datasets.dataset import physics_state
 from dyngrasp.sim.episode.cpu import run_episode
+from dyngrasp.sim.scene import random_placement
 from dyngrasp.evaluate.evaluation import (EvalConfig, LastOnly, Q1AfterLift, mean_interval, observed_scene,
     planners, static_planner)
 from dyngrasp.plan.planner import PlanningError
@@ -58,10 +60,8 @@ def inclined_face_q1(mus, side: float = 0.05, length: float = 0.10) -> pd.DataFr
 def prism_scene(cfg: EvalConfig, seed: int, t: int):
     """Placement ``t`` of the Figure 9 prism: (object, scene, data, depth image)."""
     obj, yaw0 = heatmap_prism(0.0)
-    rng = np.random.default_rng([seed, t])
-    xy = rng.uniform(-cfg.gen.workspace_half, cfg.gen.workspace_half, 2)
-    yaw = yaw0 + float(rng.uniform(-np.pi, np.pi))
-    return (obj, *observed_scene(obj, xy, yaw, cfg))
+    xy, dyaw = random_placement(stream(seed, t), cfg.gen.workspace_half)
+    return (obj, *observed_scene(obj, xy, yaw0 + dyaw, cfg))
 
 
 def prism_trials(cfg: EvalConfig, n: int, seed: int, static: bool = True, progress: bool = True) -> pd.DataFrame:
@@ -74,7 +74,7 @@ def prism_trials(cfg: EvalConfig, n: int, seed: int, static: bool = True, progre
         radius = quality.object_radius(obj)
         methods = ("ours", "static") if static else ("ours",)
         for method in methods:
-            rng = np.random.default_rng([seed, t, 2, methods.index(method)])
+            rng = stream(seed, t, PLAN, methods.index(method))
             row = {"trial": t, "method": method}
             try:
                 if method == "ours":
@@ -87,7 +87,7 @@ def prism_trials(cfg: EvalConfig, n: int, seed: int, static: bool = True, progre
                 rows.append({**row, "success": False, "failure": "planning_failed", "detail": str(exc)})
                 continue
             rec = Q1AfterLift(radius)
-            r = run_episode(sc, state, c, g, u, np.random.default_rng([seed, t, 1]), cfg.episode,
+            r = run_episode(sc, state, c, g, u, stream(seed, t, PUSH), cfg.episode,
                             recorder=LastOnly(rec))
             rows.append({**row, "gesture": g, "success": bool(r.success), "failure": r.failure,
                          "q1_after_lift": rec.q1() if r.lifted else 0.0, "static_q1": static_q1,
@@ -155,7 +155,7 @@ def render_prism_trial(cfg: EvalConfig, seed: int, t: int, method: str, size=(30
     obj, sc, d, depth = prism_scene(cfg, seed, t)
     state = physics_state(sc, d)
     methods = ("ours", "static")
-    rng = np.random.default_rng([seed, t, 2, methods.index(method)])
+    rng = stream(seed, t, PLAN, methods.index(method))
     rr = ColorRenderer(sc.model, *size)
     try:
         if method == "static":
@@ -174,7 +174,7 @@ def render_prism_trial(cfg: EvalConfig, seed: int, t: int, method: str, size=(30
             cam = free_camera(dd.body("object").xipos, distance, azimuth, elevation)
             shot["img"] = rr.render(dd, cam, arrows=(*_contact_arrows(*rec.contacts[:2]), ARROW_RGBA, ARROW_WIDTH))
 
-        run_episode(sc, state, p.centroid, p.gesture, p.action, np.random.default_rng([seed, t, 1]), cfg.episode,
+        run_episode(sc, state, p.centroid, p.gesture, p.action, stream(seed, t, PUSH), cfg.episode,
                     recorder=LastOnly(recorder))
         if "img" not in shot:  # never lifted: show the end of the closing instead
             d2 = mujoco.MjData(sc.model)

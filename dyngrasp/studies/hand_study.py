@@ -28,6 +28,7 @@ import pandas as pd
 from dyngrasp.sim import episode, gestures, hand, objects
 from dyngrasp.datasets.dataset import GenConfig
 from dyngrasp.infra.parallel import pmap
+from dyngrasp.infra.rng import AGREEMENT_ACTION, AGREEMENT_PUSH, PUSH, grasp_key, stream
 from dyngrasp.studies.probes import CARD_SIZES, place
 from dyngrasp.sim.render import px_per_m as render_px_per_m
 from dyngrasp.sim.scene import build_scene, set_wrist_pose
@@ -164,7 +165,7 @@ class ClosingForce:
 
 def _plausible_object(args):
     cfg, source, i, per_object, seed = args
-    rng = np.random.default_rng([seed, i])
+    rng = stream(seed, i)
     if source == "shape":
         kind = MEDIUM_TYPES[i % len(MEDIUM_TYPES)]
         obj = objects.random_training_object(rng, kind=kind, density=cfg.density, ranges=_medium_ranges(cfg))
@@ -176,7 +177,7 @@ def _plausible_object(args):
     p = place(obj, xy, yaw, cfg)
     out = []
     for j in range(per_object):
-        g = np.random.default_rng([seed, i, j + 1])
+        g = stream(seed, i, grasp_key(j))
         u = plausible_action(g, p.phi0)
         rec = ClosingForce()
         r = episode.run_episode(p.scene, p.state, p.centroid, p.gesture, u, g, cfg.episode,
@@ -209,17 +210,17 @@ def reference_config(fast: episode.EpisodeConfig) -> episode.EpisodeConfig:
 
 def _agreement_item(args):
     cfg, i, seed = args
-    rng = np.random.default_rng([seed, i])
+    rng = stream(seed, i)
     obj = objects.random_training_object(rng, density=cfg.density, ranges=cfg.size_ranges)
     xy, yaw = random_placement(rng, cfg.workspace_half)
-    g = np.random.default_rng([seed, i, 1])
+    g = stream(seed, i, AGREEMENT_ACTION)
     # half sampled actions, half plausible ones (where grasps often succeed: a check that can fail)
     fast_p = place(obj, xy, yaw, cfg)
     u = cfg.action_space.sample(g, fast_p.phi0) if i % 2 else plausible_action(g, fast_p.phi0)
-    a = _run(fast_p, u, np.random.default_rng([seed, i, 2]), cfg)
+    a = _run(fast_p, u, stream(seed, i, AGREEMENT_PUSH), cfg)
     slow_ep = reference_config(cfg.episode)
     slow_p = place(obj, xy, yaw, dataclasses.replace(cfg, episode=slow_ep))
-    b = _run(slow_p, u, np.random.default_rng([seed, i, 2]), cfg, ep=slow_ep)
+    b = _run(slow_p, u, stream(seed, i, AGREEMENT_PUSH), cfg, ep=slow_ep)
     return {"i": i, "kind": obj.kind, "fast_success": a.success, "slow_success": b.success,
             "fast_Q": a.Q, "slow_Q": b.Q, "fast_failure": a.failure, "slow_failure": b.failure}
 
@@ -232,7 +233,7 @@ def label_agreement(cfg: GenConfig, n: int, seed: int, n_workers: int = 0, progr
 
 def _card(cfg: GenConfig, i: int, seed: int):
     """Card ``i`` of a card study: its parameters, model and placement."""
-    rng = np.random.default_rng([seed, i])
+    rng = stream(seed, i)
     params = objects.sample_params("card", rng, {"card": CARD_SIZES})
     obj = objects.make_shape("card", params, rng, density=float(rng.uniform(700, 1200)), name=f"card_{i}")
     xy, yaw = random_placement(rng, cfg.workspace_half)
@@ -247,16 +248,16 @@ def _card_item(args):
     p_half = None
     out = []
     for j in range(n_actions):
-        g = np.random.default_rng([seed, i, j + 1])
+        g = stream(seed, i, grasp_key(j))
         u = cfg.action_space.sample(g, p.phi0)
-        r = _run(p, u, np.random.default_rng([seed, i, j + 1, 1]), cfg)
+        r = _run(p, u, stream(seed, i, grasp_key(j), PUSH), cfg)
         row = {"card": i, "action": j, **params, "success": r.success, "failure": r.failure,
                "lifted": bool(r.lift_rise_m > cfg.episode.lifted_min_rise), "half_dt_success": np.nan,
                **dict(zip(actions.ACTION_NAMES, u)), "dphi": float(u[5] - p.phi0)}
         if r.success:  # the same grasp at half the timestep
             if p_half is None:
                 p_half = place(obj, xy, yaw, dataclasses.replace(cfg, episode=half))
-            rh = _run(p_half, u, np.random.default_rng([seed, i, j + 1, 1]), cfg, ep=half)
+            rh = _run(p_half, u, stream(seed, i, grasp_key(j), PUSH), cfg, ep=half)
             row["half_dt_success"] = float(rh.success)
         out.append(row)
     return out
@@ -281,8 +282,8 @@ def card_grasp(cfg: GenConfig, i: int, j: int, seed: int, timestep: float | None
         cfg = dataclasses.replace(cfg, episode=dataclasses.replace(cfg.episode, timestep=timestep))
     _, obj, xy, yaw = _card(cfg, i, seed)
     p = place(obj, xy, yaw, cfg)
-    u = cfg.action_space.sample(np.random.default_rng([seed, i, j + 1]), p.phi0)
-    push_rng = np.random.default_rng([seed, i, j + 1, 1])
+    u = cfg.action_space.sample(stream(seed, i, grasp_key(j)), p.phi0)
+    push_rng = stream(seed, i, grasp_key(j), PUSH)
     if not frames:
         return _run(p, u, push_rng, cfg)
     frame_kw.setdefault("phases", ("approach", "close_fingers", "close_thumb", "hold_lifted"))
@@ -299,6 +300,12 @@ class Acceptance:
     card_best_action_placements: float = 0.90
     card_sampled_success: float = 0.05
     label_agreement: float = 0.95
+
+
+def verdict(value: float, target: float) -> str:
+    """How a measured fraction ``value`` stands against its ``target`` (the hand notebook's
+    conclusion): ``reached``, else ``not reached (v against t)`` in percent."""
+    return "reached" if value >= target else f"not reached ({value:.1%} against {target:.0%})"
 
 
 def summarize(geometry: pd.DataFrame, plausible: pd.DataFrame, agreement: pd.DataFrame,
@@ -385,7 +392,7 @@ def _prism(cfg: GenConfig, k: int, seed: int):
     """Placement and action ``k`` of :func:`prism_sampled`."""
     from dyngrasp.studies.probes import heatmap_prism
 
-    rng = np.random.default_rng([seed, k])
+    rng = stream(seed, k)
     obj, yaw = heatmap_prism(float(rng.uniform(-np.pi, np.pi)))
     p = place(obj, rng.uniform(-cfg.workspace_half, cfg.workspace_half, 2), yaw, cfg)
     return obj, p, cfg.action_space.sample(rng, p.phi0)
@@ -397,7 +404,7 @@ def prism_frames(cfg: GenConfig, k: int, seed: int, **frame_kw) -> dict:
 
     _, p, u = _prism(cfg, k, seed)
     frame_kw.setdefault("phases", ("approach", "close_fingers", "close_thumb", "hold_lifted"))
-    _, frames = record_frames(p, u, np.random.default_rng([seed, k, 1]), cfg.episode, **frame_kw)
+    _, frames = record_frames(p, u, stream(seed, k, PUSH), cfg.episode, **frame_kw)
     return frames
 
 
@@ -408,7 +415,7 @@ def _prism_item(args):
     cfg, k, seed = args
     obj, p, u = _prism(cfg, k, seed)
     rec = Q1AfterLift(object_radius(obj))
-    r = episode.run_episode(p.scene, p.state, p.centroid, p.gesture, u, np.random.default_rng([seed, k, 1]),
+    r = episode.run_episode(p.scene, p.state, p.centroid, p.gesture, u, stream(seed, k, PUSH),
                             cfg.episode, recorder=LastOnly(rec))
     return {"trial": k, "gesture": p.gesture, "success": r.success, "failure": r.failure,
             "resting_face_contacts": rec.resting_face_fraction() if r.lifted else 0.0,
@@ -488,7 +495,7 @@ def _gallery_item(args):
            "px_per_m": render_px_per_m(p.scene.model, GALLERY_CAMERA["distance"],
                                        GALLERY_CAMERA["size"][0])}
     for t in range(tries):
-        rng = np.random.default_rng([seed, k, t])
+        rng = stream(seed, k, t)
         u = plausible_action(rng, p.phi0)
         r = episode.run_episode(p.scene, p.state, p.centroid, gesture, u, rng, cfg.episode,
                                 episode.Randomization())
@@ -531,14 +538,14 @@ def gallery_frames(cfg: GenConfig, seed: int, row, camera: dict | None = None):
     k, t = int(row["pair"]), int(row["tries_used"]) - 1
     gesture, shape = GALLERY_PAIRS[k]
     _, p = _gallery_place(cfg, gesture, shape)
-    rng = np.random.default_rng([seed, k, t])
+    rng = stream(seed, k, t)
     u = plausible_action(rng, p.phi0)
     p = dataclasses.replace(p, gesture=gesture)  # the given gesture, not the rule's
     kw = dict(size=tuple(cam["size"]), distance=cam["distance"], elevation=cam["elevation"],
               azimuth=float(cam["azimuth"] + np.degrees(u[5])))
     r, frames = record_frames(p, u, rng, cfg.episode, episode.Randomization(), phases=GALLERY_PHASES, **kw)
     if not frames:  # stopped before the hold: replay, rendering the closing phases instead
-        rng = np.random.default_rng([seed, k, t])
+        rng = stream(seed, k, t)
         plausible_action(rng, p.phi0)  # the same draws: the action, then the pushes
         r, frames = record_frames(p, u, rng, cfg.episode, episode.Randomization(),
                                   phases=("approach", "close_fingers", "close_thumb"), **kw)

@@ -17,8 +17,10 @@ from dyngrasp.datasets.dataset import GenConfig, physics_state, settled_scene
 from dyngrasp.sim.gestures import gesture_label
 from dyngrasp.sim.episode.cpu import EpisodeConfig, Randomization, run_episode
 from dyngrasp.infra.parallel import pmap
+from dyngrasp.infra.rng import stream
 from dyngrasp.sim.perception import DepthCamera, estimate_pose
 from dyngrasp.sim.render import ColorRenderer, free_camera
+from dyngrasp.sim.scene import random_placement
 
 HEATMAP_PRISM = {"side": 0.05, "length": 0.10}  # the heat map's triangular prism [m]
 
@@ -76,7 +78,7 @@ def _heat_cell(args):
     p = place(obj, (0.0, 0.0), yaw, cfg)
     out = []
     for t in range(trials):
-        rng = np.random.default_rng([seed, cell, t])
+        rng = stream(seed, cell, t)
         rnd = Randomization.draw(rng, cfg.randomization)
         u = [x, y, fixed["z"], fixed["psi"], fixed["theta"], fixed["phi"], fixed["q"]]
         r = run_episode(p.scene, p.state, p.centroid, p.gesture, u, rng, cfg.episode, rnd)
@@ -104,11 +106,10 @@ CARD_SIZES = {"length": (0.05, 0.09), "width": (0.03, 0.06), "thickness": (0.001
 def _card_setup(cfg: GenConfig, i: int, seed: int):
     """The draws of card trial ``i``: card, placement, action, randomisation (and the rng
     that goes on to draw the pushes)."""
-    rng = np.random.default_rng([seed, i])
+    rng = stream(seed, i)
     params = objects.sample_params("card", rng, {"card": CARD_SIZES})
     obj = objects.make_shape("card", params, rng, density=float(rng.uniform(700, 1200)), name=f"card_{i}")
-    xy = rng.uniform(-cfg.workspace_half, cfg.workspace_half, 2)
-    yaw = float(rng.uniform(-np.pi, np.pi))
+    xy, yaw = random_placement(rng, cfg.workspace_half)
     p = place(obj, xy, yaw, cfg)
     u = cfg.action_space.sample(rng, p.phi0)
     rnd = Randomization.draw(rng, cfg.randomization)

@@ -6,10 +6,11 @@ once as a schedule (:mod:`dyngrasp.sim.episode.schedule`) that two steppers run:
 The public names of the CPU episode are re-exported here: ``from dyngrasp.sim import episode``
 then ``episode.run_episode(...)``.
 """
-from dyngrasp.sim.episode.cpu import (FAILURE_REASONS, Q_SUCCESS_THRESHOLD, REFERENCE_CONFIG, SUCCESS_VARIANCE_CM2,
-                                      EpisodeConfig, EpisodeResult, Randomization, draw_push_forces, is_hand_body,
-                                      pregrasp_collides, preshape, quality_from_variance, randomized_fields,
-                                      run_episode)
+from dyngrasp.sim.episode.schedule import (FAILURE_REASONS, Q_SUCCESS_THRESHOLD, SUCCESS_VARIANCE_CM2,
+    quality_from_variance)
+from dyngrasp.sim.episode.cpu import (REFERENCE_CONFIG, EpisodeConfig, EpisodeResult, Randomization,
+    draw_push_forces, pregrasp_collides, preshape, randomized_fields, run_episode)
+from dyngrasp.sim.hand import is_hand_body
 
 __all__ = ["FAILURE_REASONS", "Q_SUCCESS_THRESHOLD", "REFERENCE_CONFIG", "SUCCESS_VARIANCE_CM2", "EpisodeConfig",
            "EpisodeResult", "Randomization", "draw_push_forces", "is_hand_body", "pregrasp_collides", "preshape",

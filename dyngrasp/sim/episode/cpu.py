@@ -36,26 +36,12 @@ import numpy as np
 
 from dyngrasp.sim import arm as arm_mod
 from dyngrasp.sim import gestures, hand
+from dyngrasp.sim.actions import check_action, wrist_pose
+from dyngrasp.sim.episode import schedule as sch
 from dyngrasp.sim.scene import Scene, set_wrist_pose
-from dyngrasp.sim.actions import check_action
-from dyngrasp.sim.actions import wrist_pose
 
-SUCCESS_VARIANCE_CM2 = 1.0
-Q_SUCCESS_THRESHOLD = 2.0 * (np.exp(-SUCCESS_VARIANCE_CM2) - 0.5)
 
 ARM_Z = arm_mod.ARM_JOINTS.index("arm_z")
-CHECK_EVERY = 5  # steps between honesty checks (warnings are counted, so none is missed)
-
-FAILURE_REASONS = (
-    "infeasible_pregrasp",  # the hand collides with table or object before the approach
-    "not_lifted",  # the object did not come up with the hand
-    "dropped_during_lift",
-    "dropped_during_push",
-    "unstable_push",  # held, but the pushes moved it more than 1 cm RMS
-    "penetration",  # hand and object interpenetrate: a grasp that would only hold by it
-    "unstable_simulation",  # NaN, a MuJoCo warning or an exploding velocity
-    "perception_failed",  # the object could not be found in the depth image
-)
 
 
 @dataclass(frozen=True)
@@ -153,24 +139,13 @@ REFERENCE_CONFIG = EpisodeConfig(approach_s=0.4, settle_after_approach_s=0.1, cl
                                  early_exit=False)
 
 
-def quality_from_variance(x_cm2: float) -> float:
-    """The paper's Q = 2 (exp(-x) - 0.5); x = inf gives -1."""
-    if not np.isfinite(x_cm2):
-        return -1.0
-    if x_cm2 < 0:
-        raise ValueError(f"a variance cannot be negative: {x_cm2}")
-    return float(2.0 * (np.exp(-x_cm2) - 0.5))
-
-
 class _Monitor:
     """Honesty checks: NaN, MuJoCo warnings, explosions, hand-object penetration (vectorised)."""
 
     def __init__(self, model, cfg):
         self.model, self.cfg = model, cfg
-        self.obj_body = model.body("object").id
-        hand_body = np.array([is_hand_body(model, b) for b in range(model.nbody)])
-        self.hand_geom = hand_body[model.geom_bodyid]
-        self.obj_geom = model.geom_bodyid == self.obj_body
+        self.hand_geom = hand.hand_geom_mask(model)
+        self.obj_geom = hand.body_geom_mask(model, "object")
         self.obj_dof = model.jnt_dofadr[model.joint("object").id]
         self.max_pen = 0.0
         self.reason_detail = ""
@@ -179,9 +154,7 @@ class _Monitor:
         n = data.ncon
         if n == 0:
             return np.zeros(0, bool), np.zeros(0)
-        g1 = data.contact.geom1[:n]
-        g2 = data.contact.geom2[:n]
-        ho = (self.hand_geom[g1] & self.obj_geom[g2]) | (self.hand_geom[g2] & self.obj_geom[g1])
+        ho = hand.contact_mask(self.hand_geom, self.obj_geom, data.contact.geom1[:n], data.contact.geom2[:n])
         return ho, data.contact.dist[:n]
 
     def check(self, data) -> str:
@@ -211,27 +184,18 @@ class _Monitor:
         return int(ho.sum())
 
 
-def is_hand_body(model, b) -> bool:
-    root = model.body("hand").id
-    while b > 0:
-        if b == root:
-            return True
-        b = model.body_parentid[b]
-    return False
-
-
 def pregrasp_collides(scene: Scene, data: mujoco.MjData, pos, quat, gesture: str) -> bool:
     """True if the hand, pre-shaped for ``gesture`` at the pose (pos, quat), touches table or object."""
     m = scene.model
     set_wrist_pose(m, data, pos, quat, teleport=True)
     preshape(m, data, gesture)
     mujoco.mj_forward(m, data)
-    for c in data.contact[:data.ncon]:
-        b1, b2 = m.geom_bodyid[c.geom1], m.geom_bodyid[c.geom2]
-        if is_hand_body(m, b1) or is_hand_body(m, b2):
-            if c.dist < 0:
-                return True
-    return False
+    n = data.ncon
+    if n == 0:
+        return False
+    hand_geom = hand.hand_geom_mask(m)
+    g1, g2 = data.contact.geom1[:n], data.contact.geom2[:n]
+    return bool(((hand_geom[g1] | hand_geom[g2]) & (data.contact.dist[:n] < 0)).any())
 
 
 def preshape(model, data, gesture):
@@ -250,27 +214,48 @@ def preshape(model, data, gesture):
             data.joint(j).qvel[0] = 0.0
 
 
+def check_timestep(model: mujoco.MjModel, cfg: EpisodeConfig) -> float:
+    """The scene's timestep, which must be the episode's: it is set once, when the scene is built
+    (``SceneConfig.timestep``; :func:`dyngrasp.datasets.dataset.settled_scene` builds at the episode's)."""
+    if abs(model.opt.timestep - cfg.timestep) > 1e-12:
+        raise ValueError(f"the scene was built at timestep {model.opt.timestep} s but the episode runs at "
+                         f"{cfg.timestep} s: build the scene with SceneConfig(timestep={cfg.timestep})")
+    return model.opt.timestep
+
+
 def run_episode(scene: Scene, initial_state: np.ndarray, centroid, gesture: str, action,
                 rng: np.random.Generator, cfg: EpisodeConfig = EpisodeConfig(),
                 randomization: Randomization | None = None, recorder=None) -> EpisodeResult:
-    """Simulate one grasp of the object in ``scene``.
+    """Simulate one grasp of the object in ``scene`` on the CPU (the schedule of
+    :mod:`dyngrasp.sim.episode.schedule`).
 
-    ``initial_state`` is the full physics state (``mj_getState`` with ``mjSTATE_PHYSICS``)
-    of the settled scene; the episode starts from it, so grasps of one placement are
-    independent. ``rng`` draws the push forces. ``recorder(phase, model, data)``, if given, is
-    called every step (for figures).
+    Args:
+        scene: the compiled scene with the object (built at ``cfg.timestep``).
+        initial_state: the full physics state (``mj_getState`` with ``mjSTATE_PHYSICS``) of the settled
+            scene; the episode starts from it, so grasps of one placement are independent.
+        centroid: the perceived object centroid (world, m) that the action is relative to.
+        gesture: ``"medium_wrap"``, ``"power"`` or ``"precision"``.
+        action: ``(x, y, z, psi, theta, phi, q)`` (:mod:`dyngrasp.sim.actions`).
+        rng: draws the push forces (its first draws).
+        cfg: phase durations and thresholds.
+        randomization: friction, mass and actuator scales (default: nominal physics).
+        recorder: ``recorder(phase, model, data)``, called after every step (for figures).
+
+    Returns:
+        The :class:`EpisodeResult`: Q, success, the failure reason, x, lift rise, steps, penetration.
+
+    Raises:
+        ValueError: a bad gesture or action, or a scene built at another timestep.
     """
     t_wall = time.perf_counter()
     gestures.check_gesture(gesture)
     a = check_action(action)
     m = scene.model
-    if abs(m.opt.timestep - cfg.timestep) > 1e-12:
-        m.opt.timestep = cfg.timestep
-    dt = m.opt.timestep
+    dt = check_timestep(m, cfg)
     rnd = randomization or Randomization()
     saved = _apply_randomization(m, rnd)
     try:
-        return _run(scene, m, initial_state, centroid, gesture, a, rng, cfg, dt, recorder, t_wall)
+        return _CpuEpisode(scene, initial_state, centroid, gesture, a, rng, cfg, dt, recorder, t_wall).run()
     finally:
         _restore(m, saved)
 
@@ -314,171 +299,183 @@ def draw_push_forces(rng: np.random.Generator, cfg: EpisodeConfig) -> np.ndarray
     return forces
 
 
-def _run(scene, m, initial_state, centroid, gesture, a, rng, cfg, dt, recorder, t_wall):
+@dataclass
+class Start:
+    """An episode's start, before its first step (both steppers begin here)."""
+
+    data: mujoco.MjData  # at the pre-grasp pose, pre-shaped, forward-computed
+    forces: np.ndarray  # the push forces (n_pushes x 3, N)
+    obj_z0: float  # the object's height before the grasp
+    infeasible: bool  # the pre-shaped hand collides at the pre-grasp pose
+    q_pre: np.ndarray  # arm joint values at the pre-grasp pose
+    q_grasp: np.ndarray  # and at the grasp pose
+    open_ctrl: dict  # the gesture's controls at q = 0
+    close_ctrl: dict  # and at the action's q
+
+
+def prepare_start(scene: Scene, initial_state: np.ndarray, centroid, gesture: str, a: np.ndarray,
+                  rng: np.random.Generator, cfg: EpisodeConfig) -> Start:
+    """The push forces (the first draws of ``rng``), the pre-grasp collision check, then the hand
+    teleported to the pre-grasp pose ``pregrasp_height`` above the grasp pose and pre-shaped."""
+    m = scene.model
     d = mujoco.MjData(m)
     mujoco.mj_setState(m, d, initial_state, mujoco.mjtState.mjSTATE_PHYSICS)
     mujoco.mj_forward(m, d)
     forces = draw_push_forces(rng, cfg)
     pos, quat = wrist_pose(centroid, a)
-    steps = 0
-    mon = _Monitor(m, cfg)
     obj_z0 = float(d.body("object").xipos[2])
-
-    def result(failure, lifted=False, rise=0.0, x=np.inf):
-        Q = quality_from_variance(x) if not failure else -1.0
-        if failure == "unstable_push":
-            Q = quality_from_variance(x)
-        return EpisodeResult(Q=Q, success=(not failure), x_cm2=float(x), lifted=lifted,
-                             lift_rise_m=float(rise), failure=failure, sim_time_s=steps * dt,
-                             wall_time_s=time.perf_counter() - t_wall, n_steps=steps,
-                             max_penetration_m=mon.max_pen, detail=mon.reason_detail if failure else "",
-                             push_forces=forces.tolist())
-
     pre = pos + np.array([0.0, 0.0, cfg.pregrasp_height])
-    if pregrasp_collides(scene, d, pre, quat, gesture):
-        return result("infeasible_pregrasp")
+    infeasible = pregrasp_collides(scene, d, pre, quat, gesture)
     # restore the object state (pregrasp_collides only moved the hand)
     mujoco.mj_setState(m, d, initial_state, mujoco.mjtState.mjSTATE_PHYSICS)
     set_wrist_pose(m, d, pre, quat, teleport=True)
     preshape(m, d, gesture)
     mujoco.mj_forward(m, d)
-    open_ctrl = hand.gesture_controls(m, gesture, 0.0)
-    close_ctrl = hand.gesture_controls(m, gesture, float(a[6]))
-    fingers = ("index", "middle", "ring", "little")
+    return Start(d, forces, obj_z0, infeasible, arm_mod.joint_values(pre, quat), arm_mod.joint_values(pos, quat),
+                 hand.gesture_controls(m, gesture, 0.0), hand.gesture_controls(m, gesture, float(a[6])))
 
-    def step(phase, n, each=None):
-        nonlocal steps
-        for k in range(n):
-            if each is not None:
-                each(k / max(n - 1, 1))
-            if guard["stopped"]:
-                press()
-            mujoco.mj_step(m, d)
-            steps += 1
-            if recorder is not None:
-                recorder(phase, m, d)
-            if steps % CHECK_EVERY == 0 or k == n - 1:
-                bad = mon.check(d)
-                if bad:
-                    return bad
-        return ""
 
-    arm = arm_mod.Arm(m)
-    arm_cfg = scene.config.arm
-    hand_id, obj_id = m.body("hand").id, m.body("object").id
-    q_pre, q_grasp = arm_mod.joint_values(pre, quat), arm_mod.joint_values(pos, quat)
+class _CpuEpisode:
+    """The schedule stepped on one ``MjData``."""
 
-    def rel_pos():
-        R = d.xmat[hand_id].reshape(3, 3)
-        return R.T @ (d.xipos[obj_id] - d.xpos[hand_id])
+    FINGERS = ("index", "middle", "ring", "little")
 
-    def segment(q0, q1, seconds):
+    def __init__(self, scene, initial_state, centroid, gesture, a, rng, cfg, dt, recorder, t_wall):
+        self.scene, self.m, self.cfg, self.dt = scene, scene.model, cfg, dt
+        self.recorder, self.t_wall = recorder, t_wall
+        self.start = prepare_start(scene, initial_state, centroid, gesture, a, rng, cfg)
+        self.d = self.start.data
+        self.steps = 0
+        self.mon = _Monitor(self.m, cfg)
+        self.arm = arm_mod.Arm(self.m)
+        self.arm_cfg = scene.config.arm
+        self.hand_id, self.obj_id = self.m.body("hand").id, self.m.body("object").id
+        self.guard_stopped, self.guard_q = False, None
+        self.rise = 0.0
+        self.rel0 = None
+        self.samples = []
+
+    # ------------------------------------------------------------------ state
+    def rel_pos(self):
+        d = self.d
+        R = d.xmat[self.hand_id].reshape(3, 3)
+        return R.T @ (d.xipos[self.obj_id] - d.xpos[self.hand_id])
+
+    def dropped(self) -> bool:
+        return np.linalg.norm(self.rel_pos() - self.rel0) > self.cfg.drop_distance
+
+    def obj_rise(self) -> float:
+        return float(self.d.body("object").xipos[2]) - self.start.obj_z0
+
+    def result(self, failure, lifted=False, rise=0.0, x=np.inf) -> EpisodeResult:
+        return EpisodeResult(Q=sch.episode_quality(failure, x), success=(not failure), x_cm2=float(x), lifted=lifted,
+                             lift_rise_m=float(rise), failure=failure, sim_time_s=self.steps * self.dt,
+                             wall_time_s=time.perf_counter() - self.t_wall, n_steps=self.steps,
+                             max_penetration_m=self.mon.max_pen,
+                             detail=self.mon.reason_detail if failure else "",
+                             push_forces=self.start.forces.tolist())
+
+    # ------------------------------------------------------------------ the arm and the hand
+    def segment(self, q0, q1, seconds):
         """Servo targets along the straight segment q0 -> q1 (minimum jerk, ``seconds`` long)."""
         dq = q1 - q0
 
         def each(s):
             p, dp = arm_mod.min_jerk(s)
-            arm.command(d, q0 + p * dq, dp / seconds * dq)
+            self.arm.command(self.d, q0 + p * dq, dp / seconds * dq)
         return each
 
-    guard = {"stopped": False, "q": None}
-    z_slide = ARM_Z
-
-    def press():
+    def press(self):
         """After the guard has tripped: fingers and nails may press on the table, the arm only
         with the guard force."""
-        arm.press(d, guard["q"], arm_cfg.guard_force)
+        self.arm.press(self.d, self.guard_q, self.arm_cfg.guard_force)
 
-    def approach_guarded(s):
-        if guard["stopped"]:
-            return
-        if cfg.guarded and s > 0 and np.linalg.norm(arm.wrist_force(d)) > arm_cfg.guard_force:
-            guard["stopped"] = True  # a guarded move: stop where the hand is, then press lightly
-            guard["q"] = arm.q(d)
-            press()
-            return
-        approach(s)
+    def approach_guarded(self, approach):
+        def each(s):
+            if self.guard_stopped:
+                return
+            if self.cfg.guarded and s > 0 and np.linalg.norm(self.arm.wrist_force(self.d)) > self.arm_cfg.guard_force:
+                self.guard_stopped = True  # a guarded move: stop where the hand is, then press lightly
+                self.guard_q = self.arm.q(self.d)
+                self.press()
+                return
+            approach(s)
+        return each
 
-    approach_s = max(cfg.approach_s, arm_mod.segment_duration(cfg.pregrasp_height, arm_cfg))
-    approach = segment(q_pre, q_grasp, approach_s)
+    def ramp(self, digits):
+        st, m, d = self.start, self.m, self.d
+        return lambda s: hand.apply_controls(m, d, {f: st.open_ctrl[f] + arm_mod.min_jerk(s)[0]
+                                                    * (st.close_ctrl[f] - st.open_ctrl[f]) for f in digits})
 
-    n = lambda seconds: max(1, int(round(seconds / dt)))  # noqa: E731
-    for phase, seconds, fn in (
-        ("approach", approach_s, approach_guarded),
-        ("settle", cfg.settle_after_approach_s, None),
-        ("close_fingers", cfg.close_fingers_s,
-         lambda s: hand.apply_controls(m, d, {f: open_ctrl[f] + arm_mod.min_jerk(s)[0] * (close_ctrl[f] - open_ctrl[f]) for f in fingers})),
-        ("close_thumb", cfg.close_thumb_s,
-         lambda s: hand.apply_controls(m, d, {"thumb_fe": open_ctrl["thumb_fe"] + arm_mod.min_jerk(s)[0] * (close_ctrl["thumb_fe"] - open_ctrl["thumb_fe"])})),
-        ("hold", cfg.hold_s, None),
-    ):
-        bad = step(phase, n(seconds), fn)
-        if bad:
-            return result(bad)
-    # object pose relative to the wrist at the end of the grasp
-    rel0 = rel_pos()
-    if cfg.early_exit and mon.hand_object_contacts(d) == 0:
-        return result("not_lifted")
-
-    # lift straight up from where the arm is holding the hand now
-    guard["stopped"] = False
-    q_low = d.ctrl[arm.act].copy()
-    if guard["q"] is not None:  # after a guarded stop, from where the hand is
-        q_low = guard["q"].copy()
-        q_low[z_slide] = d.qpos[arm.qadr[z_slide]]
-    q_top = q_low + np.array([0.0, 0.0, cfg.lift_height, 0.0, 0.0, 0.0])
-    lift_s = max(cfg.lift_s, arm_mod.segment_duration(cfg.lift_height, arm_cfg))
-    lift = segment(q_low, q_top, lift_s)
-
-    def dropped():
-        return np.linalg.norm(rel_pos() - rel0) > cfg.drop_distance
-
-    nl = n(lift_s)
-    for k in range(nl):
-        lift(k / max(nl - 1, 1))
-        mujoco.mj_step(m, d)
-        steps += 1
-        if recorder is not None:
-            recorder("lift", m, d)
-        if steps % CHECK_EVERY == 0:
-            bad = mon.check(d)
-            if bad:
-                return result(bad)
-        if cfg.early_exit and k % 25 == 0 and dropped():
-            rise = float(d.body("object").xipos[2]) - obj_z0
-            return result("dropped_during_lift" if rise > 0.02 else "not_lifted", rise=rise)
-    bad = step("hold_lifted", n(cfg.hold_after_lift_s))
-    if bad:
-        return result(bad)
-    rise = float(d.body("object").xipos[2]) - obj_z0
-    if rise < cfg.lifted_min_rise or dropped():
-        return result("not_lifted" if rise < 0.02 else "dropped_during_lift", rise=rise)
-
-    # pushes: random forces at the object's centre of mass, position recorded in the wrist frame
-    ob = obj_id
-    samples = []
-    for f in forces:
-        for phase, seconds, force in (("push", cfg.push_s, f), ("rest", cfg.rest_between_pushes_s, None)):
-            d.xfrc_applied[ob, :3] = 0.0 if force is None else force
-            for _ in range(n(seconds)):
-                mujoco.mj_step(m, d)
-                steps += 1
-                if recorder is not None:
-                    recorder(phase, m, d)
-                bad = mon.check(d) if steps % CHECK_EVERY == 0 else ""
+    # ------------------------------------------------------------------ one phase
+    def run_phase(self, phase: sch.Phase, each=None) -> str:
+        """Step ``phase``; the failure it ends with ("" if none)."""
+        m, d = self.m, self.d
+        ob = self.obj_id
+        if phase.sample:  # push phases set (or clear) the force on the object
+            d.xfrc_applied[ob, :3] = self.start.forces[phase.push] if phase.push >= 0 else 0.0
+        for k in range(phase.steps):
+            if each is not None:
+                each(phase.fraction(k))
+            if phase.guarded_press and self.guard_stopped:
+                self.press()
+            mujoco.mj_step(m, d)
+            self.steps += 1
+            if self.recorder is not None:
+                self.recorder(phase.name, m, d)
+            if sch.is_check_step(self.steps, phase, k):
+                bad = self.mon.check(d)
                 if bad:
-                    d.xfrc_applied[ob, :3] = 0.0
-                    return result(bad, lifted=True, rise=rise)
-                samples.append(rel_pos())
-            if cfg.early_exit and dropped():
-                d.xfrc_applied[ob, :3] = 0.0
-                return result("dropped_during_push", lifted=True, rise=rise)
-    d.xfrc_applied[ob, :3] = 0.0
-    if dropped():
-        return result("dropped_during_push", lifted=True, rise=rise)
-    P = np.asarray(samples) * 100.0  # cm
-    x = float(np.trace(np.cov(P.T)))
-    failure = "" if x < SUCCESS_VARIANCE_CM2 else "unstable_push"
-    r = result(failure, lifted=True, rise=rise, x=x)
-    r.Q = quality_from_variance(x)
-    return r
+                    return bad
+            if phase.sample:
+                self.samples.append(self.rel_pos())
+            if self.cfg.early_exit and sch.is_drop_test_step(phase, k) and self.dropped():
+                return sch.lift_failure(self.obj_rise())
+        if self.cfg.early_exit and phase.drop_test_at_end and self.dropped():
+            return "dropped_during_push"
+        return ""
+
+    # ------------------------------------------------------------------ the episode
+    def run(self) -> EpisodeResult:
+        cfg, st = self.cfg, self.start
+        if st.infeasible:
+            return self.result("infeasible_pregrasp")
+        approach_s = sch.approach_seconds(cfg, self.arm_cfg, arm_mod.segment_duration)
+        each = {sch.APPROACH: self.approach_guarded(self.segment(st.q_pre, st.q_grasp, approach_s)),
+                sch.CLOSE_FINGERS: self.ramp(self.FINGERS), sch.CLOSE_THUMB: self.ramp(("thumb_fe",))}
+        for phase in sch.grasp_phases(cfg, self.dt, approach_s):
+            bad = self.run_phase(phase, each.get(phase.name))
+            if bad:
+                return self.result(bad)
+        # object pose relative to the wrist at the end of the grasp
+        self.rel0 = self.rel_pos()
+        if cfg.early_exit and self.mon.hand_object_contacts(self.d) == 0:
+            return self.result("not_lifted")
+
+        # lift straight up from where the arm is holding the hand now
+        q_low = self.d.ctrl[self.arm.act].copy()
+        if self.guard_q is not None:  # after a guarded stop, from where the hand is
+            q_low = self.guard_q.copy()
+            q_low[ARM_Z] = self.d.qpos[self.arm.qadr[ARM_Z]]
+        q_top = q_low + np.array([0.0, 0.0, cfg.lift_height, 0.0, 0.0, 0.0])
+        lift_s = sch.lift_seconds(cfg, self.arm_cfg, arm_mod.segment_duration)
+        lift = self.segment(q_low, q_top, lift_s)
+        for phase in sch.lift_phases(cfg, self.dt, lift_s):
+            bad = self.run_phase(phase, lift if phase.name == sch.LIFT else None)
+            if bad:
+                return self.result(bad, rise=self.obj_rise() if bad in ("not_lifted", "dropped_during_lift") else 0.0)
+        rise = self.obj_rise()
+        if not sch.held_after_lift(rise, self.dropped(), cfg):
+            return self.result(sch.lift_failure(rise), rise=rise)
+
+        # pushes: random forces at the object's centre of mass, position recorded in the wrist frame
+        for phase in sch.push_phases(cfg, self.dt):
+            bad = self.run_phase(phase)
+            if bad:
+                self.d.xfrc_applied[self.obj_id, :3] = 0.0
+                return self.result(bad, lifted=True, rise=rise)
+        self.d.xfrc_applied[self.obj_id, :3] = 0.0
+        if self.dropped():
+            return self.result("dropped_during_push", lifted=True, rise=rise)
+        x = sch.position_variance_cm2(self.samples)
+        return self.result(sch.push_outcome(x), lifted=True, rise=rise, x=x)

@@ -24,21 +24,16 @@ Install with ``pip install -e '.[gpu]'`` (``mujoco-warp`` 4.0.0 needs ``mujoco >
 """
 from __future__ import annotations
 
-import os
 import time
-from dataclasses import replace
-from pathlib import Path
 
-import mujoco
 import numpy as np
 
 from dyngrasp.sim import arm as arm_mod
 from dyngrasp.sim import gestures, hand
-from dyngrasp.sim.episode.cpu import (CHECK_EVERY, EpisodeConfig, EpisodeResult, Randomization,
-    SUCCESS_VARIANCE_CM2, draw_push_forces, is_hand_body, preshape, pregrasp_collides, quality_from_variance,
-    randomized_fields)
-from dyngrasp.sim.actions import check_action, wrist_pose
-from dyngrasp.sim.scene import set_wrist_pose
+from dyngrasp.sim.actions import check_action
+from dyngrasp.sim.episode import schedule as sch
+from dyngrasp.sim.episode.cpu import (EpisodeConfig, EpisodeResult, Randomization, check_timestep, prepare_start,
+                                      randomized_fields)
 
 BATCHED_FIELDS = ("geom_friction", "body_mass", "body_inertia", "actuator_forcerange")
 FINGERS = tuple(d for d in hand.DIGITS if d != "thumb")  # the four tendon-driven fingers
@@ -78,30 +73,6 @@ def gpu_name() -> str | None:
     return wp.get_device("cuda:0").name if wp.get_cuda_device_count() > 0 else None
 
 
-class _Prepared:
-    """One world's start: what the CPU episode does before its first step."""
-
-    def __init__(self, scene, initial_state, centroid, gesture, a, rng, cfg: EpisodeConfig):
-        m = scene.model
-        d = mujoco.MjData(m)
-        mujoco.mj_setState(m, d, initial_state, mujoco.mjtState.mjSTATE_PHYSICS)
-        mujoco.mj_forward(m, d)
-        self.forces = draw_push_forces(rng, cfg)  # first, from the grasp's generator, as run_episode
-        self.obj_z0 = float(d.body("object").xipos[2])
-        pos, quat = wrist_pose(centroid, a)
-        pre = pos + np.array([0.0, 0.0, cfg.pregrasp_height])
-        self.infeasible = pregrasp_collides(scene, d, pre, quat, gesture)
-        mujoco.mj_setState(m, d, initial_state, mujoco.mjtState.mjSTATE_PHYSICS)
-        set_wrist_pose(m, d, pre, quat, teleport=True)
-        preshape(m, d, gesture)
-        mujoco.mj_forward(m, d)
-        self.qpos, self.qvel, self.act, self.ctrl = d.qpos.copy(), d.qvel.copy(), d.act.copy(), d.ctrl.copy()
-        self.q_pre, self.q_grasp = arm_mod.joint_values(pre, quat), arm_mod.joint_values(pos, quat)
-        self.open_ctrl = hand.gesture_controls(m, gesture, 0.0)
-        self.close_ctrl = hand.gesture_controls(m, gesture, float(a[6]))
-        self.data = d
-
-
 def run_batch(scene, initial_state: np.ndarray, centroid, gesture: str, actions, rngs,
               cfg: EpisodeConfig = EpisodeConfig(), randomizations=None, device: str | None = None,
               nconmax: int = 64, njmax: int = 400) -> list[EpisodeResult]:
@@ -126,10 +97,8 @@ def run_batch(scene, initial_state: np.ndarray, centroid, gesture: str, actions,
     if len(rnds) != B:
         raise ValueError(f"{B} actions but {len(rnds)} randomizations")
     m = scene.model
-    if abs(m.opt.timestep - cfg.timestep) > 1e-12:
-        m.opt.timestep = cfg.timestep
-    dt = m.opt.timestep
-    prep = [_Prepared(scene, initial_state, centroid, gesture, a, r, cfg) for a, r in zip(acts, rngs)]
+    dt = check_timestep(m, cfg)
+    prep = [prepare_start(scene, initial_state, centroid, gesture, a, r, cfg) for a, r in zip(acts, rngs)]
     forces = np.stack([p.forces for p in prep])  # (B, n_pushes, 3)
     device = device or default_device()
 
@@ -152,11 +121,11 @@ def run_batch(scene, initial_state: np.ndarray, centroid, gesture: str, actions,
             vals = np.stack([randomized_fields(m, r)[k] for r in rnds])
             getattr(mw, k).assign(vals.astype(np.float32))
         dw = mjw.put_data(m, prep[0].data, nworld=B, nconmax=nconmax, njmax=njmax)
-        dw.qpos.assign(np.stack([p.qpos for p in prep]).astype(np.float32))
-        dw.qvel.assign(np.stack([p.qvel for p in prep]).astype(np.float32))
+        dw.qpos.assign(np.stack([p.data.qpos for p in prep]).astype(np.float32))
+        dw.qvel.assign(np.stack([p.data.qvel for p in prep]).astype(np.float32))
         if m.na:
-            dw.act.assign(np.stack([p.act for p in prep]).astype(np.float32))
-        ctrl = np.stack([p.ctrl for p in prep])  # (B, nu), float64 here, float32 on the device
+            dw.act.assign(np.stack([p.data.act for p in prep]).astype(np.float32))
+        ctrl = np.stack([p.data.ctrl.copy() for p in prep])  # (B, nu), float64 here, float32 on the device
         ep = _Episode(m, mw, dw, mjw, wp, scene.config.arm, cfg, ctrl)
         ep.run(prep, forces, done, failure, detail, lifted, rise, x_cm2, n_steps, max_pen)
     return _results(prep, failure, detail, lifted, rise, x_cm2, n_steps, max_pen, dt, t_wall)
@@ -168,8 +137,7 @@ def _results(prep, failure, detail, lifted, rise, x_cm2, n_steps, max_pen, dt, t
     for b, p in enumerate(prep):
         f = str(failure[b])
         x = float(x_cm2[b])
-        Q = quality_from_variance(x) if (not f or f == "unstable_push") else -1.0
-        out.append(EpisodeResult(Q=Q, success=not f, x_cm2=x, lifted=bool(lifted[b]), lift_rise_m=float(rise[b]),
+        out.append(EpisodeResult(Q=sch.episode_quality(f, x), success=not f, x_cm2=x, lifted=bool(lifted[b]), lift_rise_m=float(rise[b]),
                                  failure=f, sim_time_s=int(n_steps[b]) * dt, wall_time_s=wall,
                                  n_steps=int(n_steps[b]), max_penetration_m=float(max_pen[b]),
                                  detail=str(detail[b]) if f else "", push_forces=p.forces.tolist()))
@@ -186,9 +154,8 @@ class _Episode:
         self.ctrl = ctrl
         self.steps = 0
         self.hand_id, self.obj_id = m.body("hand").id, m.body("object").id
-        hand_body = np.array([is_hand_body(m, b) for b in range(m.nbody)])
-        self.hand_geom = hand_body[m.geom_bodyid]
-        self.obj_geom = m.geom_bodyid == self.obj_id
+        self.hand_geom = hand.hand_geom_mask(m)
+        self.obj_geom = hand.body_geom_mask(m, "object")
         self.obj_dof = m.jnt_dofadr[m.joint("object").id]
         self.z = arm_mod.ARM_JOINTS.index("arm_z")
         self.finger_act = np.array([m.actuator(f).id for f in FINGERS])
@@ -220,7 +187,7 @@ class _Episode:
         g1, g2 = geom[:, 0], geom[:, 1]
         ok = (g1 >= 0) & (g2 >= 0)
         g1, g2 = np.where(ok, g1, 0), np.where(ok, g2, 0)
-        ho = ok & ((self.hand_geom[g1] & self.obj_geom[g2]) | (self.hand_geom[g2] & self.obj_geom[g1]))
+        ho = ok & hand.contact_mask(self.hand_geom, self.obj_geom, g1, g2)
         return ho, self.dw.contact.dist.numpy()[:n].astype(np.float64), self.dw.contact.worldid.numpy()[:n]
 
     def hand_object_contacts(self):
@@ -258,32 +225,23 @@ class _Episode:
 
     # ------------------------------------------------------------------ the phases
     def run(self, prep, forces, done, failure, detail, lifted, rise, x_cm2, n_steps, max_pen):
+        """The schedule (:mod:`dyngrasp.sim.episode.schedule`) over the B worlds; ``alive`` masks those still running."""
         cfg, arm, arm_cfg = self.cfg, self.arm, self.arm_cfg
         self.max_pen = max_pen
         B = len(prep)
-        alive = ~done
+        st = {"alive": ~done, "lifted": False}
         dt = self.m.opt.timestep
-        n = lambda seconds: max(1, int(round(seconds / dt)))  # noqa: E731
         kv_kp = arm.kv / arm.kp
 
-        def finish(mask, why, why_detail=None, is_lifted=False, rises=None):
-            nonlocal alive
-            mask = mask & alive
+        def finish(mask, why, why_detail=None, rises=None):
+            mask = mask & st["alive"]
             failure[mask] = why
             detail[mask] = why_detail[mask] if why_detail is not None else ""
-            lifted[mask] = is_lifted
+            lifted[mask] = st["lifted"]
             if rises is not None:
                 rise[mask] = rises[mask]
             n_steps[mask] = self.steps
-            alive = alive & ~mask
-
-        def checked(k, nk, always_last=True):
-            """Check on the CPU episode's steps; True if any world is still alive."""
-            if self.steps % CHECK_EVERY == 0 or (always_last and k == nk - 1):
-                bad, why = self.check(alive)
-                for reason in ("unstable_simulation", "penetration"):
-                    finish(bad == reason, reason, why)
-            return alive.any()
+            st["alive"] = st["alive"] & ~mask
 
         q_pre = np.stack([p.q_pre for p in prep])
         q_grasp = np.stack([p.q_grasp for p in prep])
@@ -293,6 +251,9 @@ class _Episode:
         close_t = np.array([p.close_ctrl["thumb_fe"] for p in prep])
         stopped = np.zeros(B, bool)
         q_guard = np.zeros((B, 6))
+        obj_z0 = np.array([p.obj_z0 for p in prep])
+        rel0 = None
+        samples = []
 
         def command(mask, q, qd=None):
             c = q if qd is None else q + kv_kp * qd
@@ -304,11 +265,11 @@ class _Episode:
                 q[:, self.z] = self.qpos()[:, arm.qadr[self.z]] - arm_cfg.guard_force / arm.kp[self.z]
                 command(mask, q)
 
-        approach_s = max(cfg.approach_s, arm_mod.segment_duration(cfg.pregrasp_height, arm_cfg))
+        approach_s = sch.approach_seconds(cfg, arm_cfg, arm_mod.segment_duration)
         dq_app = q_grasp - q_pre
 
         def approach(s):
-            moving = alive & ~stopped
+            moving = st["alive"] & ~stopped
             if cfg.guarded and s > 0 and moving.any():
                 force = self.dw.actuator_force.numpy()[:, arm.act[:3]].astype(np.float64)
                 trip = moving & (np.linalg.norm(force, axis=1) > arm_cfg.guard_force)
@@ -322,27 +283,65 @@ class _Episode:
 
         def close_fingers(s):
             p = arm_mod.min_jerk(s)[0]
+            alive = st["alive"]
             self.ctrl[np.ix_(alive, self.finger_act)] = (open_f + p * (close_f - open_f))[alive]
 
         def close_thumb(s):
             p = arm_mod.min_jerk(s)[0]
+            alive = st["alive"]
             self.ctrl[alive, self.thumb_act] = (open_t + p * (close_t - open_t))[alive]
 
-        for seconds, each in ((approach_s, approach), (cfg.settle_after_approach_s, None),
-                              (cfg.close_fingers_s, close_fingers), (cfg.close_thumb_s, close_thumb),
-                              (cfg.hold_s, None)):
-            nk = n(seconds)
-            for k in range(nk):
+        def obj_rise():
+            return self.dw.xipos.numpy()[:, self.obj_id, 2].astype(np.float64) - obj_z0
+
+        def dropped():
+            return np.linalg.norm(self.rel_pos() - rel0, axis=1) > cfg.drop_distance
+
+        def lift_failures(drop, r):
+            """:func:`~dyngrasp.sim.episode.schedule.lift_failure` for the worlds in ``drop``."""
+            never = np.array([sch.lift_failure(float(v)) == "not_lifted" for v in r])
+            finish(drop & ~never, "dropped_during_lift", rises=r)
+            finish(drop & never, "not_lifted", rises=r)
+
+        def run_phase(phase, each=None):
+            """Step ``phase`` in the worlds still alive; False when none is left."""
+            if phase.sample:
+                self.xfrc[:] = 0.0
+                if phase.push >= 0:
+                    self.xfrc[st["alive"], self.obj_id, :3] = forces[st["alive"], phase.push]
+                self.dw.xfrc_applied.assign(self.xfrc)
+            for k in range(phase.steps):
                 if each is not None:
-                    each(k / max(nk - 1, 1))
-                press(alive & stopped)
+                    each(phase.fraction(k))
+                if phase.guarded_press:
+                    press(st["alive"] & stopped)
                 self._step()
-                if not checked(k, nk):
-                    return
+                if sch.is_check_step(self.steps, phase, k):
+                    bad, why = self.check(st["alive"])
+                    for reason in sch.CHECK_FAILURES:
+                        finish(bad == reason, reason, why)
+                    if not st["alive"].any():
+                        return False
+                if phase.sample:
+                    samples.append(self.rel_pos())
+                if cfg.early_exit and sch.is_drop_test_step(phase, k):
+                    lift_failures(dropped(), obj_rise())
+                    if not st["alive"].any():
+                        return False
+            if cfg.early_exit and phase.drop_test_at_end:
+                finish(dropped(), "dropped_during_push")
+                if not st["alive"].any():
+                    return False
+            return True
+
+        each = {sch.APPROACH: approach, sch.CLOSE_FINGERS: close_fingers, sch.CLOSE_THUMB: close_thumb}
+        for phase in sch.grasp_phases(cfg, dt, approach_s):
+            if not run_phase(phase, each.get(phase.name)):
+                return
         rel0 = self.rel_pos()
         if cfg.early_exit:
             finish(self.hand_object_contacts() == 0, "not_lifted")
-            if not alive.any():
+            if not st["alive"].any():
                 return
 
         # lift straight up from where the arm holds the hand now
@@ -352,107 +351,33 @@ class _Episode:
         q_low[stopped, self.z] = qz[stopped]
         dq_lift = np.zeros_like(q_low)
         dq_lift[:, self.z] = cfg.lift_height
-        lift_s = max(cfg.lift_s, arm_mod.segment_duration(cfg.lift_height, arm_cfg))
-        obj_z0 = np.array([p.obj_z0 for p in prep])
+        lift_s = sch.lift_seconds(cfg, arm_cfg, arm_mod.segment_duration)
 
-        def obj_rise():
-            return self.dw.xipos.numpy()[:, self.obj_id, 2].astype(np.float64) - obj_z0
+        def lift(s):
+            p, dp = arm_mod.min_jerk(s)
+            command(st["alive"], q_low + p * dq_lift, dp / lift_s * dq_lift)
 
-        def dropped():
-            return np.linalg.norm(self.rel_pos() - rel0, axis=1) > cfg.drop_distance
-
-        nl = n(lift_s)
-        for k in range(nl):
-            p, dp = arm_mod.min_jerk(k / max(nl - 1, 1))
-            command(alive, q_low + p * dq_lift, dp / lift_s * dq_lift)
-            self._step()
-            if not checked(k, nl, always_last=False):
-                return
-            if cfg.early_exit and k % 25 == 0:
-                drop, r = dropped(), obj_rise()
-                finish(drop & (r > 0.02), "dropped_during_lift", rises=r)
-                finish(drop, "not_lifted", rises=r)
-                if not alive.any():
-                    return
-        nh = n(cfg.hold_after_lift_s)
-        for k in range(nh):
-            self._step()
-            if not checked(k, nh):
+        for phase in sch.lift_phases(cfg, dt, lift_s):
+            if not run_phase(phase, lift if phase.name == sch.LIFT else None):
                 return
         r = obj_rise()
-        bad = (r < cfg.lifted_min_rise) | dropped()
-        finish(bad & (r < 0.02), "not_lifted", rises=r)
-        finish(bad, "dropped_during_lift", rises=r)
-        if not alive.any():
+        drop = dropped()
+        held = np.array([sch.held_after_lift(float(r[b]), bool(drop[b]), cfg) for b in range(B)])
+        lift_failures(~held, r)
+        if not st["alive"].any():
             return
-        rise[alive] = r[alive]
+        rise[st["alive"]] = r[st["alive"]]
 
         # pushes at the object's centre of mass; its position recorded in the wrist frame
-        samples = []
-        for j in range(cfg.n_pushes):
-            for seconds, push in ((cfg.push_s, True), (cfg.rest_between_pushes_s, False)):
-                self.xfrc[:] = 0.0
-                if push:
-                    self.xfrc[alive, self.obj_id, :3] = forces[alive, j]
-                self.dw.xfrc_applied.assign(self.xfrc)
-                for _ in range(n(seconds)):
-                    self._step()
-                    if self.steps % CHECK_EVERY == 0:
-                        bad, why = self.check(alive)
-                        for reason in ("unstable_simulation", "penetration"):
-                            finish(bad == reason, reason, why, is_lifted=True)
-                        if not alive.any():
-                            return
-                    samples.append(self.rel_pos())
-                if cfg.early_exit:
-                    finish(dropped(), "dropped_during_push", is_lifted=True)
-                    if not alive.any():
-                        return
-        finish(dropped(), "dropped_during_push", is_lifted=True)
-        P = np.stack(samples, axis=1) * 100.0  # (B, samples, 3) cm
-        for b in np.flatnonzero(alive):
-            x_cm2[b] = float(np.trace(np.cov(P[b].T)))
-        ok = alive.copy()
-        unstable = ok & (x_cm2 >= SUCCESS_VARIANCE_CM2)
-        finish(unstable, "unstable_push", is_lifted=True)
-        finish(ok, "", is_lifted=True)
-
-
-# --------------------------------------------------------------------------- datasets
-
-def object_rows(cfg, i: int, device: str | None = None) -> list[dict]:
-    """The rows of object ``i`` of a grasp set, its grasps simulated as one MJWarp batch: the
-    same objects, placements, images, actions, randomisations and push forces as
-    :func:`dyngrasp.datasets.dataset.object_rows_uniform` (module level: executors pickle it)."""
-    from dyngrasp.datasets.dataset import grasp_row, object_record, physics_state, place_sample
-
-    if cfg.kind != "grasp":
-        raise ValueError("the MJWarp backend simulates grasp sets (a gesture set has no episodes)")
-    ps = place_sample(cfg, i)
-    base = object_record(ps.obj, i, ps.label, ps.data, ps.pooled, ps.canonical, ps.est, ps.sigma, cfg.seed)
-    draws = []
-    for j in range(cfg.grasps_per_object):
-        g_rng = np.random.default_rng([cfg.seed, i, j + 1])
-        phi0 = 0.0 if ps.est is None else ps.est.phi0
-        action = cfg.action_space.sample(g_rng, phi0)
-        draws.append((g_rng, phi0, action, Randomization.draw(g_rng, cfg.randomization)))
-    if ps.est is None:
-        res = [{"Q": -1.0, "success": False, "x_cm2": np.inf, "lifted": False, "lift_rise_m": 0.0,
-                "failure": "perception_failed", "sim_time_s": 0.0, "wall_time_s": 0.0, "n_steps": 0,
-                "max_penetration_m": 0.0, "detail": "", "push_forces": []}] * len(draws)
-    else:
-        state = physics_state(ps.scene, ps.data)
-        res = [r.as_row() for r in run_batch(ps.scene, state, ps.est.centroid, ps.label, [d[2] for d in draws],
-                                             [d[0] for d in draws], cfg.episode, [d[3] for d in draws],
-                                             device=device)]
-    return [grasp_row(i * cfg.grasps_per_object + j, j, base, d[2], d[1], d[3], r)
-            for j, (d, r) in enumerate(zip(draws, res))]
-
-
-def generate(cfg, out: str | Path, progress: bool = True) -> dict:
-    """Generate (or resume) the grasp set ``cfg`` into ``out`` with MJWarp, in this process (one
-    device); returns the manifest. The folder's hash records ``backend = "mjwarp"``."""
-    from dyngrasp.datasets.dataset import generate as generate_dataset
-
-    os.environ.setdefault("MUJOCO_GL", "egl")
-    return generate_dataset(replace(cfg, backend="mjwarp"), out, progress=progress, object_rows=object_rows)
+        st["lifted"] = True
+        for phase in sch.push_phases(cfg, dt):
+            if not run_phase(phase):
+                return
+        finish(dropped(), "dropped_during_push")
+        P = np.stack(samples, axis=1)  # (B, samples, 3) m
+        outcome = np.array([""] * B, dtype=object)
+        for b in np.flatnonzero(st["alive"]):
+            x_cm2[b] = sch.position_variance_cm2(P[b])
+            outcome[b] = sch.push_outcome(x_cm2[b])
+        finish(outcome == "unstable_push", "unstable_push")
+        finish(st["alive"].copy(), "")
