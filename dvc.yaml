@@ -11,26 +11,12 @@ stages:
       -p params_file params.yaml
     deps:
       - notebooks/00_world.ipynb
-      - dyngrasp/paths.py
-      - dyngrasp/config.py
-      - dyngrasp/dataset.py
-      - dyngrasp/episode.py
-      - dyngrasp/parallel.py
-      - dyngrasp/executors.py
-      - dyngrasp/progress.py
-      - dyngrasp/gestures.py
-      - dyngrasp/hand.py
-      - dyngrasp/objects.py
-      - dyngrasp/arm.py
-      - dyngrasp/scene.py
-      - dyngrasp/perception.py
-      - dyngrasp/world.py
-      - dyngrasp/render.py
-      - dyngrasp/plotting.py
-      - dyngrasp/metrics.py
-      - dyngrasp/published.py
-      - dyngrasp/published.yaml
-      - dyngrasp/timings.py
+      - dyngrasp/config
+      - dyngrasp/evaluate
+      - dyngrasp/infra
+      - dyngrasp/report
+      - dyngrasp/sim
+      - dyngrasp/studies
       - assets/hand
       - assets/ycb/mustard_bottle
     params:
@@ -62,30 +48,15 @@ stages:
       -p params_file params.yaml
     deps:
       - notebooks/00b_hand.ipynb
-      - dyngrasp/paths.py
-      - dyngrasp/config.py
-      - dyngrasp/arm.py
-      - dyngrasp/gestures.py
-      - dyngrasp/hand.py
-      - dyngrasp/hand_study.py
-      - dyngrasp/objects.py
-      - dyngrasp/scene.py
-      - dyngrasp/perception.py
-      - dyngrasp/world.py
-      - dyngrasp/episode.py
-      - dyngrasp/dataset.py
-      - dyngrasp/probes.py
-      - dyngrasp/parallel.py
-      - dyngrasp/executors.py
-      - dyngrasp/progress.py
-      - dyngrasp/render.py
-      - dyngrasp/plotting.py
-      - dyngrasp/metrics.py
-      - dyngrasp/published.py
-      - dyngrasp/published.yaml
-      - dyngrasp/timings.py
-      - dyngrasp/evaluation.py
-      - dyngrasp/quality.py
+      - dyngrasp/config
+      - dyngrasp/datasets
+      - dyngrasp/evaluate
+      - dyngrasp/infra
+      - dyngrasp/learn
+      - dyngrasp/plan
+      - dyngrasp/report
+      - dyngrasp/sim
+      - dyngrasp/studies
       - assets/hand
       - assets/ycb
     params:
@@ -117,29 +88,15 @@ stages:
     cmd: >-
       papermill notebooks/01_generate_data.ipynb reports/01_generate_data.ipynb -k python3 --no-progress-bar
       -p params_file params.yaml
-    deps:  # the modules this stage runs (a new module elsewhere does not redo the data)
+    deps:  # the layer folders this stage runs (tests/test_layers.py follows every import)
       - notebooks/01_generate_data.ipynb
-      - dyngrasp/paths.py
-      - dyngrasp/config.py
-      - dyngrasp/gestures.py
-      - dyngrasp/hand.py
-      - dyngrasp/objects.py
-      - dyngrasp/arm.py
-      - dyngrasp/scene.py
-      - dyngrasp/perception.py
-      - dyngrasp/world.py
-      - dyngrasp/episode.py
-      - dyngrasp/dataset.py
-      - dyngrasp/probes.py
-      - dyngrasp/parallel.py
-      - dyngrasp/executors.py
-      - dyngrasp/progress.py
-      - dyngrasp/render.py
-      - dyngrasp/plotting.py
-      - dyngrasp/metrics.py
-      - dyngrasp/published.py
-      - dyngrasp/published.yaml
-      - dyngrasp/timings.py
+      - dyngrasp/config
+      - dyngrasp/datasets
+      - dyngrasp/evaluate
+      - dyngrasp/infra
+      - dyngrasp/report
+      - dyngrasp/sim
+      - dyngrasp/studies
       - assets/hand
     params:
       - seed
@@ -183,28 +140,14 @@ stages:
       -p params_file params.yaml
     deps:
       - notebooks/02_train_gsnn.ipynb
+      - dyngrasp/config
+      - dyngrasp/datasets
+      - dyngrasp/evaluate
+      - dyngrasp/infra
+      - dyngrasp/learn
+      - dyngrasp/report
+      - dyngrasp/sim
       - data/gestures
-      - dyngrasp/paths.py
-      - dyngrasp/executors.py
-      - dyngrasp/parallel.py
-      - dyngrasp/config.py
-      - dyngrasp/dataset.py
-      - dyngrasp/episode.py
-      - dyngrasp/hand.py
-      - dyngrasp/objects.py
-      - dyngrasp/perception.py
-      - dyngrasp/arm.py
-      - dyngrasp/scene.py
-      - dyngrasp/world.py
-      - dyngrasp/nets.py
-      - dyngrasp/training.py
-      - dyngrasp/progress.py
-      - dyngrasp/gestures.py
-      - dyngrasp/plotting.py
-      - dyngrasp/metrics.py
-      - dyngrasp/published.py
-      - dyngrasp/published.yaml
-      - dyngrasp/timings.py
     params:
       - train.split
       - train.split_seed
@@ -234,33 +177,16 @@ stages:
       -p params_file params.yaml
     deps:
       - notebooks/03_train_dgqnn.ipynb
+      - dyngrasp/config
+      - dyngrasp/datasets
+      - dyngrasp/evaluate
+      - dyngrasp/infra
+      - dyngrasp/learn
+      - dyngrasp/plan
+      - dyngrasp/report
+      - dyngrasp/sim
       - data/grasps
       - assets/hand
-      - dyngrasp/onpolicy.py
-      - dyngrasp/planner.py
-      - dyngrasp/probes.py
-      - dyngrasp/parallel.py
-      - dyngrasp/executors.py
-      - dyngrasp/render.py
-      - dyngrasp/paths.py
-      - dyngrasp/config.py
-      - dyngrasp/dataset.py
-      - dyngrasp/episode.py
-      - dyngrasp/hand.py
-      - dyngrasp/objects.py
-      - dyngrasp/perception.py
-      - dyngrasp/arm.py
-      - dyngrasp/scene.py
-      - dyngrasp/world.py
-      - dyngrasp/nets.py
-      - dyngrasp/training.py
-      - dyngrasp/progress.py
-      - dyngrasp/gestures.py
-      - dyngrasp/plotting.py
-      - dyngrasp/metrics.py
-      - dyngrasp/published.py
-      - dyngrasp/published.yaml
-      - dyngrasp/timings.py
     params:
       - train.split
       - train.split_seed
@@ -319,34 +245,16 @@ stages:
     cmd: python benchmarks/planner.py --plans ${planner_benchmark.plans} --objects ${planner_benchmark.objects} --static-plans ${planner_benchmark.static_plans} --out timings/planner_benchmark.json
     deps:
       - benchmarks/planner.py
+      - dyngrasp/datasets
+      - dyngrasp/infra
+      - dyngrasp/learn
+      - dyngrasp/plan
+      - dyngrasp/report
+      - dyngrasp/sim
+      - dyngrasp/studies
       - models/gsnn.pt
       - models/dgqnn.pt
       - assets/hand
-      - dyngrasp/planner.py
-      - dyngrasp/nets.py
-      - dyngrasp/perception.py
-      - dyngrasp/training.py
-      - dyngrasp/baselines.py
-      - dyngrasp/quality.py
-      - dyngrasp/probes.py
-      - dyngrasp/dataset.py
-      - dyngrasp/episode.py
-      - dyngrasp/scene.py
-      - dyngrasp/arm.py
-      - dyngrasp/hand.py
-      - dyngrasp/objects.py
-      - dyngrasp/config.py
-      - dyngrasp/gestures.py
-      - dyngrasp/metrics.py
-      - dyngrasp/published.py
-      - dyngrasp/published.yaml
-      - dyngrasp/timings.py
-      - dyngrasp/parallel.py
-      - dyngrasp/executors.py
-      - dyngrasp/paths.py
-      - dyngrasp/progress.py
-      - dyngrasp/render.py
-      - dyngrasp/world.py
     params:
       - planner_benchmark
     outs:  # wall times: a timing file, not a result metric
@@ -358,40 +266,20 @@ stages:
       -p params_file params.yaml
     deps:
       - notebooks/04_evaluate.ipynb
+      - dyngrasp/config
+      - dyngrasp/datasets
+      - dyngrasp/evaluate
+      - dyngrasp/infra
+      - dyngrasp/learn
+      - dyngrasp/plan
+      - dyngrasp/report
+      - dyngrasp/sim
       - models/gsnn.pt
       - models/dgqnn.pt
       - models/dgqnn_round0.pt
       - models/ablation
       - assets/ycb
       - assets/hand
-      - dyngrasp/paths.py
-      - dyngrasp/config.py
-      - dyngrasp/gestures.py
-      - dyngrasp/hand.py
-      - dyngrasp/objects.py
-      - dyngrasp/testsets.py
-      - dyngrasp/arm.py
-      - dyngrasp/scene.py
-      - dyngrasp/perception.py
-      - dyngrasp/world.py
-      - dyngrasp/episode.py
-      - dyngrasp/dataset.py
-      - dyngrasp/probes.py
-      - dyngrasp/parallel.py
-      - dyngrasp/executors.py
-      - dyngrasp/progress.py
-      - dyngrasp/render.py
-      - dyngrasp/nets.py
-      - dyngrasp/training.py
-      - dyngrasp/planner.py
-      - dyngrasp/quality.py
-      - dyngrasp/baselines.py
-      - dyngrasp/evaluation.py
-      - dyngrasp/plotting.py
-      - dyngrasp/metrics.py
-      - dyngrasp/published.py
-      - dyngrasp/published.yaml
-      - dyngrasp/timings.py
     params:
       - seed
       - scene
@@ -432,38 +320,19 @@ stages:
       -p params_file params.yaml
     deps:
       - notebooks/05_q1_comparison.ipynb
+      - dyngrasp/config
+      - dyngrasp/datasets
+      - dyngrasp/evaluate
+      - dyngrasp/infra
+      - dyngrasp/learn
+      - dyngrasp/plan
+      - dyngrasp/report
+      - dyngrasp/sim
+      - dyngrasp/studies
       - metrics/evaluation_trials.csv
       - models/gsnn.pt
       - models/dgqnn.pt
       - assets/hand
-      - dyngrasp/paths.py
-      - dyngrasp/config.py
-      - dyngrasp/gestures.py
-      - dyngrasp/hand.py
-      - dyngrasp/objects.py
-      - dyngrasp/arm.py
-      - dyngrasp/scene.py
-      - dyngrasp/perception.py
-      - dyngrasp/world.py
-      - dyngrasp/episode.py
-      - dyngrasp/dataset.py
-      - dyngrasp/probes.py
-      - dyngrasp/parallel.py
-      - dyngrasp/executors.py
-      - dyngrasp/progress.py
-      - dyngrasp/render.py
-      - dyngrasp/nets.py
-      - dyngrasp/training.py
-      - dyngrasp/planner.py
-      - dyngrasp/quality.py
-      - dyngrasp/baselines.py
-      - dyngrasp/evaluation.py
-      - dyngrasp/comparison.py
-      - dyngrasp/plotting.py
-      - dyngrasp/metrics.py
-      - dyngrasp/published.py
-      - dyngrasp/published.yaml
-      - dyngrasp/timings.py
     params:
       - seed
       - scene
@@ -498,39 +367,21 @@ stages:
       -p params_file params.yaml
     deps:
       - notebooks/07_hardware.ipynb
+      - dyngrasp/config
+      - dyngrasp/datasets
+      - dyngrasp/evaluate
+      - dyngrasp/hardware
+      - dyngrasp/infra
+      - dyngrasp/learn
+      - dyngrasp/plan
+      - dyngrasp/report
+      - dyngrasp/sim
       - models/gsnn.pt
       - models/dgqnn.pt
       - metrics/evaluation.json
       - assets/hand
       - assets/ycb
       - assets/hardware
-      - dyngrasp/hardware
-      - dyngrasp/arm.py
-      - dyngrasp/config.py
-      - dyngrasp/dataset.py
-      - dyngrasp/episode.py
-      - dyngrasp/evaluation.py
-      - dyngrasp/gestures.py
-      - dyngrasp/hand.py
-      - dyngrasp/metrics.py
-      - dyngrasp/nets.py
-      - dyngrasp/objects.py
-      - dyngrasp/parallel.py
-      - dyngrasp/executors.py
-      - dyngrasp/paths.py
-      - dyngrasp/perception.py
-      - dyngrasp/planner.py
-      - dyngrasp/plotting.py
-      - dyngrasp/probes.py
-      - dyngrasp/progress.py
-      - dyngrasp/published.py
-      - dyngrasp/quality.py
-      - dyngrasp/render.py
-      - dyngrasp/scene.py
-      - dyngrasp/testsets.py
-      - dyngrasp/training.py
-      - dyngrasp/world.py
-      - dyngrasp/published.yaml
     params:
       - seed
       - scene
@@ -560,26 +411,15 @@ stages:
       -p params_file params.yaml
     deps:
       - notebooks/06_figures.ipynb
-      - dyngrasp/figures.py
-      - dyngrasp/executors.py
-      - dyngrasp/parallel.py
-      - dyngrasp/progress.py
-      - dyngrasp/plotting.py
-      - dyngrasp/results.py
-      - dyngrasp/profiles.py
-      - dyngrasp/published.py
-      - dyngrasp/published.yaml
-      - dyngrasp/timings.py
-      - dyngrasp/metrics.py
-      - dyngrasp/render.py
-      - dyngrasp/config.py
-      - dyngrasp/paths.py
-      - dyngrasp/arm.py
-      - dyngrasp/gestures.py
-      - dyngrasp/hand.py
-      - dyngrasp/objects.py
-      - dyngrasp/perception.py
-      - dyngrasp/scene.py
+      - dyngrasp/config
+      - dyngrasp/datasets
+      - dyngrasp/evaluate
+      - dyngrasp/hardware
+      - dyngrasp/infra
+      - dyngrasp/learn
+      - dyngrasp/plan
+      - dyngrasp/report
+      - dyngrasp/sim
       - profiles
       - plots/fig2_hand
       - plots/fig2_grasps

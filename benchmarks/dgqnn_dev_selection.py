@@ -26,25 +26,25 @@ import tempfile
 import time
 from dataclasses import replace
 from pathlib import Path
-from dyngrasp.evaluate.evaluation import EvalConfig
-from dyngrasp.learn import checkpoints
-from dyngrasp.learn import inputs as learn_inputs
-from dyngrasp.learn import schedule
-from dyngrasp.learn import scores
-from dyngrasp.learn.schedule import TrainConfig
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import pandas as pd  # noqa: E402
-
 from dyngrasp import config
 from dyngrasp.datasets import dataset
 from dyngrasp.evaluate import evaluation
+from dyngrasp.evaluate.evaluation import EvalConfig
 from dyngrasp.infra import metrics
-from dyngrasp.sim import testsets
-from dyngrasp.learn import training
 from dyngrasp.infra.paths import REPO_ROOT
+from dyngrasp.learn import checkpoints
+from dyngrasp.learn import inputs as learn_inputs
+from dyngrasp.learn import schedule
+from dyngrasp.learn import scores
+from dyngrasp.learn import training
+from dyngrasp.learn.schedule import TrainConfig
+from dyngrasp.sim import testsets
+
 
 
 def designs(base: schedule.TrainConfig) -> dict[str, schedule.TrainConfig]:

@@ -17,19 +17,19 @@ from __future__ import annotations
 import argparse
 import os
 import time
-from dyngrasp.datasets.dataset import GenConfig
-from dyngrasp.sim import actions
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
-
 from dyngrasp import config
 from dyngrasp.datasets import dataset
+from dyngrasp.datasets.dataset import GenConfig
+from dyngrasp.infra.parallel import pmap
+from dyngrasp.sim import actions
 from dyngrasp.sim import episode
 from dyngrasp.studies import hand_study
-from dyngrasp.infra.parallel import pmap
+
 
 
 def _job(args):
@@ -47,7 +47,7 @@ def _job(args):
 def step_rate(cfg, n_objects=3, n_steps=3000):
     """Bare mj_step rate (steps/s) of settled dataset scenes with the hand closing."""
     from dyngrasp.sim.hand import apply_controls, gesture_controls
-    from dyngrasp.studies.probes import place
+    from dyngrasp.datasets.dataset import place
     from dyngrasp.sim.objects import random_training_object
     from dyngrasp.sim.scene import random_placement
 
@@ -74,7 +74,7 @@ def step_rate(cfg, n_objects=3, n_steps=3000):
 def agreement(cfg, n, seed=11):
     fast_cfg = cfg.episode
     slow_cfg = hand_study.reference_config(fast_cfg)  # half the timestep, slower phases, 10 pushes
-    from dyngrasp.studies.probes import place
+    from dyngrasp.datasets.dataset import place
     from dyngrasp.sim.objects import random_training_object
     from dyngrasp.sim.scene import random_placement
 

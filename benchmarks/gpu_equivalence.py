@@ -29,21 +29,21 @@ import os
 import time
 from dataclasses import replace
 from pathlib import Path
-from dyngrasp.datasets.dataset import GenConfig
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
-
 from dyngrasp import config
 from dyngrasp.datasets import dataset
 from dyngrasp.datasets import mjwarp as warp_data
-from dyngrasp.sim.episode import mjwarp
+from dyngrasp.datasets.dataset import GenConfig
 from dyngrasp.infra.metrics import write_metrics
 from dyngrasp.infra.paths import REPO_ROOT
-from dyngrasp.report import published
 from dyngrasp.infra.timings import write_timings
+from dyngrasp.report import published
+from dyngrasp.sim.episode import mjwarp
+
 
 PAPER_GRASPS = int(published.value("n_grasps"))  # the paper's dataset size
 ID_KEYS = ("sample", "object_id", "object_type", "gesture", "grasp")  # the same in both rows

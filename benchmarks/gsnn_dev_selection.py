@@ -15,20 +15,20 @@ import sys
 import time
 from dataclasses import replace
 from pathlib import Path
-from dyngrasp.learn import checkpoints
-from dyngrasp.learn import inputs
-from dyngrasp.learn import schedule
-from dyngrasp.learn.schedule import TrainConfig
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import pandas as pd  # noqa: E402
-
 from dyngrasp import config
 from dyngrasp.datasets import dataset
-from dyngrasp.learn import training
 from dyngrasp.infra.paths import REPO_ROOT
+from dyngrasp.learn import checkpoints
+from dyngrasp.learn import inputs
+from dyngrasp.learn import schedule
+from dyngrasp.learn import training
+from dyngrasp.learn.schedule import TrainConfig
+
 
 
 def designs(base: schedule.TrainConfig) -> dict[str, schedule.TrainConfig]:

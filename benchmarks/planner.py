@@ -54,7 +54,7 @@ def scenes(n: int):
     for i in range(n):
         rng = np.random.default_rng([99, i])
         obj = objects.random_training_object(rng, kind=objects.TRAINING_TYPES[i % len(objects.TRAINING_TYPES)])
-        p = probes.place(obj, rng.uniform(-0.04, 0.04, 2), float(rng.uniform(-np.pi, np.pi)), cfg)
+        p = dataset.place(obj, rng.uniform(-0.04, 0.04, 2), float(rng.uniform(-np.pi, np.pi)), cfg)
         d = mujoco.MjData(p.scene.model)
         mujoco.mj_setState(p.scene.model, d, p.state, mujoco.mjtState.mjSTATE_PHYSICS)
         mujoco.mj_forward(p.scene.model, d)

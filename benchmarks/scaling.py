@@ -27,15 +27,16 @@ import tempfile
 import time
 from dataclasses import replace
 from pathlib import Path
-from dyngrasp.datasets.dataset import GenConfig
-
-os.environ.setdefault("MUJOCO_GL", "egl")
-
 from dyngrasp import config
 from dyngrasp.datasets import dataset
+from dyngrasp.datasets.dataset import GenConfig
+from dyngrasp.infra import io
 from dyngrasp.infra.executors import ExecutorConfig, connect, disconnect
 from dyngrasp.infra.paths import REPO_ROOT
 from dyngrasp.infra.timings import write_timings
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
 
 
 def _run(cfg, ex: ExecutorConfig, out: Path, client=None) -> tuple[float, tuple]:
@@ -43,7 +44,7 @@ def _run(cfg, ex: ExecutorConfig, out: Path, client=None) -> tuple[float, tuple]
     man = dataset.generate(cfg, out, executor=ex, client=client, progress=False)
     wall = time.perf_counter() - t
     return wall, (json.dumps(man, sort_keys=True),
-                  tuple((p.name, dataset.file_sha256(p)) for p in sorted(out.glob("shard-*.parquet"))))
+                  tuple((p.name, io.file_sha256(p)) for p in sorted(out.glob("shard-*.parquet"))))
 
 
 def main(argv=None) -> int:

@@ -1,6 +1,4 @@
 import os
-from dyngrasp.learn import checkpoints
-from dyngrasp.learn import schedule
 
 os.environ.setdefault("MUJOCO_GL", "egl")  # headless: before anything imports mujoco
 os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
@@ -9,6 +7,8 @@ from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
+from dyngrasp.learn import checkpoints
+from dyngrasp.learn import schedule
 
 REPO = Path(__file__).resolve().parents[1]
 

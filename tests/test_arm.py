@@ -6,6 +6,7 @@ import pytest
 from dyngrasp.sim import arm, episode, scene
 from dyngrasp.studies import hand_study
 from dyngrasp.sim import actions
+from dyngrasp.datasets import dataset
 
 
 def test_joint_values_round_trip():
@@ -73,7 +74,7 @@ def test_episode_moves_within_the_speed_limit():
     rng = np.random.default_rng(3)
     obj = objects.make_shape("box", {"x": 0.05, "y": 0.04, "z": 0.05}, rng, density=500.0)
     cfg = GenConfig(kind="grasp", n_objects=1, settle_s=0.2)
-    p = probes.place(obj, (0.0, 0.0), 0.3, cfg)
+    p = dataset.place(obj, (0.0, 0.0), 0.3, cfg)
     speeds = []
 
     def rec(phase, m, d):

@@ -6,7 +6,7 @@ import pytest
 from dyngrasp.sim import arm, episode, objects, quality
 from dyngrasp.plan import baselines
 from dyngrasp.datasets import dataset
-from dyngrasp.studies.probes import place
+from dyngrasp.datasets.dataset import place
 from dyngrasp.sim import actions
 
 GEN = dataset.GenConfig(kind="grasp", n_objects=1, settle_s=0.2)

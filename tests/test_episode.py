@@ -7,7 +7,7 @@ import pytest
 from dyngrasp.sim import episode, objects, scene
 from dyngrasp.config import load_params
 from dyngrasp.datasets.dataset import GenConfig
-from dyngrasp.studies.probes import place
+from dyngrasp.datasets.dataset import place
 from dyngrasp.datasets.dataset import GenConfig
 from dyngrasp.sim import actions
 

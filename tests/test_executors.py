@@ -20,6 +20,7 @@ from dyngrasp.evaluate import evaluation
 from dyngrasp.infra.executors import ExecutorConfig, ShardError, connect, dask_client, disconnect, run_shards
 from dyngrasp.evaluate.evaluation import EvalConfig
 from dyngrasp.infra import checks
+from dyngrasp.infra import io
 
 TINY = dataset.GenConfig(kind="grasp", n_objects=4, grasps_per_object=1, objects_per_shard=2, seed=5, settle_s=0.2)
 ONE_PER_SHARD = replace(TINY, objects_per_shard=1)  # 4 shards: a run can be killed between them
@@ -72,7 +73,7 @@ def _dies_on_object(marker_dir, cfg, i):
 
 
 def _digests(out):
-    return {p.name: dataset.file_sha256(p) for p in sorted(Path(out).glob("shard-*.parquet"))}
+    return {p.name: io.file_sha256(p) for p in sorted(Path(out).glob("shard-*.parquet"))}
 
 
 def test_dask_writes_the_same_shard_bytes_as_the_local_pool(tmp_path, client):
@@ -135,7 +136,7 @@ def test_generate_resumes_after_the_client_is_killed(tmp_path, client, local_set
     out = tmp_path / "grasps"
     kw = dict(kind="grasp", n_objects=4, grasps_per_object=1, seed=5, settle_s=0.2, objects_per_shard=1)
     assert dataset.GenConfig(**kw) == ONE_PER_SHARD
-    code = ("from dyngrasp import dataset; from dyngrasp.infra.executors import ExecutorConfig; "
+    code = ("from dyngrasp.datasets import dataset; from dyngrasp.infra.executors import ExecutorConfig; "
             f"dataset.generate(dataset.GenConfig(**{json.dumps(kw)}), {str(out)!r}, "
             "executor=ExecutorConfig('dask', 1), progress=False)")
     env = {**os.environ, "MUJOCO_GL": "egl"}
@@ -150,7 +151,7 @@ def test_generate_resumes_after_the_client_is_killed(tmp_path, client, local_set
         proc.wait()
     written = sorted(p.name for p in out.glob("shard-*.parquet"))
     assert 1 <= len(written) < 4 and not (out / "manifest.json").exists()  # killed mid-run
-    kept = {n: dataset.file_sha256(out / n) for n in written}
+    kept = {n: io.file_sha256(out / n) for n in written}
     man = dataset.generate(ONE_PER_SHARD, out, executor=ExecutorConfig("dask", 2), client=client, progress=False)
     assert man == ref_man and _digests(out) == _digests(ref)  # nothing lost, nothing duplicated
     assert all(_digests(out)[n] == h for n, h in kept.items()) and not list(out.glob(".*tmp"))

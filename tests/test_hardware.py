@@ -21,6 +21,7 @@ from dyngrasp.sim.perception import DepthCamera
 from dyngrasp.evaluate.evaluation import EvalConfig
 from dyngrasp.hardware import protocol
 from dyngrasp.sim import actions
+from dyngrasp.sim import geometry
 
 STUDY = robustness.TwinStudyConfig(objects=("d_cups",), placements=1, levels={"calibration_mm": (0, 5)})
 
@@ -250,7 +251,7 @@ def test_arm_latency_and_pose_error_are_applied(eval_cfg):
 
 def test_charuco_pose_from_a_synthetic_view():
     K = RigGeometry().intrinsics
-    T = tf.make(tf.rot_x(np.deg2rad(12)) @ tf.rot_z(0.2), [-0.12, -0.1, 0.55])  # board z away from the camera
+    T = tf.make(geometry.rot_x(np.deg2rad(12)) @ geometry.rot_z(0.2), [-0.12, -0.1, 0.55])  # board z away from the camera
     img = cb.synthetic_view(cb.TABLE_BOARD, K, T, np.random.default_rng(0))
     p = cb.detect(img, K, cb.TABLE_BOARD)
     d, a = tf.error(p.T_cam_board, T)
@@ -608,7 +609,7 @@ def test_grasp_poses_are_the_episode_poses(planner, eval_cfg):
     from dyngrasp.sim import episode
 
     plan = types.SimpleNamespace(centroid=np.array([0.01, 0.02, 0.03]), action=np.array([0.0, 0.01, -0.01, 0.1, 0.2, 0.5, 0.7]))
-    T_table_base = tf.make(tf.rot_z(0.3), [-0.45, 0.1, 0.0])
+    T_table_base = tf.make(geometry.rot_z(0.3), [-0.45, 0.1, 0.0])
     poses = grasp_poses(plan, protocol.ProtocolConfig(), T_table_base)
     pos, _ = actions.wrist_pose(plan.centroid, plan.action)
     assert np.allclose((T_table_base @ poses["grasp"])[:3, 3], pos)

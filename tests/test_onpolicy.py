@@ -8,6 +8,7 @@ from dyngrasp.datasets import dataset, onpolicy
 from dyngrasp.learn import nets, training
 from dyngrasp.learn import checkpoints
 from dyngrasp.learn import schedule
+from dyngrasp.infra import io
 
 
 @pytest.fixture(scope="module")
@@ -64,7 +65,7 @@ def test_another_model_is_another_round(checkpoint, tmp_path):
     checkpoints.save_checkpoint(other, nets.DGQNN(), schedule.DGQNN_TABLE2)
     assert _cfg(other).hash() != a.hash()
     assert _cfg(checkpoint, round_index=2).hash() != a.hash()
-    assert a.policy["dgqnn_sha256"] == dataset.file_sha256(checkpoint)
+    assert a.policy["dgqnn_sha256"] == io.file_sha256(checkpoint)
 
 
 def test_bad_round_configs(checkpoint, tmp_path):

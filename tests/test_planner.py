@@ -28,7 +28,7 @@ def pl(nets):
 @pytest.fixture(scope="module")
 def box_scene():
     obj = objects.make_shape("box", {"x": 0.06, "y": 0.04, "z": 0.05}, np.random.default_rng(0))
-    p = probes.place(obj, (0.01, -0.01), 0.4, CFG)
+    p = dataset.place(obj, (0.01, -0.01), 0.4, CFG)
     d = mujoco.MjData(p.scene.model)
     mujoco.mj_setState(p.scene.model, d, p.state, mujoco.mjtState.mjSTATE_PHYSICS)
     mujoco.mj_forward(p.scene.model, d)

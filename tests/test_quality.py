@@ -4,6 +4,7 @@ from scipy.spatial.transform import Rotation
 
 from dyngrasp.sim.quality import contact_wrenches, q1
 from dyngrasp.datasets.dataset import GenConfig
+from dyngrasp.datasets import dataset
 
 # six contacts at the face centres of a cube of half-size 1, normals pointing inward
 CUBE_P = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], float)
@@ -98,7 +99,7 @@ def test_q1_of_a_simulated_held_grasp():
 
     cfg = GenConfig.from_params(config.load_params(), "grasp")
     obj = objects.make_shape("sphere", {"radius": 0.03}, np.random.default_rng(0), density=300)
-    pl = probes.place(obj, (0.0, 0.0), 0.0, cfg)
+    pl = dataset.place(obj, (0.0, 0.0), 0.0, cfg)
     cap = {}
 
     def rec(phase, m, d):

@@ -15,7 +15,7 @@ from dyngrasp.infra.checks import ParamsError
 from dyngrasp.infra.checks import check_count
 from dyngrasp.infra.checks import check_number
 from dyngrasp.infra.checks import check_range
-from dyngrasp.evaluate.evaluation import METHODS, SETS
+from dyngrasp.evaluate.methods import METHODS, SETS
 
 
 def load_params(path: str | Path | None = None) -> dict[str, Any]:

@@ -42,11 +42,9 @@ from dyngrasp.sim.episode.cpu import EpisodeConfig, Randomization, run_episode
 from dyngrasp.sim.scene import SceneConfig, build_scene
 from dyngrasp.sim.scene import random_placement, settle
 from dyngrasp.sim.actions import ActionSpace
-from dyngrasp.learn.inputs import canonical_maps
 from dyngrasp.infra.checks import config_range
-from dyngrasp.learn.inputs import depth_images
 from dyngrasp.sim.gestures import gesture_label
-from dyngrasp.learn.inputs import network_images
+from dyngrasp.sim.perception import DepthCamera, estimate_pose
 
 DATASET_VERSION = 2  # 2: canonical height maps, class-balanced gesture sets
 BACKENDS = ("cpu", "mjwarp")
@@ -523,11 +521,9 @@ def load(out: str | Path, columns: list[str] | None = None, optional: tuple = ()
     return pd.concat(frames, ignore_index=True)
 
 
-__all__ = ["ActionSpace", "GenConfig", "generate", "load", "verify", "gesture_label", "depth_images",
-           "canonical_maps", "network_images", "draw_object", "perceive_scene", "place_sample", "PlacedSample",
-           "settled_scene", "physics_state",
-           "object_record", "grasp_row", "file_sha256",
-           "summary", "timings"]
+__all__ = ["GenConfig", "generate", "load", "verify", "draw_object", "perceive_scene", "place_sample",
+           "PlacedSample", "settled_scene", "physics_state", "object_record", "grasp_row", "summary",
+           "timings"]
 
 
 # --------------------------------------------------------------------------- statistics
@@ -550,3 +546,20 @@ def summary(df: pd.DataFrame) -> dict:
         "grasps_by_gesture": {k: int(v) for k, v in by_gesture["size"].items()},
         "mean_sim_time_s": float(df["sim_time_s"].mean()),
     }
+
+
+@dataclass(frozen=True)
+class Placed:
+    scene: object
+    state: np.ndarray
+    centroid: np.ndarray
+    phi0: float
+    gesture: str
+
+
+def place(obj, xy, yaw, cfg: GenConfig) -> Placed:
+    """Build, settle and perceive one object placement (no depth noise)."""
+    sc, d = settled_scene(obj, xy, yaw, cfg)
+    with DepthCamera(sc) as cam:
+        est = estimate_pose(cam.render(d), sc.config.camera)
+    return Placed(sc, physics_state(sc, d), est.centroid, est.phi0, gesture_label(obj.extents))

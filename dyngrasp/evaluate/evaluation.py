@@ -52,11 +52,10 @@ from dyngrasp.sim.perception import DepthCamera
 from dyngrasp.sim.scene import random_placement
 from dyngrasp.plan.planner import Planner, PlannerConfig, PlanningError
 from dyngrasp.infra.metrics import wilson_interval
-from dyngrasp.studies.probes import Placed
+from dyngrasp.datasets.dataset import Placed
 from dyngrasp.infra.checks import ParamsError
+from dyngrasp.evaluate.methods import METHODS, SETS
 
-METHODS = ("ours", "ours_cem", "ours_round0", "random", "centroid", "static")  # evaluation methods
-SETS = ("unseen", "ycb", "thin")  # evaluation sets
 # --------------------------------------------------------------------------- objects
 
 @dataclass(frozen=True)
@@ -694,7 +693,7 @@ def trial_frames(row: dict, sources: dict[str, list[ObjectSource]], cfg: EvalCon
     """Re-run the evaluated trial ``row`` (a row of :func:`evaluate`'s frame) and render one
     frame at the end of each of ``phases``. Returns (episode result, {phase: image}, pixels per
     metre at the object, for a scale bar)."""
-    from dyngrasp.studies.probes import record_frames
+    from dyngrasp.sim.episode.recorders import record_frames
     from dyngrasp.sim.render import px_per_m
 
     which = row["test_set"]

@@ -5,7 +5,6 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-from dyngrasp.sim import episode
 from .robustness import AXES
 from dyngrasp.sim import actions
 

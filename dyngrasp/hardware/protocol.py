@@ -35,7 +35,6 @@ from pathlib import Path
 
 import numpy as np
 
-from dyngrasp.sim import episode
 from dyngrasp.infra import metrics
 from dyngrasp.infra.rng import stream
 from dyngrasp.sim.episode.cpu import EpisodeConfig

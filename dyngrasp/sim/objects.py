@@ -11,7 +11,9 @@ Units: metres, kilograms, radians throughout.
 """
 from __future__ import annotations
 
+import functools
 import hashlib
+import inspect
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -392,8 +394,8 @@ def decomposition_settings(preset: str = "default", max_hulls: int = 8, threshol
 
 def decomposition_cache_path(mesh: trimesh.Trimesh, max_hulls: int = 8, threshold: float = 0.08,
                              cache_dir: Path | None = None, preset: str = "default") -> Path:
-    """The cache file of ``mesh``'s CoACD decomposition: a hash of its vertices, faces and the
-    settings (those of the ``default`` preset hash as ``[max_hulls, threshold]``, as always)."""
+    """The cache file of ``mesh``'s CoACD decomposition: a hash of its vertices, faces, the settings
+    and :func:`decomposition_code_key` (the CoACD and trimesh versions and the decomposing code)."""
     st = decomposition_settings(preset, max_hulls, threshold)
     extra = {k: v for k, v in st.items() if k not in ("max_hulls", "threshold")}
     key = [max_hulls, threshold] if not DECOMPOSITION_PRESETS[preset] else \
@@ -402,7 +404,18 @@ def decomposition_cache_path(mesh: trimesh.Trimesh, max_hulls: int = 8, threshol
     h.update(np.ascontiguousarray(mesh.vertices, dtype=np.float64).tobytes())
     h.update(np.ascontiguousarray(mesh.faces, dtype=np.int64).tobytes())
     h.update(json.dumps(key).encode())
+    h.update(decomposition_code_key().encode())
     return Path(cache_dir or CACHE_DIR / "coacd") / f"{h.hexdigest()[:24]}.npz"
+
+
+@functools.cache
+def decomposition_code_key() -> str:
+    """What a decomposition depends on besides the mesh and the settings: the CoACD and trimesh versions
+    and the source of :func:`convex_decomposition` (part of the cache key: a change recomputes)."""
+    from importlib.metadata import version
+
+    src = inspect.getsource(convex_decomposition)
+    return f"coacd {version('coacd')}; trimesh {version('trimesh')}; {hashlib.sha256(src.encode()).hexdigest()[:16]}"
 
 
 def needs_decomposition(mesh: trimesh.Trimesh) -> bool:

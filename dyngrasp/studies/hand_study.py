@@ -29,7 +29,8 @@ from dyngrasp.sim import episode, gestures, hand, objects
 from dyngrasp.datasets.dataset import GenConfig
 from dyngrasp.infra.parallel import pmap
 from dyngrasp.infra.rng import AGREEMENT_ACTION, AGREEMENT_PUSH, PUSH, grasp_key, stream
-from dyngrasp.studies.probes import CARD_SIZES, place
+from dyngrasp.studies.probes import CARD_SIZES
+from dyngrasp.datasets.dataset import place
 from dyngrasp.sim.render import px_per_m as render_px_per_m
 from dyngrasp.sim.scene import build_scene, set_wrist_pose
 from dyngrasp.sim.scene import random_placement
@@ -276,7 +277,7 @@ def card_grasp(cfg: GenConfig, i: int, j: int, seed: int, timestep: float | None
     """Re-run grasp ``j`` of card ``i`` of :func:`card_trials` exactly (same card, placement,
     action and pushes), optionally at another ``timestep``. Returns the episode result, and with
     ``frames`` also one rendered frame per phase."""
-    from dyngrasp.studies.probes import record_frames
+    from dyngrasp.sim.episode.recorders import record_frames
 
     if timestep is not None:
         cfg = dataclasses.replace(cfg, episode=dataclasses.replace(cfg.episode, timestep=timestep))
@@ -400,7 +401,7 @@ def _prism(cfg: GenConfig, k: int, seed: int):
 
 def prism_frames(cfg: GenConfig, k: int, seed: int, **frame_kw) -> dict:
     """Re-run prism grasp ``k`` of :func:`prism_sampled` exactly, one frame per phase."""
-    from dyngrasp.studies.probes import record_frames
+    from dyngrasp.sim.episode.recorders import record_frames
 
     _, p, u = _prism(cfg, k, seed)
     frame_kw.setdefault("phases", ("approach", "close_fingers", "close_thumb", "hold_lifted"))
@@ -532,7 +533,7 @@ def gallery_frames(cfg: GenConfig, seed: int, row, camera: dict | None = None):
     """Re-run the chosen try of a :func:`gesture_gallery` row exactly (same object, placement,
     action and pushes) and render it. Returns (episode result, image): the ``hold_lifted``
     frame, or the last phase reached when the grasp failed earlier."""
-    from dyngrasp.studies.probes import record_frames
+    from dyngrasp.sim.episode.recorders import record_frames
 
     cam = {**GALLERY_CAMERA, **(camera or {})}
     k, t = int(row["pair"]), int(row["tries_used"]) - 1

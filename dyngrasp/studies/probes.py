@@ -6,40 +6,21 @@ depend on the number of workers.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
 
-import mujoco
 import numpy as np
 import pandas as pd
 
 from dyngrasp.sim import objects
-from dyngrasp.datasets.dataset import GenConfig, physics_state, settled_scene
-from dyngrasp.sim.gestures import gesture_label
-from dyngrasp.sim.episode.cpu import EpisodeConfig, Randomization, run_episode
+from dyngrasp.datasets.dataset import GenConfig, settled_scene
+from dyngrasp.sim.episode.cpu import Randomization, run_episode
 from dyngrasp.infra.parallel import pmap
 from dyngrasp.infra.rng import stream
 from dyngrasp.sim.perception import DepthCamera, estimate_pose
-from dyngrasp.sim.render import ColorRenderer, free_camera
 from dyngrasp.sim.scene import random_placement
+from dyngrasp.datasets.dataset import place
+from dyngrasp.sim.episode.recorders import record_frames
 
 HEATMAP_PRISM = {"side": 0.05, "length": 0.10}  # the heat map's triangular prism [m]
-
-
-@dataclass(frozen=True)
-class Placed:
-    scene: object
-    state: np.ndarray
-    centroid: np.ndarray
-    phi0: float
-    gesture: str
-
-
-def place(obj, xy, yaw, cfg: GenConfig) -> Placed:
-    """Build, settle and perceive one object placement (no depth noise)."""
-    sc, d = settled_scene(obj, xy, yaw, cfg)
-    with DepthCamera(sc) as cam:
-        est = estimate_pose(cam.render(d), sc.config.camera)
-    return Placed(sc, physics_state(sc, d), est.centroid, est.phi0, gesture_label(obj.extents))
 
 
 def heatmap_prism(phi0: float = 0.5) -> tuple[objects.ObjectModel, float]:
@@ -132,61 +113,9 @@ def card_trials(cfg: GenConfig, n: int, seed: int, n_workers: int = 0, progress:
                              desc="cards", progress=progress))
 
 
-def record_frames(placed: Placed, action, rng, ep_cfg: EpisodeConfig, rnd=None, phases=None,
-                  size=(240, 320), distance=0.35, azimuth=135.0, elevation=-15.0):
-    """Run an episode and render one frame at the end of each phase. Returns (result, frames)."""
-    phases = phases or ("approach", "close_fingers", "close_thumb", "lift", "hold_lifted", "push")
-    frames = {}
-    last = {"phase": None}
-    rr = ColorRenderer(placed.scene.model, *size)
-
-    def grab(phase, m, d):
-        target = d.body("object").xipos
-        cam = free_camera(target + np.array([0, 0, 0.02]), distance, azimuth, elevation)
-        frames[phase] = rr.render(d, cam)
-
-    def recorder(phase, m, d):
-        if phase != last["phase"]:
-            last["phase"] = phase
-        if phase in phases:
-            last.setdefault("count", {}).setdefault(phase, 0)
-            last["count"][phase] += 1
-            # keep the latest frame of the phase (rendering every step would be slow)
-            if last["count"][phase] % 10 == 0:
-                grab(phase, m, d)
-
-    try:
-        r = run_episode(placed.scene, placed.state, placed.centroid, placed.gesture, action, rng,
-                        ep_cfg, rnd, recorder=recorder)
-    finally:
-        rr.close()
-    return r, frames
-
-
 def replay_card_trial(cfg: GenConfig, i: int, seed: int, **frame_kw):
     """Re-run card trial ``i`` exactly (same draws) while recording frames."""
     rng, _, _, _, p, u, rnd = _card_setup(cfg, i, seed)
     return record_frames(p, u, rng, cfg.episode, rnd, **frame_kw)
 
 
-def render_action(placed: Placed, action, size=(360, 480), distance=0.32, azimuth=135.0,
-                  elevation=-25.0) -> np.ndarray:
-    """The hand pre-shaped at the grasp pose of ``action`` (before closing), with the
-    reference point ``grasp_center`` and the hand frame drawn."""
-    from dyngrasp.sim.episode.cpu import preshape
-    from dyngrasp.sim.actions import wrist_pose
-    from dyngrasp.sim.scene import set_wrist_pose
-
-    m = placed.scene.model
-    d = mujoco.MjData(m)
-    mujoco.mj_setState(m, d, placed.state, mujoco.mjtState.mjSTATE_PHYSICS)
-    pos, quat = wrist_pose(placed.centroid, action)
-    set_wrist_pose(m, d, pos, quat, teleport=True)
-    preshape(m, d, placed.gesture)
-    mujoco.mj_forward(m, d)
-    with ColorRenderer(m, *size) as rr:
-        rr.option.sitegroup[:] = 0
-        rr.option.sitegroup[3] = 1  # only the reference point grasp_center
-        rr.option.frame = mujoco.mjtFrame.mjFRAME_SITE
-        cam = free_camera(placed.centroid + np.array([0, 0, 0.03]), distance, azimuth, elevation)
-        return rr.render(d, cam)

@@ -1,0 +1,63 @@
+"""Recording an episode for figures: frames at the end of its phases, and the pre-shaped hand at an action's pose."""
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from dyngrasp.sim.actions import wrist_pose
+from dyngrasp.sim.episode.cpu import EpisodeConfig, preshape, run_episode
+from dyngrasp.sim.render import ColorRenderer, free_camera
+from dyngrasp.sim.scene import set_wrist_pose
+
+
+def record_frames(placed, action, rng, ep_cfg: EpisodeConfig, rnd=None, phases=None,
+                  size=(240, 320), distance=0.35, azimuth=135.0, elevation=-15.0):
+    """Run an episode and render one frame at the end of each phase. Returns (result, frames).
+
+    ``placed``: a settled placement with ``scene``, ``state``, ``centroid`` and ``gesture``
+    (:class:`dyngrasp.datasets.dataset.Placed`)."""
+    phases = phases or ("approach", "close_fingers", "close_thumb", "lift", "hold_lifted", "push")
+    frames = {}
+    last = {"phase": None}
+    rr = ColorRenderer(placed.scene.model, *size)
+
+    def grab(phase, m, d):
+        target = d.body("object").xipos
+        cam = free_camera(target + np.array([0, 0, 0.02]), distance, azimuth, elevation)
+        frames[phase] = rr.render(d, cam)
+
+    def recorder(phase, m, d):
+        if phase != last["phase"]:
+            last["phase"] = phase
+        if phase in phases:
+            last.setdefault("count", {}).setdefault(phase, 0)
+            last["count"][phase] += 1
+            # keep the latest frame of the phase (rendering every step would be slow)
+            if last["count"][phase] % 10 == 0:
+                grab(phase, m, d)
+
+    try:
+        r = run_episode(placed.scene, placed.state, placed.centroid, placed.gesture, action, rng,
+                        ep_cfg, rnd, recorder=recorder)
+    finally:
+        rr.close()
+    return r, frames
+
+
+def render_action(placed, action, size=(360, 480), distance=0.32, azimuth=135.0,
+                  elevation=-25.0) -> np.ndarray:
+    """The hand pre-shaped at the grasp pose of ``action`` (before closing), with the
+    reference point ``grasp_center`` and the hand frame drawn."""
+    m = placed.scene.model
+    d = mujoco.MjData(m)
+    mujoco.mj_setState(m, d, placed.state, mujoco.mjtState.mjSTATE_PHYSICS)
+    pos, quat = wrist_pose(placed.centroid, action)
+    set_wrist_pose(m, d, pos, quat, teleport=True)
+    preshape(m, d, placed.gesture)
+    mujoco.mj_forward(m, d)
+    with ColorRenderer(m, *size) as rr:
+        rr.option.sitegroup[:] = 0
+        rr.option.sitegroup[3] = 1  # only the reference point grasp_center
+        rr.option.frame = mujoco.mjtFrame.mjFRAME_SITE
+        cam = free_camera(placed.centroid + np.array([0, 0, 0.03]), distance, azimuth, elevation)
+        return rr.render(d, cam)
