@@ -14,7 +14,7 @@ from dyngrasp.learn import training
 from dyngrasp.learn.nets import DGQNN
 from dyngrasp.evaluate.evaluation import EvalConfig
 from dyngrasp.infra import checks
-from dyngrasp.learn import checkpoints
+from dyngrasp.learn.checkpoints import save_checkpoint
 from dyngrasp.learn import schedule
 
 
@@ -123,8 +123,8 @@ def test_gesture_rule_agreement_per_set():
 def test_lever_ablation_executes_each_variant_first_choice(cfg, checkpoints, tmp_path):
     torch.manual_seed(1)
     other = tmp_path / "canonical.pt"
-    checkpoints.save_checkpoint(other, DGQNN(view_cell_m=0.004),
-                             schedule.TrainConfig(lr=0.01, batch_size=8, epochs=1, momentum=0.0))
+    save_checkpoint(other, DGQNN(view_cell_m=0.004),
+                    schedule.TrainConfig(lr=0.01, batch_size=8, epochs=1, momentum=0.0))
     variants = {"paper": str(checkpoints / "dgqnn.pt"), "canonical": str(other)}
     srcs = {"thin": evaluation.set_sources("thin")[:2]}
     a = evaluation.ablation_study(srcs, cfg, variants, trials=1, progress=False)

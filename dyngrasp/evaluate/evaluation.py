@@ -55,6 +55,7 @@ from dyngrasp.infra.metrics import wilson_interval
 from dyngrasp.datasets.dataset import Placed
 from dyngrasp.infra.checks import ParamsError
 from dyngrasp.evaluate.methods import METHODS, SETS
+from dyngrasp.sim.episode import schedule as sch
 
 # --------------------------------------------------------------------------- objects
 
@@ -277,7 +278,7 @@ class Q1AfterLift:
         self.object_rotation = np.eye(3)  # object body frame (= its resting frame, yawed) in world
 
     def __call__(self, phase, m, d):
-        if phase == "hold_lifted":
+        if phase == sch.HOLD_LIFTED:
             self.contacts = quality.mujoco_contacts(m, d)
             self.center = d.body("object").xipos.copy()
             self.object_rotation = d.body("object").xmat.reshape(3, 3).copy()
@@ -299,7 +300,7 @@ class Q1AfterLift:
 class LastOnly:
     """Wraps a recorder so that it only sees the last step of each phase it asks for."""
 
-    def __init__(self, rec, phase="hold_lifted", every=10):
+    def __init__(self, rec, phase=sch.HOLD_LIFTED, every=10):
         self.rec, self.phase, self.every, self.k = rec, phase, every, 0
 
     def __call__(self, phase, m, d):
@@ -689,7 +690,7 @@ def config_dict(cfg: EvalConfig) -> dict:
 
 
 def trial_frames(row: dict, sources: dict[str, list[ObjectSource]], cfg: EvalConfig,
-                 phases=("close_thumb", "hold_lifted"), **frame_kw):
+                 phases=(sch.CLOSE_THUMB, sch.HOLD_LIFTED), **frame_kw):
     """Re-run the evaluated trial ``row`` (a row of :func:`evaluate`'s frame) and render one
     frame at the end of each of ``phases``. Returns (episode result, {phase: image}, pixels per
     metre at the object, for a scale bar)."""

@@ -35,6 +35,7 @@ from dyngrasp.sim.render import px_per_m as render_px_per_m
 from dyngrasp.sim.scene import build_scene, set_wrist_pose
 from dyngrasp.sim.scene import random_placement
 from dyngrasp.sim import actions
+from dyngrasp.sim.episode import schedule as sch
 
 PLAUSIBLE = {"xyz": 0.01, "theta": (0.2, 0.4), "dphi": 0.3, "q": (0.5, 1.0)}
 """The plausible-action box: offsets within 1 cm, theta 0.2-0.4 rad, |dphi| <= 0.3 rad, q 0.5-1."""
@@ -150,7 +151,7 @@ class ClosingForce:
         self.first_touch = ("", "")  # (phase, body name)
 
     def __call__(self, phase, m, d):
-        if phase == "hold":
+        if phase == sch.HOLD:
             w = float(m.body_subtreemass[m.body("object").id]) * 9.81
             self.value = float(hand_force_on_object(m, d)[2]) / w
         if not self.first_touch[0]:
@@ -287,7 +288,7 @@ def card_grasp(cfg: GenConfig, i: int, j: int, seed: int, timestep: float | None
     push_rng = stream(seed, i, grasp_key(j), PUSH)
     if not frames:
         return _run(p, u, push_rng, cfg)
-    frame_kw.setdefault("phases", ("approach", "close_fingers", "close_thumb", "hold_lifted"))
+    frame_kw.setdefault("phases", (sch.APPROACH, sch.CLOSE_FINGERS, sch.CLOSE_THUMB, sch.HOLD_LIFTED))
     return record_frames(p, u, push_rng, cfg.episode, episode.Randomization(), **frame_kw)
 
 
@@ -331,7 +332,7 @@ def summarize(geometry: pd.DataFrame, plausible: pd.DataFrame, agreement: pd.Dat
         "closing_presses_down_fraction": float((plausible.closing_force_z_over_weight < -1.0).mean()),
         # the previous hand's thumb landed on the object during the approach (35 of 35 failures)
         "thumb_touches_first_in_approach_fraction": float(
-            ((plausible.first_touch_phase == "approach") & plausible.first_touch_body.str.startswith("thumb")).mean()),
+            ((plausible.first_touch_phase == sch.APPROACH) & plausible.first_touch_body.str.startswith("thumb")).mean()),
         "label_agreement_slow": float((agreement.fast_success == agreement.slow_success).mean()),
         "label_agreement_n": int(len(agreement)),
         "label_agreement_successes_fast_slow": [int(agreement.fast_success.sum()), int(agreement.slow_success.sum())],
@@ -404,7 +405,7 @@ def prism_frames(cfg: GenConfig, k: int, seed: int, **frame_kw) -> dict:
     from dyngrasp.sim.episode.recorders import record_frames
 
     _, p, u = _prism(cfg, k, seed)
-    frame_kw.setdefault("phases", ("approach", "close_fingers", "close_thumb", "hold_lifted"))
+    frame_kw.setdefault("phases", (sch.APPROACH, sch.CLOSE_FINGERS, sch.CLOSE_THUMB, sch.HOLD_LIFTED))
     _, frames = record_frames(p, u, stream(seed, k, PUSH), cfg.episode, **frame_kw)
     return frames
 
@@ -459,7 +460,7 @@ GALLERY_CAMERA = {"size": (240, 320), "distance": 0.28, "azimuth": 150.0, "eleva
 """The gallery's free camera, looking at the object's centre of mass + 2 cm from ``distance`` m;
 ``azimuth`` (deg) is relative to the hand's yaw ``phi`` (every panel sees the hand from the same
 side, whatever phi0 perception gave a round footprint); size (h, w) px."""
-GALLERY_PHASES = ("hold", "hold_lifted")
+GALLERY_PHASES = (sch.HOLD, sch.HOLD_LIFTED)
 """Rendered phases (every 10th step): ``hold_lifted``, or the closed hand on the table before
 the lift when the object was not lifted (the earlier phases only when the episode stopped before)."""
 
@@ -549,7 +550,7 @@ def gallery_frames(cfg: GenConfig, seed: int, row, camera: dict | None = None):
         rng = stream(seed, k, t)
         plausible_action(rng, p.phi0)  # the same draws: the action, then the pushes
         r, frames = record_frames(p, u, rng, cfg.episode, episode.Randomization(),
-                                  phases=("approach", "close_fingers", "close_thumb"), **kw)
+                                  phases=(sch.APPROACH, sch.CLOSE_FINGERS, sch.CLOSE_THUMB), **kw)
     if not frames:
         raise RuntimeError(f"gallery pair {gesture}/{shape}: no frame recorded ({r.failure})")
     reached = list(frames)  # in the order the phases ran

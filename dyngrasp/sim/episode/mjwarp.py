@@ -223,161 +223,162 @@ class _Episode:
                 fail[b], det[b] = "penetration", f"hand-object penetration {1000 * self.max_pen[b]:.1f} mm"
         return fail, det
 
-    # ------------------------------------------------------------------ the phases
-    def run(self, prep, forces, done, failure, detail, lifted, rise, x_cm2, n_steps, max_pen):
-        """The schedule (:mod:`dyngrasp.sim.episode.schedule`) over the B worlds; ``alive`` masks those still running."""
-        cfg, arm, arm_cfg = self.cfg, self.arm, self.arm_cfg
-        self.max_pen = max_pen
-        B = len(prep)
-        st = {"alive": ~done, "lifted": False}
-        dt = self.m.opt.timestep
-        kv_kp = arm.kv / arm.kp
+    # ------------------------------------------------------------------ the per-world episode state
+    def finish(self, mask, why, why_detail=None, rises=None):
+        """End the episode of the worlds in ``mask`` (and still alive) with failure ``why``."""
+        mask = mask & self.alive
+        self.failure[mask] = why
+        self.detail[mask] = why_detail[mask] if why_detail is not None else ""
+        self.lifted[mask] = self.is_lifted
+        if rises is not None:
+            self.rise[mask] = rises[mask]
+        self.n_steps[mask] = self.steps
+        self.alive = self.alive & ~mask
 
-        def finish(mask, why, why_detail=None, rises=None):
-            mask = mask & st["alive"]
-            failure[mask] = why
-            detail[mask] = why_detail[mask] if why_detail is not None else ""
-            lifted[mask] = st["lifted"]
-            if rises is not None:
-                rise[mask] = rises[mask]
-            n_steps[mask] = self.steps
-            st["alive"] = st["alive"] & ~mask
+    def command(self, mask, q, qd=None):
+        """Arm servo targets ``q`` (with feed-forward velocity ``qd``) for the worlds in ``mask``."""
+        c = q if qd is None else q + self.kv_kp * qd
+        self.ctrl[np.ix_(mask, self.arm.act)] = c[mask]
 
-        q_pre = np.stack([p.q_pre for p in prep])
-        q_grasp = np.stack([p.q_grasp for p in prep])
-        open_f = np.array([[p.open_ctrl[f] for f in FINGERS] for p in prep])
-        close_f = np.array([[p.close_ctrl[f] for f in FINGERS] for p in prep])
-        open_t = np.array([p.open_ctrl["thumb_fe"] for p in prep])
-        close_t = np.array([p.close_ctrl["thumb_fe"] for p in prep])
-        stopped = np.zeros(B, bool)
-        q_guard = np.zeros((B, 6))
-        obj_z0 = np.array([p.obj_z0 for p in prep])
-        rel0 = None
-        samples = []
+    def press(self, mask):
+        """After the guard tripped: hold the pose but push down with the guard force only."""
+        if mask.any():
+            q = self.q_guard.copy()
+            q[:, self.z] = self.qpos()[:, self.arm.qadr[self.z]] - self.arm_cfg.guard_force / self.arm.kp[self.z]
+            self.command(mask, q)
 
-        def command(mask, q, qd=None):
-            c = q if qd is None else q + kv_kp * qd
-            self.ctrl[np.ix_(mask, arm.act)] = c[mask]
+    def obj_rise(self):
+        return self.dw.xipos.numpy()[:, self.obj_id, 2].astype(np.float64) - self.obj_z0
 
-        def press(mask):
-            if mask.any():
-                q = q_guard.copy()
-                q[:, self.z] = self.qpos()[:, arm.qadr[self.z]] - arm_cfg.guard_force / arm.kp[self.z]
-                command(mask, q)
+    def dropped(self):
+        return np.linalg.norm(self.rel_pos() - self.rel0, axis=1) > self.cfg.drop_distance
 
-        approach_s = sch.approach_seconds(cfg, arm_cfg, arm_mod.segment_duration)
-        dq_app = q_grasp - q_pre
+    def lift_failures(self, drop, r):
+        """:func:`~dyngrasp.sim.episode.schedule.lift_failure` for the worlds in ``drop``."""
+        never = np.array([sch.lift_failure(float(v)) == "not_lifted" for v in r])
+        self.finish(drop & ~never, "dropped_during_lift", rises=r)
+        self.finish(drop & never, "not_lifted", rises=r)
 
-        def approach(s):
-            moving = st["alive"] & ~stopped
-            if cfg.guarded and s > 0 and moving.any():
-                force = self.dw.actuator_force.numpy()[:, arm.act[:3]].astype(np.float64)
-                trip = moving & (np.linalg.norm(force, axis=1) > arm_cfg.guard_force)
-                if trip.any():
-                    stopped[trip] = True
-                    q_guard[trip] = self.qpos()[trip][:, arm.qadr]
-                    press(trip)
-                moving = moving & ~trip
-            p, dp = arm_mod.min_jerk(s)
-            command(moving, q_pre + p * dq_app, dp / approach_s * dq_app)
+    # ------------------------------------------------------------------ the actions of the phases
+    def approach(self, s):
+        moving = self.alive & ~self.stopped
+        arm, arm_cfg = self.arm, self.arm_cfg
+        if self.cfg.guarded and s > 0 and moving.any():
+            force = self.dw.actuator_force.numpy()[:, arm.act[:3]].astype(np.float64)
+            trip = moving & (np.linalg.norm(force, axis=1) > arm_cfg.guard_force)
+            if trip.any():
+                self.stopped[trip] = True
+                self.q_guard[trip] = self.qpos()[trip][:, arm.qadr]
+                self.press(trip)
+            moving = moving & ~trip
+        p, dp = arm_mod.min_jerk(s)
+        dq = self.q_grasp - self.q_pre
+        self.command(moving, self.q_pre + p * dq, dp / self.approach_s * dq)
 
-        def close_fingers(s):
-            p = arm_mod.min_jerk(s)[0]
-            alive = st["alive"]
-            self.ctrl[np.ix_(alive, self.finger_act)] = (open_f + p * (close_f - open_f))[alive]
+    def close_fingers(self, s):
+        p = arm_mod.min_jerk(s)[0]
+        self.ctrl[np.ix_(self.alive, self.finger_act)] = (self.open_f + p * (self.close_f - self.open_f))[self.alive]
 
-        def close_thumb(s):
-            p = arm_mod.min_jerk(s)[0]
-            alive = st["alive"]
-            self.ctrl[alive, self.thumb_act] = (open_t + p * (close_t - open_t))[alive]
+    def close_thumb(self, s):
+        p = arm_mod.min_jerk(s)[0]
+        self.ctrl[self.alive, self.thumb_act] = (self.open_t + p * (self.close_t - self.open_t))[self.alive]
 
-        def obj_rise():
-            return self.dw.xipos.numpy()[:, self.obj_id, 2].astype(np.float64) - obj_z0
+    def lift(self, s):
+        p, dp = arm_mod.min_jerk(s)
+        self.command(self.alive, self.q_low + p * self.dq_lift, dp / self.lift_s * self.dq_lift)
 
-        def dropped():
-            return np.linalg.norm(self.rel_pos() - rel0, axis=1) > cfg.drop_distance
-
-        def lift_failures(drop, r):
-            """:func:`~dyngrasp.sim.episode.schedule.lift_failure` for the worlds in ``drop``."""
-            never = np.array([sch.lift_failure(float(v)) == "not_lifted" for v in r])
-            finish(drop & ~never, "dropped_during_lift", rises=r)
-            finish(drop & never, "not_lifted", rises=r)
-
-        def run_phase(phase, each=None):
-            """Step ``phase`` in the worlds still alive; False when none is left."""
-            if phase.sample:
-                self.xfrc[:] = 0.0
-                if phase.push >= 0:
-                    self.xfrc[st["alive"], self.obj_id, :3] = forces[st["alive"], phase.push]
-                self.dw.xfrc_applied.assign(self.xfrc)
-            for k in range(phase.steps):
-                if each is not None:
-                    each(phase.fraction(k))
-                if phase.guarded_press:
-                    press(st["alive"] & stopped)
-                self._step()
-                if sch.is_check_step(self.steps, phase, k):
-                    bad, why = self.check(st["alive"])
-                    for reason in sch.CHECK_FAILURES:
-                        finish(bad == reason, reason, why)
-                    if not st["alive"].any():
-                        return False
-                if phase.sample:
-                    samples.append(self.rel_pos())
-                if cfg.early_exit and sch.is_drop_test_step(phase, k):
-                    lift_failures(dropped(), obj_rise())
-                    if not st["alive"].any():
-                        return False
-            if cfg.early_exit and phase.drop_test_at_end:
-                finish(dropped(), "dropped_during_push")
-                if not st["alive"].any():
+    def run_phase(self, phase, each=None) -> bool:
+        """Step ``phase`` in the worlds still alive; False when none is left."""
+        if phase.sample:
+            self.xfrc[:] = 0.0
+            if phase.push >= 0:
+                self.xfrc[self.alive, self.obj_id, :3] = self.forces[self.alive, phase.push]
+            self.dw.xfrc_applied.assign(self.xfrc)
+        for k in range(phase.steps):
+            if each is not None:
+                each(phase.fraction(k))
+            if phase.guarded_press:
+                self.press(self.alive & self.stopped)
+            self._step()
+            if sch.is_check_step(self.steps, phase, k):
+                bad, why = self.check(self.alive)
+                for reason in sch.CHECK_FAILURES:
+                    self.finish(bad == reason, reason, why)
+                if not self.alive.any():
                     return False
-            return True
+            if phase.sample:
+                self.samples.append(self.rel_pos())
+            if self.cfg.early_exit and sch.is_drop_test_step(phase, k):
+                self.lift_failures(self.dropped(), self.obj_rise())
+                if not self.alive.any():
+                    return False
+        if self.cfg.early_exit and phase.drop_test_at_end:
+            self.finish(self.dropped(), "dropped_during_push")
+            if not self.alive.any():
+                return False
+        return True
 
-        each = {sch.APPROACH: approach, sch.CLOSE_FINGERS: close_fingers, sch.CLOSE_THUMB: close_thumb}
-        for phase in sch.grasp_phases(cfg, dt, approach_s):
-            if not run_phase(phase, each.get(phase.name)):
+    # ------------------------------------------------------------------ the episode
+    def run(self, prep, forces, done, failure, detail, lifted, rise, x_cm2, n_steps, max_pen):
+        """The schedule (:mod:`dyngrasp.sim.episode.schedule`) over the B worlds; ``alive`` masks those still
+        running. The outcome arrays (``failure`` ... ``max_pen``) are filled in place."""
+        cfg, arm = self.cfg, self.arm
+        B = len(prep)
+        self.failure, self.detail, self.lifted, self.rise, self.n_steps = failure, detail, lifted, rise, n_steps
+        self.max_pen, self.forces = max_pen, forces
+        self.alive, self.is_lifted = ~done, False
+        self.kv_kp = arm.kv / arm.kp
+        self.q_pre = np.stack([p.q_pre for p in prep])
+        self.q_grasp = np.stack([p.q_grasp for p in prep])
+        self.open_f = np.array([[p.open_ctrl[f] for f in FINGERS] for p in prep])
+        self.close_f = np.array([[p.close_ctrl[f] for f in FINGERS] for p in prep])
+        self.open_t = np.array([p.open_ctrl["thumb_fe"] for p in prep])
+        self.close_t = np.array([p.close_ctrl["thumb_fe"] for p in prep])
+        self.stopped = np.zeros(B, bool)
+        self.q_guard = np.zeros((B, 6))
+        self.obj_z0 = np.array([p.obj_z0 for p in prep])
+        self.samples = []
+        dt = self.m.opt.timestep
+
+        self.approach_s = sch.approach_seconds(cfg, self.arm_cfg, arm_mod.segment_duration)
+        each = {sch.APPROACH: self.approach, sch.CLOSE_FINGERS: self.close_fingers, sch.CLOSE_THUMB: self.close_thumb}
+        for phase in sch.grasp_phases(cfg, dt, self.approach_s):
+            if not self.run_phase(phase, each.get(phase.name)):
                 return
-        rel0 = self.rel_pos()
+        self.rel0 = self.rel_pos()
         if cfg.early_exit:
-            finish(self.hand_object_contacts() == 0, "not_lifted")
-            if not st["alive"].any():
+            self.finish(self.hand_object_contacts() == 0, "not_lifted")
+            if not self.alive.any():
                 return
 
         # lift straight up from where the arm holds the hand now
-        q_low = self.ctrl[:, arm.act].copy()
+        self.q_low = self.ctrl[:, arm.act].copy()
         qz = self.qpos()[:, arm.qadr[self.z]]
-        q_low[stopped] = q_guard[stopped]
-        q_low[stopped, self.z] = qz[stopped]
-        dq_lift = np.zeros_like(q_low)
-        dq_lift[:, self.z] = cfg.lift_height
-        lift_s = sch.lift_seconds(cfg, arm_cfg, arm_mod.segment_duration)
-
-        def lift(s):
-            p, dp = arm_mod.min_jerk(s)
-            command(st["alive"], q_low + p * dq_lift, dp / lift_s * dq_lift)
-
-        for phase in sch.lift_phases(cfg, dt, lift_s):
-            if not run_phase(phase, lift if phase.name == sch.LIFT else None):
+        self.q_low[self.stopped] = self.q_guard[self.stopped]
+        self.q_low[self.stopped, self.z] = qz[self.stopped]
+        self.dq_lift = np.zeros_like(self.q_low)
+        self.dq_lift[:, self.z] = cfg.lift_height
+        self.lift_s = sch.lift_seconds(cfg, self.arm_cfg, arm_mod.segment_duration)
+        for phase in sch.lift_phases(cfg, dt, self.lift_s):
+            if not self.run_phase(phase, self.lift if phase.name == sch.LIFT else None):
                 return
-        r = obj_rise()
-        drop = dropped()
+        r, drop = self.obj_rise(), self.dropped()
         held = np.array([sch.held_after_lift(float(r[b]), bool(drop[b]), cfg) for b in range(B)])
-        lift_failures(~held, r)
-        if not st["alive"].any():
+        self.lift_failures(~held, r)
+        if not self.alive.any():
             return
-        rise[st["alive"]] = r[st["alive"]]
+        rise[self.alive] = r[self.alive]
 
         # pushes at the object's centre of mass; its position recorded in the wrist frame
-        st["lifted"] = True
+        self.is_lifted = True
         for phase in sch.push_phases(cfg, dt):
-            if not run_phase(phase):
+            if not self.run_phase(phase):
                 return
-        finish(dropped(), "dropped_during_push")
-        P = np.stack(samples, axis=1)  # (B, samples, 3) m
+        self.finish(self.dropped(), "dropped_during_push")
+        P = np.stack(self.samples, axis=1)  # (B, samples, 3) m
         outcome = np.array([""] * B, dtype=object)
-        for b in np.flatnonzero(st["alive"]):
+        for b in np.flatnonzero(self.alive):
             x_cm2[b] = sch.position_variance_cm2(P[b])
             outcome[b] = sch.push_outcome(x_cm2[b])
-        finish(outcome == "unstable_push", "unstable_push")
-        finish(st["alive"].copy(), "")
+        self.finish(outcome == "unstable_push", "unstable_push")
+        self.finish(self.alive.copy(), "")

@@ -8,6 +8,7 @@ from dyngrasp.sim.actions import wrist_pose
 from dyngrasp.sim.episode.cpu import EpisodeConfig, preshape, run_episode
 from dyngrasp.sim.render import ColorRenderer, free_camera
 from dyngrasp.sim.scene import set_wrist_pose
+from dyngrasp.sim.episode import schedule as sch
 
 
 def record_frames(placed, action, rng, ep_cfg: EpisodeConfig, rnd=None, phases=None,
@@ -16,7 +17,7 @@ def record_frames(placed, action, rng, ep_cfg: EpisodeConfig, rnd=None, phases=N
 
     ``placed``: a settled placement with ``scene``, ``state``, ``centroid`` and ``gesture``
     (:class:`dyngrasp.datasets.dataset.Placed`)."""
-    phases = phases or ("approach", "close_fingers", "close_thumb", "lift", "hold_lifted", "push")
+    phases = phases or (sch.APPROACH, sch.CLOSE_FINGERS, sch.CLOSE_THUMB, sch.LIFT, sch.HOLD_LIFTED, sch.PUSH)
     frames = {}
     last = {"phase": None}
     rr = ColorRenderer(placed.scene.model, *size)
