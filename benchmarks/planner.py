@@ -4,7 +4,7 @@ GraspIt!-style baseline, measured in the same run on the same placements.
     python benchmarks/planner.py [--plans 30] [--objects 6] [--static-plans 1] [--out timings/planner_benchmark.json]
 
 Prints the median time per plan with its breakdown (image processing, gesture selection,
-action selection), the target (10 ms on this CPU; the paper's time is in dyngrasp/published.yaml), the static planner's
+action selection), the target (10 ms on this CPU; the paper's time is in dyngrasp/report/published.yaml), the static planner's
 median, and the ratio static / ours. The checkpoints of ``dvc repro`` are used when present
 (models/), else untrained networks of the same size (the time does not depend on the weights).
 With ``--out`` the figures are also written as JSON (the ``planner_benchmark`` stage of

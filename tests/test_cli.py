@@ -280,11 +280,12 @@ def test_decomposition_presets_have_their_own_cache_entries(tmp_path, monkeypatc
     default = objects.decomposition_cache_path(mesh, cache_dir=cache)
     fast = objects.decomposition_cache_path(mesh, cache_dir=cache, preset="fast")
     assert default != fast
-    # the default preset keeps the key every existing cache entry has
+    # the default preset's key: the mesh, [max_hulls, threshold] and the code that decomposes it
     h = hashlib.sha256()
     h.update(np.ascontiguousarray(mesh.vertices, dtype=np.float64).tobytes())
     h.update(np.ascontiguousarray(mesh.faces, dtype=np.int64).tobytes())
     h.update(json.dumps([8, 0.08]).encode())
+    h.update(objects.decomposition_code_key().encode())
     assert default.name == f"{h.hexdigest()[:24]}.npz"
 
     calls = []

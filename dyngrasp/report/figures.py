@@ -95,7 +95,7 @@ def fig4c(hist: pd.DataFrame):
 
 def fig4e(cells: pd.DataFrame, prism: dict):
     """Figure 4E: success rate over the x-y grid, with the prism's outline, the perceived
-    centroid, this run's best cell and the paper's best cell (dyngrasp/published.yaml)."""
+    centroid, this run's best cell and the paper's best cell (dyngrasp/report/published.yaml)."""
     grid = heatmap_grid(cells)
     xs, ys = 100 * grid.columns.to_numpy(), 100 * grid.index.to_numpy()
     step = float(np.diff(xs).min()) if len(xs) > 1 else 1.0
