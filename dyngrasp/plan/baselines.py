@@ -568,6 +568,16 @@ class StaticGraspPlanner:
         if mu is not None and not (np.isfinite(mu) and mu >= 0):
             raise ValueError(f"friction coefficient mu must be >= 0, got {mu}")
         t0 = time.perf_counter()
+        evals, n_drawn = self._sample(rng, mu, initial)
+        pool = _DirectionPool()
+        bound = np.array([e.score for e in evals])
+        starts, best = self._chain_starts(evals, bound, mu, pool)
+        best, n_anneal = self._anneal(rng, starts, best, mu, pool)
+        return self._plan_result(best, mu, n_eval=len(evals) + n_anneal, n_valid=int(np.isfinite(bound).sum()),
+                                 n_drawn=n_drawn, t0=t0)
+
+    def _sample(self, rng, mu, initial) -> tuple[list, int]:
+        """The initial candidates (``initial`` and uniform draws) scored by their upper bound only."""
         cfg = self.config
         cands = [(gestures.check_gesture(g), np.asarray(p, float)) for g, p in initial]
         # bounds first (every threshold -inf would compute every hull): evaluate with
@@ -584,9 +594,12 @@ class StaticGraspPlanner:
             cands += batch
             evals += [self.evaluate(g, p, mu, threshold=np.inf) for g, p in batch]
             n_drawn += n
-        pool = _DirectionPool()
-        n_eval = len(evals)
-        bound = np.array([e.score for e in evals])
+        return evals, n_drawn
+
+    def _chain_starts(self, evals, bound, mu, pool) -> tuple[list, "_Eval"]:
+        """The ``n_chains`` best candidates by exact Q1 (hulls computed in the order of the bounds only
+        while a bound can still beat the chains' worst start), and the best so far."""
+        cfg = self.config
         top: list[int] = []
         for i in np.argsort(-bound, kind="stable"):
             if not np.isfinite(bound[i]):
@@ -608,6 +621,12 @@ class StaticGraspPlanner:
             best = starts[0]
         else:  # no valid pose at all: the least penetrating one, flagged invalid
             best = min(evals, key=lambda e: (e.grasp.reason != "approach_collides", e.grasp.max_open_penetration))
+        return starts, best
+
+    def _anneal(self, rng, starts, best, mu, pool) -> tuple["_Eval", int]:
+        """Simulated annealing from each start; the best candidate met and the number of evaluations."""
+        cfg = self.config
+        n_eval = 0
         per_chain = cfg.n_anneal // max(len(starts), 1) if starts else 0
         sigma = np.array([cfg.step_pos] * 3 + [cfg.step_angle] * 2 + [cfg.step_phi])
         for c, start in enumerate(starts):
@@ -631,11 +650,14 @@ class StaticGraspPlanner:
                 cur = e
                 if e.score > best.score:
                     best = e
+        return best, n_eval
+
+    def _plan_result(self, best, mu, n_eval: int, n_valid: int, n_drawn: int, t0: float) -> StaticPlan:
+        cfg = self.config
         g = best.grasp
         q1 = 0.0
         if g.valid and len(g.points):  # the reported value: recomputed by quality.q1 itself
             q1 = quality.q1(g.points, g.normals, best.mu_q1, self.com, self.torque_scale, cfg.n_edges)
-        n_valid = int(np.isfinite(bound).sum())  # valid initial candidates
         action = np.concatenate([best.pose, [1.0]])
         return StaticPlan(gesture=best.gesture, action=action, centroid=self.com.copy(), q1=float(q1),
                           force_closure=bool(q1 > 0), contacts=(g.points, g.normals, g.mu),
