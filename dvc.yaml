@@ -94,6 +94,7 @@ stages:
       - dyngrasp/datasets
       - dyngrasp/evaluate
       - dyngrasp/infra
+      - dyngrasp/learn
       - dyngrasp/report
       - dyngrasp/sim
       - dyngrasp/studies
