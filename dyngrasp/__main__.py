@@ -124,6 +124,15 @@ def _evaluate(args) -> int:
 
 
 def main(argv=None) -> int:
+    """The command line: ``python -m dyngrasp evaluate --objects DIR ...`` (see ``--help``).
+
+    Args:
+        argv: the arguments (default: ``sys.argv[1:]``).
+
+    Returns:
+        The exit status: 0 on success, 2 for bad input (a missing checkpoint, folder or name list, an
+        unknown method or scheduler address), with the reason on standard error.
+    """
     ap = argparse.ArgumentParser(prog="python -m dyngrasp", description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="command", required=True)
     ev = sub.add_parser("evaluate", help="evaluate the planner on every object in a folder",

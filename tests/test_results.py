@@ -140,7 +140,8 @@ def test_published_numbers_live_in_one_file():
         assert not typed.findall(src), f"{nb.name} types a published number: {typed.findall(src)}"
     # the library: the distinctive published values only (layout fractions like 0.92 are not claims)
     claims = re.compile(r"0\.934|93\.4|\(-2\.8, 1\)|60[,_]000|300[,_]000|0\.41 s|Q1 0\.31|0\.99\b")
-    for f in ("figures.py", "results.py", "plotting.py", "evaluation.py", "comparison.py"):
+    for f in ("report/figures.py", "report/results.py", "report/plotting.py", "evaluate/evaluation.py",
+              "studies/comparison.py"):
         src = (REPO / "dyngrasp" / f).read_text()
         assert not claims.findall(src), f"dyngrasp/{f} types a published number: {claims.findall(src)}"
 
