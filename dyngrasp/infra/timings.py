@@ -37,9 +37,10 @@ def available_cores() -> int:
         return os.cpu_count() or 1
 
 
-def write_timings(path: str | Path, timings: dict) -> Path:
-    """Write a timing file (JSON, sorted keys), adding the CPU it was measured on."""
-    return write_metrics(path, {**timings, "cpu": cpu_name()}, digits=4)
+def write_timings(path: str | Path, timings: dict, cpu: str | None = None) -> Path:
+    """Write a timing file (JSON, sorted keys), adding the CPU it was measured on: this machine's, or
+    ``cpu`` for times measured elsewhere (e.g. read from the executed notebooks of a run)."""
+    return write_metrics(path, {**timings, "cpu": cpu or cpu_name()}, digits=4)
 
 
 def read(path: str | Path) -> dict:
