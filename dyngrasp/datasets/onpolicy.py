@@ -185,4 +185,4 @@ def run_rounds(base: GenConfig, data: GraspData, train_cfg: TrainConfig, model, 
     return Rounds(model, history, wall_s, rows, frames)
 
 
-__all__ = ["round_config", "generate_round", "policy_rows", "run_rounds", "Rounds", "ID_OFFSET", "file_sha256"]
+__all__ = ["round_config", "generate_round", "policy_rows", "run_rounds", "Rounds", "ID_OFFSET"]
