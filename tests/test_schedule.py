@@ -1,0 +1,58 @@
+"""The episode's schedule, the one description both steppers run."""
+import numpy as np
+import pytest
+
+from dyngrasp.sim import arm
+from dyngrasp.sim.episode import EpisodeConfig, REFERENCE_CONFIG
+from dyngrasp.sim.episode import schedule as sch
+
+
+def test_phases_in_order_with_their_rules():
+    cfg, dt = EpisodeConfig(), 0.002
+    approach_s = sch.approach_seconds(cfg, arm.DEFAULT_ARM, arm.segment_duration)
+    grasp = sch.grasp_phases(cfg, dt, approach_s)
+    assert [p.name for p in grasp] == [sch.APPROACH, sch.SETTLE, sch.CLOSE_FINGERS, sch.CLOSE_THUMB, sch.HOLD]
+    assert all(p.guarded_press and p.check_last and not p.sample for p in grasp)
+    assert grasp[2].steps == round(cfg.close_fingers_s / dt)
+    lift, hold = sch.lift_phases(cfg, dt, sch.lift_seconds(cfg, arm.DEFAULT_ARM, arm.segment_duration))
+    assert (lift.name, lift.check_last, lift.drop_test_every) == (sch.LIFT, False, sch.LIFT_DROP_TEST_EVERY)
+    assert (hold.name, hold.check_last, hold.drop_test_every, hold.guarded_press) == (sch.HOLD_LIFTED, True, 0, False)
+    pushes = sch.push_phases(REFERENCE_CONFIG, dt)
+    assert len(pushes) == 2 * REFERENCE_CONFIG.n_pushes
+    assert [p.push for p in pushes[:4]] == [0, -1, 1, -1]
+    assert all(p.sample and p.drop_test_at_end and not p.check_last for p in pushes)
+
+
+def test_check_and_drop_steps():
+    p = sch.Phase("x", 7)
+    assert [k for k in range(7) if sch.is_check_step(100 + k, p, k)] == [0, 5, 6]  # every 5th step and the last
+    q = sch.Phase("x", 7, check_last=False, drop_test_every=3)
+    assert [k for k in range(7) if sch.is_check_step(100 + k, q, k)] == [0, 5]
+    assert [k for k in range(7) if sch.is_drop_test_step(q, k)] == [0, 3, 6]
+    assert sch.n_steps(1e-4, 0.002) == 1 and p.fraction(6) == 1.0 and sch.Phase("y", 1).fraction(0) == 0.0
+
+
+def test_outcome_rules():
+    cfg = EpisodeConfig()
+    assert sch.lift_failure(0.019) == "not_lifted" and sch.lift_failure(0.03) == "dropped_during_lift"
+    assert sch.held_after_lift(cfg.lifted_min_rise, False, cfg)
+    assert not sch.held_after_lift(cfg.lifted_min_rise - 1e-3, False, cfg)
+    assert not sch.held_after_lift(0.3, True, cfg)
+    assert sch.push_outcome(0.5) == "" and sch.push_outcome(1.0) == "unstable_push"
+    assert sch.episode_quality("", 0.0) == 1.0 and sch.episode_quality("not_lifted", 0.0) == -1.0
+    assert sch.episode_quality("unstable_push", 2.0) == pytest.approx(2 * (np.exp(-2) - 0.5))
+    assert sch.quality_from_variance(np.inf) == -1.0
+    with pytest.raises(ValueError):
+        sch.quality_from_variance(-1.0)
+    samples = np.array([[0.0, 0.0, 0.0], [0.01, 0.0, 0.0]])  # 1 cm apart along x
+    assert sch.position_variance_cm2(samples) == pytest.approx(0.5)
+
+
+def test_a_scene_at_another_timestep_is_refused():
+    from dyngrasp.sim.episode.cpu import check_timestep
+    from dyngrasp.sim.scene import SceneConfig, build_scene
+
+    sc = build_scene(None, config=SceneConfig(timestep=0.001))
+    assert check_timestep(sc.model, EpisodeConfig(timestep=0.001)) == 0.001
+    with pytest.raises(ValueError, match="timestep"):
+        check_timestep(sc.model, EpisodeConfig(timestep=0.002))
