@@ -34,6 +34,8 @@ hand_study:                  # the hand stage's measurements (dyngrasp.hand_stud
   card_actions: 150          # (the planner samples 1000; the best of these is the card oracle)
   prism_actions: 150         # sampled actions on the Figure 9 prism
   gallery_tries: 40          # Figure 2: plausible actions tried per gesture and object until one holds
+  closing_shapes: 60         # closing sequence: one plausible action per gesture on each, both sequences
+  timestep_per_class: 60     # the same grasps at dt and dt/2, per size class (small, medium, large, thin)
   seed: 17
   n_workers: 2
 

@@ -148,3 +148,57 @@ def test_card_grasp_does_not_depend_on_the_timestep(card, action):
     fast = hand_study.card_grasp(cfg, card, action, seed)
     half = hand_study.card_grasp(cfg, card, action, seed, timestep=cfg.episode.timestep / 2)
     assert fast.success and half.success, (fast.failure, half.failure)
+
+
+class _Kick:
+    """Recorder: on the ``at``-th step of ``phase`` move the object out of the hand and throw it
+    sideways at ``speed`` m/s."""
+
+    def __init__(self, phase, at, speed=25.0):
+        self.phase, self.at, self.speed, self.k, self.step = phase, at, speed, 0, None
+        self.calls = 0
+
+    def __call__(self, phase, m, d):
+        self.calls += 1
+        if phase == self.phase:
+            self.k += 1
+            if self.k == self.at:  # out of the hand: 15 cm sideways, flying on
+                adr, dof = m.jnt_qposadr[m.joint("object").id], m.jnt_dofadr[m.joint("object").id]
+                d.qpos[adr] += 0.15
+                d.qvel[dof:dof + 3] = [self.speed, 0.0, 0.0]
+                self.step = self.calls
+
+
+def test_a_drop_during_the_push_ends_the_episode_at_once(sphere, cfg):
+    """An object thrown out of the hand in the first push is ``dropped_during_push`` within one check
+    interval, never ``unstable_simulation``, though it flies faster than the speed check allows."""
+    kick = _Kick("push", at=2)
+    r = episode.run_episode(sphere.scene, sphere.state, sphere.centroid, sphere.gesture,
+                            GOOD_SPHERE_ACTION, np.random.default_rng(0), cfg.episode, recorder=kick)
+    assert r.failure == "dropped_during_push" and r.lifted and not r.success
+    assert kick.step is not None and r.n_steps - kick.step <= episode.schedule.CHECK_EVERY
+
+
+def test_a_drop_during_the_lift_is_seen_when_it_happens(sphere, cfg):
+    kick = _Kick("hold_lifted", at=3)
+    r = episode.run_episode(sphere.scene, sphere.state, sphere.centroid, sphere.gesture,
+                            GOOD_SPHERE_ACTION, np.random.default_rng(0), cfg.episode, recorder=kick)
+    assert r.failure == "dropped_during_lift" and r.lift_rise_m > 0.2
+    assert r.n_steps - kick.step <= episode.schedule.CHECK_EVERY
+
+
+def test_speed_in_the_hand_is_an_instability(sphere, cfg):
+    """The speed limit exceeded while the hand still touches the object (the object stays where the
+    hand holds it; the check runs before the contacts are recomputed) is a real instability."""
+
+    class AtCheck(_Kick):
+        def __call__(self, phase, m, d):
+            self.calls += 1
+            if phase == "hold_lifted" and self.step is None and self.calls % episode.schedule.CHECK_EVERY == 0:
+                dof = m.jnt_dofadr[m.joint("object").id]
+                d.qvel[dof:dof + 3] = [self.speed, 0.0, 0.0]
+                self.step = self.calls
+
+    r = episode.run_episode(sphere.scene, sphere.state, sphere.centroid, sphere.gesture,
+                            GOOD_SPHERE_ACTION, np.random.default_rng(0), cfg.episode, recorder=AtCheck("", 0))
+    assert r.failure == "unstable_simulation" and "object speed" in r.detail and "out of the hand" not in r.detail

@@ -86,8 +86,21 @@ def test_free_air_targets_reached(sc, gesture):
         for _ in range(int(1.5 / m.opt.timestep)):
             mujoco.mj_step(m, d)
         reached = hand.finger_angles(m, d)
+        # a digit stopped by another (the thumb-finger contact pairs) falls short of its target
+        pair_contact = set()
+        for c in d.contact[:d.ncon]:
+            b1, b2 = m.geom_bodyid[c.geom1], m.geom_bodyid[c.geom2]
+            if hand.is_hand_body(m, b1) and hand.is_hand_body(m, b2):
+                pair_contact |= {m.geom(c.geom1).name.split("_")[0], m.geom(c.geom2).name.split("_")[0]}
         for coord, target in gestures.joint_targets(gesture, q).items():
-            assert reached[coord] == pytest.approx(target, abs=0.03), (gesture, q, coord)
+            digit = "thumb" if coord.startswith("thumb") else coord
+            if digit in pair_contact and digit == "thumb":  # the fingers press the compliant thumb
+                assert reached[coord] == pytest.approx(target, abs=0.15), (gesture, q, coord)
+            elif digit in pair_contact:
+                assert reached[coord] <= target + 0.03, (gesture, q, coord)
+            else:
+                assert reached[coord] == pytest.approx(target, abs=0.03), (gesture, q, coord)
+        assert q > 0.5 or not pair_contact  # the digits meet only near full closure
 
 
 def test_free_air_model_matches_simulation(sc):
@@ -151,3 +164,29 @@ def test_preshape_thumb_opposes_the_fingers():
     # the reference point lies between the pads at mid closure along the hand's x axis
     mid = hand_study.mid_closure_center(geo)
     assert abs(mid[0] - hand.grasp_center_local()[0]) < 0.01
+
+
+@pytest.mark.parametrize("gesture", gestures.GESTURES)
+def test_pads_stop_on_each_other(sc, gesture):
+    """Closed fully in free air, the index and middle fingertips stop on the thumb instead of passing
+    through it (the thumb-finger contact pairs): never more than 1.5 mm of overlap, and the closed
+    precision gesture does touch (the pairs carry force)."""
+    m = sc.model
+    thumb = m.geom("thumb_distal_collision").id
+    d = sc.new_data()
+    scene.set_wrist_pose(m, d, [0, 0, 0.3], teleport=True)
+    hand.apply_controls(m, d, hand.gesture_controls(m, gesture, 0.0))
+    for _ in range(200):
+        mujoco.mj_step(m, d)
+    touched = False
+    for k in range(1, 301):  # close to q = 1 over 0.6 s, then hold
+        hand.apply_controls(m, d, hand.gesture_controls(m, gesture, min(1.0, k / 150)))
+        mujoco.mj_step(m, d)
+        for f in ("index_distal_collision", "middle_distal_collision"):
+            gap = mujoco.mj_geomDistance(m, d, thumb, m.geom(f).id, 0.05, None)
+            assert gap > -0.0015, (gesture, f, k, gap)
+            touched |= gap < 0.0005
+    if gesture == "precision":
+        assert touched
+    pairs = {m.pair(i).name for i in range(m.npair)}
+    assert {"thumb_index_distal", "thumb_middle_distal"} <= pairs

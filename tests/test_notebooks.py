@@ -49,7 +49,7 @@ TINY = {
     },
     "00b_hand.ipynb": lambda tmp: tiny_params(tmp, {"hand_study": {
         "n_shapes": 2, "n_ycb": 1, "per_object": 1, "agreement_episodes": 2, "card_placements": 1, "card_actions": 2,
-        "prism_actions": 2, "n_workers": 0, "gallery_tries": 1}}) | {
+        "prism_actions": 2, "n_workers": 0, "gallery_tries": 1, "closing_shapes": 1, "timestep_per_class": 1}}) | {
         "plots_dir": str(tmp / "plots"), "fig_dir": str(tmp / "figures"),
         "metrics_file": str(tmp / "metrics" / "hand.json"),
     },
@@ -266,8 +266,12 @@ def test_notebook_executes(nb, tmp_path):
     if nb.name == "00b_hand.ipynb":
         m = json.loads((tmp_path / "metrics" / "hand.json").read_text())
         for k in ("plausible_success_fraction", "label_agreement_slow", "card_best_action_placement_fraction",
-                  "thumb_tip_below_fingertips_m", "aperture_m"):
+                  "thumb_tip_below_fingertips_m", "aperture_m", "timestep_agreement_by_class", "closing_sequence",
+                  "reach_exceeds_span", "unstable_simulation_fraction", "acceptance"):
             assert k in m
+        assert set(m["timestep_agreement_by_class"]) == {"small", "medium", "large", "thin"}
+        assert set(m["closing_sequence"]) == {"fingers_first", "thumb_first"}
+        assert "cracker_box" in m["reach_exceeds_span"]  # 16 cm wide lying flat: wider than the open hand
         assert set(m["aperture_m"]) == {"medium_wrap", "power", "precision"}
         for f in ("hand_preshape.png", "arm_guarded_descent.png"):
             assert (tmp_path / "figures" / f).stat().st_size > 10_000

@@ -15,12 +15,38 @@ def test_phases_in_order_with_their_rules():
     assert all(p.guarded_press and p.check_last and not p.sample for p in grasp)
     assert grasp[2].steps == round(cfg.close_fingers_s / dt)
     lift, hold = sch.lift_phases(cfg, dt, sch.lift_seconds(cfg, arm.DEFAULT_ARM, arm.segment_duration))
-    assert (lift.name, lift.check_last, lift.drop_test_every) == (sch.LIFT, False, sch.LIFT_DROP_TEST_EVERY)
-    assert (hold.name, hold.check_last, hold.drop_test_every, hold.guarded_press) == (sch.HOLD_LIFTED, True, 0, False)
+    assert (lift.name, lift.check_last, lift.drop_test_every) == (sch.LIFT, False, sch.CHECK_EVERY)
+    assert (hold.name, hold.check_last, hold.drop_test_every, hold.guarded_press) == (sch.HOLD_LIFTED, True,
+                                                                                      sch.CHECK_EVERY, False)
     pushes = sch.push_phases(REFERENCE_CONFIG, dt)
     assert len(pushes) == 2 * REFERENCE_CONFIG.n_pushes
     assert [p.push for p in pushes[:4]] == [0, -1, 1, -1]
     assert all(p.sample and p.drop_test_at_end and not p.check_last for p in pushes)
+    # a drop is seen when it happens: the drop test runs with every honesty check from the lift on
+    assert all(p.drop_test_every == sch.CHECK_EVERY for p in (lift, hold) + pushes)
+
+
+def test_closing_sequence_orders_the_two_closing_phases():
+    dt = 0.002
+    ff = sch.grasp_phases(EpisodeConfig(), dt, 0.3)
+    tf = sch.grasp_phases(EpisodeConfig(closing="thumb_first"), dt, 0.3)
+    assert [p.name for p in ff][2:4] == [sch.CLOSE_FINGERS, sch.CLOSE_THUMB]
+    assert [p.name for p in tf][2:4] == [sch.CLOSE_THUMB, sch.CLOSE_FINGERS]
+    assert sum(p.steps for p in ff) == sum(p.steps for p in tf)
+    with pytest.raises(ValueError, match="closing"):
+        EpisodeConfig(closing="together")
+
+
+def test_drop_and_speed_rules():
+    cfg, dt = EpisodeConfig(), 0.002
+    lift, hold = sch.lift_phases(cfg, dt, 0.6)
+    push = sch.push_phases(cfg, dt)[0]
+    close = sch.grasp_phases(cfg, dt, 0.3)[2]
+    assert sch.drop_failure(push, 0.3) == "dropped_during_push"
+    assert sch.drop_failure(lift, 0.01) == "not_lifted" and sch.drop_failure(hold, 0.25) == "dropped_during_lift"
+    assert sch.drop_failure(close, 0.05) == "not_lifted"  # flicked away before the lift
+    assert sch.speed_failure(0) == sch.LEFT_HAND  # fast and untouched: it has left the hand
+    assert sch.speed_failure(2) == "unstable_simulation"  # fast while the hand holds it: an instability
 
 
 def test_check_and_drop_steps():

@@ -21,6 +21,7 @@
       <default class="thumb_ip"><joint range="0 1.2" stiffness="0.035"/></default>
       <site group="4" rgba="1 0 0 1"/>
     </default>
+    <default class="thumb_pair"><pair condim="3" friction="1.0 1.0 0.005 0.0001 0.0001" solref="0.004 1" solimp="0.95 0.99 0.001 0.5 2"/></default>
     <default class="flexor"><position kp="4000" ctrlrange="0 0.034" forcerange="-10 40"/></default>
     <default class="thumb_flexor"><position kp="8000" ctrlrange="-0.004 0.02" forcerange="-20 80"/></default>
     <default class="thumb_abductor"><position kp="6" ctrlrange="0 1.9" forcerange="-1.5 1.5"/></default>
@@ -153,7 +154,17 @@
       </body>
     </body>
   </worldbody>
+  <!-- the opposed digits meet: the thumb's distal and proximal phalanges collide with the index and
+       middle fingertips and middle phalanges, so pads stop on each other (README, "Contact settings") -->
   <contact>
+    <pair name="thumb_index_distal" class="thumb_pair" geom1="thumb_distal_collision" geom2="index_distal_collision"/>
+    <pair name="thumb_index_middle" class="thumb_pair" geom1="thumb_distal_collision" geom2="index_middle_collision"/>
+    <pair name="thumb_index_nail" class="thumb_pair" geom1="thumb_distal_collision" geom2="index_nail"/>
+    <pair name="thumb_proximal_index_distal" class="thumb_pair" geom1="thumb_proximal_collision" geom2="index_distal_collision"/>
+    <pair name="thumb_middle_distal" class="thumb_pair" geom1="thumb_distal_collision" geom2="middle_distal_collision"/>
+    <pair name="thumb_middle_middle" class="thumb_pair" geom1="thumb_distal_collision" geom2="middle_middle_collision"/>
+    <pair name="thumb_middle_nail" class="thumb_pair" geom1="thumb_distal_collision" geom2="middle_nail"/>
+    <pair name="thumb_proximal_middle_distal" class="thumb_pair" geom1="thumb_proximal_collision" geom2="middle_distal_collision"/>
   </contact>
   <tendon>
     <fixed name="index_flex">

@@ -51,6 +51,9 @@
         <joint stiffness="0.035" range="0 1.2"/>
       </default>
     </default>
+    <default class="thumb_pair">
+      <pair solref="0.004" solimp="0.95 0.99"/>
+    </default>
     <default class="flexor">
       <general ctrlrange="0 0.034" forcerange="-10 40" input="pos" biastype="affine" gainprm="4000" biasprm="0 -4000"/>
     </default>
@@ -195,6 +198,17 @@
       </body>
     </body>
   </worldbody>
+
+  <contact>
+    <pair class="thumb_pair" geom1="index_distal_collision" geom2="thumb_distal_collision" name="thumb_index_distal"/>
+    <pair class="thumb_pair" geom1="index_middle_collision" geom2="thumb_distal_collision" name="thumb_index_middle"/>
+    <pair class="thumb_pair" geom1="index_nail" geom2="thumb_distal_collision" name="thumb_index_nail"/>
+    <pair class="thumb_pair" geom1="index_distal_collision" geom2="thumb_proximal_collision" name="thumb_proximal_index_distal"/>
+    <pair class="thumb_pair" geom1="middle_distal_collision" geom2="thumb_distal_collision" name="thumb_middle_distal"/>
+    <pair class="thumb_pair" geom1="middle_middle_collision" geom2="thumb_distal_collision" name="thumb_middle_middle"/>
+    <pair class="thumb_pair" geom1="middle_nail" geom2="thumb_distal_collision" name="thumb_middle_nail"/>
+    <pair class="thumb_pair" geom1="middle_distal_collision" geom2="thumb_proximal_collision" name="thumb_proximal_middle_distal"/>
+  </contact>
 
   <tendon>
     <fixed name="index_flex" springlength="0">

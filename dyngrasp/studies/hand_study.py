@@ -233,6 +233,141 @@ def label_agreement(cfg: GenConfig, n: int, seed: int, n_workers: int = 0, progr
                              desc="label agreement", progress=progress))
 
 
+# --------------------------------------------------------------------------- closing sequence
+
+def _closing_item(args):
+    cfg, i, seed = args
+    rng = stream(seed, i)
+    kind = MEDIUM_TYPES[i % len(MEDIUM_TYPES)]
+    obj = objects.random_training_object(rng, kind=kind, density=cfg.density, ranges=_medium_ranges(cfg))
+    xy, yaw = random_placement(rng, cfg.workspace_half)
+    p = place(obj, xy, yaw, cfg)
+    out = []
+    for k, gesture in enumerate(gestures.GESTURES):
+        u = plausible_action(stream(seed, i, grasp_key(k)), p.phi0)
+        for closing in sch.CLOSING_SEQUENCES:
+            ep = dataclasses.replace(cfg.episode, closing=closing)
+            r = episode.run_episode(p.scene, p.state, p.centroid, gesture, u, stream(seed, i, grasp_key(k), PUSH), ep)
+            out.append({"i": i, "object": kind, "gesture": gesture, "rule_gesture": p.gesture, "closing": closing,
+                        "success": r.success, "failure": r.failure})
+    return out
+
+
+def closing_sequence(cfg: GenConfig, n_shapes: int, seed: int, n_workers: int = 0,
+                     progress: bool = True) -> pd.DataFrame:
+    """The closing sequence as a measured choice: on each of ``n_shapes`` medium training shapes (the
+    development data, never a test object) one plausible action per gesture, executed with every
+    sequence of :data:`~dyngrasp.sim.episode.schedule.CLOSING_SEQUENCES` (same action, same pushes)."""
+    rows = pmap(_closing_item, [(cfg, i, seed) for i in range(n_shapes)], n_workers,
+                desc="closing sequences", progress=progress)
+    return pd.DataFrame([r for o in rows for r in o])
+
+
+def closing_summary(df: pd.DataFrame) -> dict:
+    """Success per closing sequence (overall and per gesture) with n and a 95 % Wilson interval."""
+    from dyngrasp.infra.metrics import wilson_interval as wilson
+
+    out = {}
+    for c, g in df.groupby("closing"):
+        out[c] = {"success": float(g.success.mean()), "n": int(len(g)),
+                  "ci95": [round(v, 4) for v in wilson(int(g.success.sum()), len(g))],
+                  "by_gesture": {k: float(v) for k, v in g.groupby("gesture").success.mean().items()}}
+    return out
+
+
+# --------------------------------------------------------------------------- timestep convergence
+
+SIZE_CLASSES = ("small", "medium", "large", "thin")
+"""Size classes of the timestep check: thin (smallest extent <= 3 mm: cards), small (largest extent
+<= 3 cm), large (largest extent >= 10 cm), medium (the rest)."""
+
+
+def size_class(extents) -> str:
+    """The size class (:data:`SIZE_CLASSES`) of an object with these extents (m)."""
+    e = sorted(float(v) for v in extents)
+    if e[0] <= 0.003:
+        return "thin"
+    if e[-1] <= 0.03:
+        return "small"
+    return "large" if e[-1] >= 0.10 else "medium"
+
+
+def _class_object(cls: str, rng: np.random.Generator, cfg: GenConfig) -> objects.ObjectModel:
+    """A random training shape of size class ``cls`` (redrawn until it is of the class)."""
+    small = {"box": {"x": (0.012, 0.03), "y": (0.012, 0.03), "z": (0.012, 0.03)},
+             "sphere": {"radius": (0.006, 0.015)}, "cylinder": {"radius": (0.006, 0.015), "length": (0.012, 0.03)}}
+    if cls == "thin":
+        params = objects.sample_params("card", rng, {"card": {**CARD_SIZES, "thickness": (0.001, 0.003)}})
+        return objects.make_shape("card", params, rng, density=float(rng.uniform(700, 1200)))
+    if cls == "small":
+        kind = ("box", "sphere", "cylinder")[int(rng.integers(3))]
+        return objects.make_shape(kind, objects.sample_params(kind, rng, small), rng,
+                                  density=float(rng.uniform(*cfg.density)))
+    for _ in range(200):
+        obj = objects.random_training_object(rng, kind=MEDIUM_TYPES[int(rng.integers(len(MEDIUM_TYPES)))],
+                                             density=cfg.density, ranges=cfg.size_ranges)
+        if size_class(obj.extents) == cls:
+            return obj
+    raise RuntimeError(f"no training shape of size class {cls!r} in 200 draws")
+
+
+def _timestep_item(args):
+    cfg, cls, i, seed = args
+    rng = stream(seed, SIZE_CLASSES.index(cls), i)
+    obj = _class_object(cls, rng, cfg)
+    xy, yaw = random_placement(rng, cfg.workspace_half)
+    out = {"class": cls, "i": i, "kind": obj.kind}
+    for tag, dt in (("dt", cfg.episode.timestep), ("half_dt", cfg.episode.timestep / 2)):
+        ep = dataclasses.replace(cfg.episode, timestep=dt)
+        c = dataclasses.replace(cfg, episode=ep)
+        p = place(obj, xy, yaw, c)
+        g = stream(seed, SIZE_CLASSES.index(cls), i, AGREEMENT_ACTION)
+        u = plausible_action(g, p.phi0) if i % 2 == 0 else cfg.action_space.sample(g, p.phi0)
+        r = _run(p, u, stream(seed, SIZE_CLASSES.index(cls), i, AGREEMENT_PUSH), c, ep=ep)
+        out.update({f"{tag}_success": r.success, f"{tag}_failure": r.failure, f"{tag}_wall_s": r.wall_time_s})
+    return out
+
+
+def timestep_agreement(cfg: GenConfig, per_class: int, seed: int, n_workers: int = 0,
+                       progress: bool = True) -> pd.DataFrame:
+    """The same grasps (object, placement, action, pushes; half plausible, half sampled in the paper's
+    space) labelled at the episode's timestep and at half of it, ``per_class`` per size class: a label
+    that changes when the timestep halves is not a result."""
+    jobs = [(cfg, cls, i, seed) for cls in SIZE_CLASSES for i in range(per_class)]
+    return pd.DataFrame(pmap(_timestep_item, jobs, n_workers, desc="timestep agreement", progress=progress))
+
+
+def timestep_summary(df: pd.DataFrame) -> dict:
+    """Per size class: agreement of the labels at dt and dt/2, successes at each, n, the cost ratio."""
+    out = {}
+    for cls in SIZE_CLASSES:
+        g = df[df["class"] == cls]
+        if not len(g):
+            continue
+        out[cls] = {"agreement": float((g.dt_success == g.half_dt_success).mean()), "n": int(len(g)),
+                    "successes_dt_half_dt": [int(g.dt_success.sum()), int(g.half_dt_success.sum())],
+                    "half_dt_cost_ratio": round(float(g.half_dt_wall_s.sum() / max(g.dt_wall_s.sum(), 1e-9)), 3)}
+    return out
+
+
+# --------------------------------------------------------------------------- reach of the test objects
+
+def reach_geometry(names, span_m: float) -> pd.DataFrame:
+    """Every named YCB object in the resting pose the evaluation uses (the most probable stable pose,
+    :func:`dyngrasp.sim.testsets.test_object`): its footprint (the sides of the smallest rectangle
+    around it), height and mass, and whether its narrowest footprint side exceeds the hand's open
+    span ``span_m`` (then no top grasp of the action space can close around it: a geometric bound,
+    whatever the physics)."""
+    rows = []
+    for name in names:
+        obj = objects.load_ycb(name, rng=None)
+        _, length, width = objects.min_area_rectangle(obj.mesh.vertices[:, :2])
+        rows.append({"object": name, "footprint_long_m": float(length), "footprint_short_m": float(width),
+                     "height_m": float(obj.extents[2]), "mass_kg": obj.mass,
+                     "exceeds_span": bool(min(length, width) > span_m)})
+    return pd.DataFrame(rows)
+
+
 def _card(cfg: GenConfig, i: int, seed: int):
     """Card ``i`` of a card study: its parameters, model and placement."""
     rng = stream(seed, i)
@@ -344,6 +479,39 @@ def summarize(geometry: pd.DataFrame, plausible: pd.DataFrame, agreement: pd.Dat
         "card_half_timestep_agreement": float(succ.half_dt_success.mean()) if len(succ) else float("nan"),
         "card_half_timestep_n": int(len(succ)),
     }
+
+
+def acceptance_table(metrics: dict, timestep: pd.DataFrame) -> list[dict]:
+    """The hand's measured acceptance: one row per criterion with the value, its n, the target and
+    the verdict (``reached``/``not reached``; a class whose grasps never succeed at either timestep
+    is ``no successes`` rather than converged)."""
+    rows = []
+
+    def row(measure, value, n, target, ok=None):
+        ok = (value >= target) if ok is None else ok
+        rows.append({"measure": measure, "value": value, "n": n, "target": target,
+                     "verdict": "reached" if ok else "not reached"})
+
+    small = timestep[(timestep["class"] == "small") & (timestep.i % 2 == 1)]  # the sampled actions
+    row("small objects (<= 3 cm): sampled-action success", float(small.dt_success.mean()) if len(small) else float("nan"),
+        int(len(small)), 0.05)
+    row("cards: sampled-action success", metrics["card_sampled_success_fraction"],
+        metrics["card_n_placements"] * metrics["card_actions_per_placement"], 0.05)
+    row("cards: placements with a successful sampled action", metrics["card_best_action_placement_fraction"],
+        metrics["card_n_placements"], 0.90)
+    for cls, v in metrics["timestep_agreement_by_class"].items():
+        informative = sum(v["successes_dt_half_dt"]) > 0
+        rows.append({"measure": f"labels equal at half the timestep: {cls}", "value": v["agreement"], "n": v["n"],
+                     "target": 0.95, "verdict": ("reached" if v["agreement"] >= 0.95 else "not reached")
+                     if informative else "no successes"})
+    row("unstable_simulation among the stage's episodes", metrics["unstable_simulation_fraction"],
+        metrics["unstable_simulation_n"][1], 0.002, ok=metrics["unstable_simulation_fraction"] <= 0.002)
+    n_held = metrics.get("prism_held_n", 0)
+    row("prism: held grasps touching the resting face", metrics["prism_resting_face_touch_fraction_held"], n_held, 0.5,
+        ok=bool(n_held >= 20 and metrics["prism_resting_face_touch_fraction_held"] >= 0.5))
+    for g, v in metrics["plausible_by_gesture"].items():
+        row(f"plausible actions succeed: {g}", v, metrics["plausible_n"], 0.6)
+    return rows
 
 
 # --------------------------------------------------------------------------- arm and prism

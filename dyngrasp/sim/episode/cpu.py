@@ -72,7 +72,8 @@ class EpisodeConfig:
     lifted_min_rise: float = 0.2  # the object rose at least this much with the hand
     drop_distance: float = 0.05  # object further than this from its grasp pose in the wrist frame
     penetration_tol: float = 0.004  # deepest allowed hand-object penetration
-    max_speed: float = 20.0  # object speed above which the simulation is deemed exploded
+    max_speed: float = 20.0  # object speed above which the simulation is deemed exploded (in the hand)
+    closing: str = "fingers_first"  # the closing sequence (schedule.CLOSING_SEQUENCES), measured by the hand stage
     guarded: bool = True  # the approach stops when the wrist force exceeds the arm's guard_force
     early_exit: bool = True  # stop as soon as the outcome is certain
 
@@ -86,6 +87,8 @@ class EpisodeConfig:
             raise ValueError("episode n_pushes must be >= 1")
         if self.push_force_max < 0:
             raise ValueError("episode push_force_max must be >= 0")
+        if self.closing not in sch.CLOSING_SEQUENCES:
+            raise ValueError(f"episode closing {self.closing!r} is not one of {', '.join(sch.CLOSING_SEQUENCES)}")
 
     @classmethod
     def from_params(cls, params: dict) -> "EpisodeConfig":
@@ -166,10 +169,12 @@ class _Monitor:
             self.reason_detail = f"MuJoCo warning {mujoco.mjtWarning(int(np.argmax(counts > 0))).name}"
             return "unstable_simulation"
         v = data.qvel[self.obj_dof:self.obj_dof + 3]
-        if float(v @ v) > self.cfg.max_speed ** 2:
-            self.reason_detail = f"object speed {np.sqrt(float(v @ v)):.1f} m/s"
-            return "unstable_simulation"
         ho, dist = self._pairs(data)
+        if float(v @ v) > self.cfg.max_speed ** 2:
+            why = sch.speed_failure(int(ho.sum()))
+            self.reason_detail = f"object speed {np.sqrt(float(v @ v)):.1f} m/s" + (
+                "" if why == "unstable_simulation" else " out of the hand")
+            return why
         if ho.any():
             pen = float(-dist[ho].min())
             if pen > self.max_pen:
@@ -425,12 +430,14 @@ class _CpuEpisode:
                 self.recorder(phase.name, m, d)
             if sch.is_check_step(self.steps, phase, k):
                 bad = self.mon.check(d)
+                if bad == sch.LEFT_HAND:
+                    return sch.drop_failure(phase, self.obj_rise())
                 if bad:
                     return bad
             if phase.sample:
                 self.samples.append(self.rel_pos())
             if self.cfg.early_exit and sch.is_drop_test_step(phase, k) and self.dropped():
-                return sch.lift_failure(self.obj_rise())
+                return sch.drop_failure(phase, self.obj_rise())
         if self.cfg.early_exit and phase.drop_test_at_end and self.dropped():
             return "dropped_during_push"
         return ""

@@ -209,6 +209,7 @@ class _Episode:
         pen = np.full(B, -np.inf)
         if ho.any():
             np.maximum.at(pen, world[ho], -dist[ho])
+        touching = np.bincount(world[ho], minlength=B)
         upd = alive & (pen > self.max_pen)
         self.max_pen[upd] = pen[upd]
         for b in np.flatnonzero(alive):
@@ -218,7 +219,8 @@ class _Episode:
                 names = [k for k in _BAD_OVERFLOW if over[b] & int(getattr(self.mjw.OverflowType, k))]
                 fail[b], det[b] = "unstable_simulation", f"MJWarp overflow {'|'.join(names)}"
             elif speed[b] ** 2 > self.cfg.max_speed ** 2:
-                fail[b], det[b] = "unstable_simulation", f"object speed {speed[b]:.1f} m/s"
+                fail[b] = sch.speed_failure(int(touching[b]))
+                det[b] = f"object speed {speed[b]:.1f} m/s" + ("" if fail[b] == "unstable_simulation" else " out of the hand")
             elif self.max_pen[b] > self.cfg.penetration_tol:
                 fail[b], det[b] = "penetration", f"hand-object penetration {1000 * self.max_pen[b]:.1f} mm"
         return fail, det
@@ -258,6 +260,18 @@ class _Episode:
         never = np.array([sch.lift_failure(float(v)) == "not_lifted" for v in r])
         self.finish(drop & ~never, "dropped_during_lift", rises=r)
         self.finish(drop & never, "not_lifted", rises=r)
+
+    def drops(self, mask, phase, why_detail=None):
+        """End the worlds in ``mask`` whose object left the hand during ``phase``
+        (:func:`~dyngrasp.sim.episode.schedule.drop_failure`)."""
+        mask = mask & self.alive
+        if not mask.any():
+            return
+        r = self.obj_rise()
+        why = np.array([sch.drop_failure(phase, float(v)) for v in r], dtype=object)
+        for reason in set(why[mask]):
+            rises = r if phase.name in (sch.LIFT, sch.HOLD_LIFTED) else None  # as the CPU stepper reports them
+            self.finish(mask & (why == reason), reason, why_detail, rises=rises)
 
     # ------------------------------------------------------------------ the actions of the phases
     def approach(self, s):
@@ -304,12 +318,13 @@ class _Episode:
                 bad, why = self.check(self.alive)
                 for reason in sch.CHECK_FAILURES:
                     self.finish(bad == reason, reason, why)
+                self.drops(bad == sch.LEFT_HAND, phase, why)
                 if not self.alive.any():
                     return False
             if phase.sample:
                 self.samples.append(self.rel_pos())
             if self.cfg.early_exit and sch.is_drop_test_step(phase, k):
-                self.lift_failures(self.dropped(), self.obj_rise())
+                self.drops(self.dropped(), phase)
                 if not self.alive.any():
                     return False
         if self.cfg.early_exit and phase.drop_test_at_end:

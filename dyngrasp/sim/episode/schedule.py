@@ -19,6 +19,20 @@ The episode (SI units):
 
 Honesty checks (non-finite state, solver warnings, object speed, hand-object penetration) run every
 :data:`CHECK_EVERY` steps, and on a phase's last step where :attr:`Phase.check_last` says so.
+
+**A drop ends the episode when it happens.** From the lift on, the drop test (the object further than
+``drop_distance`` from its grasp pose in the wrist frame) runs every :data:`CHECK_EVERY` steps, so a
+dropped object is reported as ``dropped_during_lift`` or ``dropped_during_push`` within 10 ms of
+leaving the hand (:func:`drop_failure`). An object that is faster than ``max_speed`` while no part of
+the hand touches it has left the hand too (a 3 g object pushed by 5 N reaches 20 m/s within 25 ms of
+flight): that is a drop, not an instability (:func:`speed_failure`). ``unstable_simulation`` is kept
+for real instabilities: a non-finite state, a MuJoCo warning, or an exploding speed of an object that
+the hand still touches.
+
+**Closing sequence.** Table 1 gives every joint as a function of one q; the episode ramps the four
+fingers first, then the thumb (``EpisodeConfig.closing = "fingers_first"``), a choice measured
+against ``"thumb_first"`` on the development set by the hand stage
+(:func:`dyngrasp.studies.hand_study.closing_sequence`).
 """
 from __future__ import annotations
 
@@ -27,7 +41,6 @@ from dataclasses import dataclass
 import numpy as np
 
 CHECK_EVERY = 5  # steps between honesty checks (warnings are counted, so none is missed)
-LIFT_DROP_TEST_EVERY = 25  # steps between drop tests during the lift (early exit)
 NEVER_LIFTED_RISE_M = 0.02  # an object that rose less than this was never lifted (more: it was dropped)
 SUCCESS_VARIANCE_CM2 = 1.0  # success: x below this (the object moves less than 1 cm RMS)
 Q_SUCCESS_THRESHOLD = 2.0 * (np.exp(-SUCCESS_VARIANCE_CM2) - 0.5)
@@ -48,6 +61,8 @@ FAILURE_REASONS = (
     "perception_failed",  # the object could not be found in the depth image
 )
 CHECK_FAILURES = ("unstable_simulation", "penetration")  # what the honesty checks report
+LEFT_HAND = "left_hand"  # what the speed check reports for a fast object that the hand does not touch
+CLOSING_SEQUENCES = ("fingers_first", "thumb_first")
 
 
 @dataclass(frozen=True)
@@ -83,26 +98,37 @@ def lift_seconds(cfg, arm_cfg, segment_duration) -> float:
     return max(cfg.lift_s, segment_duration(cfg.lift_height, arm_cfg))
 
 
+def closing_phases(cfg, dt: float) -> tuple[Phase, Phase]:
+    """The two closing phases in the order of ``cfg.closing`` (:data:`CLOSING_SEQUENCES`)."""
+    if cfg.closing not in CLOSING_SEQUENCES:
+        raise ValueError(f"unknown closing sequence {cfg.closing!r}; expected one of {', '.join(CLOSING_SEQUENCES)}")
+    fingers = Phase(CLOSE_FINGERS, n_steps(cfg.close_fingers_s, dt), guarded_press=True)
+    thumb = Phase(CLOSE_THUMB, n_steps(cfg.close_thumb_s, dt), guarded_press=True)
+    return (fingers, thumb) if cfg.closing == "fingers_first" else (thumb, fingers)
+
+
 def grasp_phases(cfg, dt: float, approach_s: float) -> tuple[Phase, ...]:
-    """Approach, settle, close the fingers, close the thumb, hold."""
-    return tuple(Phase(name, n_steps(s, dt), guarded_press=True) for name, s in (
-        (APPROACH, approach_s), (SETTLE, cfg.settle_after_approach_s), (CLOSE_FINGERS, cfg.close_fingers_s),
-        (CLOSE_THUMB, cfg.close_thumb_s), (HOLD, cfg.hold_s)))
+    """Approach, settle, the two closing phases (:func:`closing_phases`), hold."""
+    approach = tuple(Phase(name, n_steps(s, dt), guarded_press=True)
+                     for name, s in ((APPROACH, approach_s), (SETTLE, cfg.settle_after_approach_s)))
+    return approach + closing_phases(cfg, dt) + (Phase(HOLD, n_steps(cfg.hold_s, dt), guarded_press=True),)
 
 
 def lift_phases(cfg, dt: float, lift_s: float) -> tuple[Phase, ...]:
-    """Lift (drop test every :data:`LIFT_DROP_TEST_EVERY` steps, no last-step check), hold lifted."""
-    return (Phase(LIFT, n_steps(lift_s, dt), check_last=False, drop_test_every=LIFT_DROP_TEST_EVERY),
-            Phase(HOLD_LIFTED, n_steps(cfg.hold_after_lift_s, dt)))
+    """Lift (no last-step check) and hold lifted, both with a drop test every :data:`CHECK_EVERY` steps."""
+    return (Phase(LIFT, n_steps(lift_s, dt), check_last=False, drop_test_every=CHECK_EVERY),
+            Phase(HOLD_LIFTED, n_steps(cfg.hold_after_lift_s, dt), drop_test_every=CHECK_EVERY))
 
 
 def push_phases(cfg, dt: float) -> tuple[Phase, ...]:
-    """Each push and the rest after it; the object's position sampled every step, a drop test after each."""
+    """Each push and the rest after it; the object's position sampled every step, a drop test every
+    :data:`CHECK_EVERY` steps and after the last."""
     out = []
     for j in range(cfg.n_pushes):
-        out.append(Phase(PUSH, n_steps(cfg.push_s, dt), check_last=False, drop_test_at_end=True, sample=True, push=j))
-        out.append(Phase(REST, n_steps(cfg.rest_between_pushes_s, dt), check_last=False, drop_test_at_end=True,
-                         sample=True))
+        out.append(Phase(PUSH, n_steps(cfg.push_s, dt), check_last=False, drop_test_every=CHECK_EVERY,
+                         drop_test_at_end=True, sample=True, push=j))
+        out.append(Phase(REST, n_steps(cfg.rest_between_pushes_s, dt), check_last=False, drop_test_every=CHECK_EVERY,
+                         drop_test_at_end=True, sample=True))
     return tuple(out)
 
 
@@ -112,8 +138,23 @@ def is_check_step(step: int, phase: Phase, k: int) -> bool:
 
 
 def is_drop_test_step(phase: Phase, k: int) -> bool:
-    """Whether the lift's drop test runs after step ``k`` of ``phase``."""
+    """Whether the drop test runs after step ``k`` of ``phase`` (early exit only)."""
     return bool(phase.drop_test_every) and k % phase.drop_test_every == 0
+
+
+def drop_failure(phase: Phase, rise: float) -> str:
+    """The failure of an object that left the hand during ``phase``: ``dropped_during_push`` in the
+    pushes (and the rests between them), :func:`lift_failure` of how far it had risen in the lift and
+    the hold after it, and ``not_lifted`` before the lift."""
+    if phase.sample:
+        return "dropped_during_push"
+    return lift_failure(rise) if phase.name in (LIFT, HOLD_LIFTED) else "not_lifted"
+
+
+def speed_failure(hand_contacts: int) -> str:
+    """An object faster than ``max_speed``: an instability while the hand touches it, else it has left
+    the hand (:data:`LEFT_HAND`, which the stepper turns into :func:`drop_failure`)."""
+    return "unstable_simulation" if hand_contacts > 0 else LEFT_HAND
 
 
 # --------------------------------------------------------------------------- outcome rules
