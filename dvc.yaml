@@ -421,6 +421,7 @@ stages:
       - dyngrasp/plan
       - dyngrasp/report
       - dyngrasp/sim
+      - dyngrasp/studies
       - profiles
       - plots/fig2_hand
       - plots/fig2_grasps

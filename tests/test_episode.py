@@ -202,3 +202,31 @@ def test_speed_in_the_hand_is_an_instability(sphere, cfg):
     r = episode.run_episode(sphere.scene, sphere.state, sphere.centroid, sphere.gesture,
                             GOOD_SPHERE_ACTION, np.random.default_rng(0), cfg.episode, recorder=AtCheck("", 0))
     assert r.failure == "unstable_simulation" and "object speed" in r.detail and "out of the hand" not in r.detail
+
+
+# grasps of a 3 x 2.5 x 2 cm, 7.5 g box (a small object: the precision gesture by the rule) that hold;
+# found by trying plausible actions with each gesture (seed [1, j]); none in the precision gesture did
+SMALL_BOX_GRASPS = [
+    ("medium_wrap", 28, [0.0033, 0.003, 0.0069, 0.0993, 0.2925, -0.0915, 0.9697]),
+    ("medium_wrap", 40, [0.0027, -0.0043, -0.0066, -0.0856, 0.2706, -0.0415, 0.885]),
+    ("power", 51, [-0.0047, 0.0081, -0.0072, -0.0844, 0.3561, -0.1713, 0.9357]),
+    ("medium_wrap", 70, [-0.0006, 0.005, 0.0073, -0.0618, 0.2776, -0.0523, 0.8964]),
+]
+
+
+@pytest.fixture(scope="module")
+def small_box(cfg):
+    obj = objects.make_shape("box", {"x": 0.03, "y": 0.025, "z": 0.02}, np.random.default_rng(0), density=500)
+    half = dataclasses.replace(cfg, episode=dataclasses.replace(cfg.episode, timestep=cfg.episode.timestep / 2))
+    return obj, place(obj, (0.0, 0.0), 0.0, cfg), place(obj, (0.0, 0.0), 0.0, half), half.episode
+
+
+@pytest.mark.parametrize("gesture,seed,action", SMALL_BOX_GRASPS)
+def test_small_object_label_does_not_depend_on_the_timestep(small_box, cfg, gesture, seed, action):
+    """A fixed set of small-object grasps keeps its label (success, x within 1 cm^2) at half the timestep."""
+    obj, p, ph, half_ep = small_box
+    assert p.gesture == "precision" and max(obj.extents) <= 0.03
+    a = episode.run_episode(p.scene, p.state, p.centroid, gesture, action, np.random.default_rng(seed), cfg.episode)
+    b = episode.run_episode(ph.scene, ph.state, ph.centroid, gesture, action, np.random.default_rng(seed), half_ep)
+    assert a.success and b.success, (a.failure, b.failure)
+    assert abs(a.x_cm2 - b.x_cm2) < 0.5
