@@ -79,6 +79,10 @@ stages:
           cache: false
       - figures/hand_prism_grasp.png:
           cache: false
+      - figures/hand_timestep_agreement.png:
+          cache: false
+      - figures/hand_pinch_geometry.png:
+          cache: false
       - plots/fig2_grasps:
           cache: false
     metrics:
@@ -413,15 +417,10 @@ stages:
     deps:
       - notebooks/06_figures.ipynb
       - dyngrasp/config
-      - dyngrasp/datasets
       - dyngrasp/evaluate
-      - dyngrasp/hardware
       - dyngrasp/infra
-      - dyngrasp/learn
-      - dyngrasp/plan
       - dyngrasp/report
       - dyngrasp/sim
-      - dyngrasp/studies
       - profiles
       - plots/fig2_hand
       - plots/fig2_grasps

@@ -36,6 +36,8 @@ hand_study:                  # the hand stage's measurements (dyngrasp.hand_stud
   gallery_tries: 40          # Figure 2: plausible actions tried per gesture and object until one holds
   closing_shapes: 60         # closing sequence: one plausible action per gesture on each, both sequences
   timestep_per_class: 60     # the same grasps at dt and dt/2, per size class (small, medium, large, thin)
+  reach_objects: 50          # test50 objects grasped with reach_actions sampled actions each (what the hand can reach)
+  reach_actions: 200
   seed: 17
   n_workers: 2
 

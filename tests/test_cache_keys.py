@@ -40,6 +40,28 @@ def test_twin_trial_cache_key_covers_the_code(monkeypatch):
     assert robustness.study_key(study, eval_cfg, cal) == k0
     monkeypatch.setattr(layers, "source_hash", lambda modules, root=None: "changed-code")
     assert robustness.study_key(study, eval_cfg, cal) != k0
+    monkeypatch.undo()
+    import dyngrasp.infra.io as io
+
+    monkeypatch.setattr(io, "tree_sha256", lambda folder: "changed-hand")
+    assert robustness.study_key(study, eval_cfg, cal) != k0  # the hand's model files are part of the key
+
+
+def test_tree_digest_covers_inputs_not_notes(tmp_path):
+    from dyngrasp.infra.io import tree_sha256
+
+    (tmp_path / "a.xml").write_text("<a/>")
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "sub" / "b.obj").write_text("v 0 0 0")
+    h0 = tree_sha256(tmp_path)
+    (tmp_path / "README.md").write_text("notes")
+    (tmp_path / ".hidden").write_text("x")
+    assert tree_sha256(tmp_path) == h0
+    (tmp_path / "sub" / "b.obj").write_text("v 0 0 1")
+    assert tree_sha256(tmp_path) != h0
+    (tmp_path / "sub" / "b.obj").write_text("v 0 0 0")
+    (tmp_path / "sub" / "b.obj").rename(tmp_path / "sub" / "c.obj")  # a renamed input is a new input
+    assert tree_sha256(tmp_path) != h0
 
 
 def test_decomposition_cache_key_covers_the_code(monkeypatch, tmp_path):

@@ -98,6 +98,40 @@ def test_other_params_start_over(reference, tmp_path):
     assert _checksums(out) == _checksums(reference)
 
 
+def test_other_code_starts_over(reference, tmp_path, monkeypatch):
+    """Shards left by other code (the episode, the hand model) are never resumed: a changed code
+    key throws away a finished dataset's shards and every half-done one's."""
+    import shutil
+
+    out = tmp_path / "grasps"
+    shutil.copytree(reference, out)
+    stale = out / "shard-00000.parquet"
+    stale.write_bytes(b"rows made by other code")
+    (out / "manifest.json").unlink()  # a half-done run: its shards would be resumed under the same key
+    monkeypatch.setattr(dataset, "code_key", lambda modules=(): "other-code")
+    dataset.generate(dataset.GenConfig(**TINY), out, n_workers=0, progress=False)
+    assert _checksums(out) == _checksums(reference)
+    assert json.loads((out / "manifest.json").read_text())["code_key"] == "other-code"
+
+
+def test_code_key_covers_the_hand_model(tmp_path, monkeypatch):
+    import shutil
+
+    from dyngrasp.infra.paths import HAND_DIR
+
+    k0 = dataset.code_key()
+    hand_copy = tmp_path / "hand"
+    shutil.copytree(HAND_DIR, hand_copy)
+    monkeypatch.setattr(dataset, "HAND_DIR", hand_copy)
+    assert dataset.code_key() == k0
+    (hand_copy / "README.md").write_text("notes only")  # documentation is not an input
+    assert dataset.code_key() == k0
+    xml = hand_copy / "hand.xml"
+    xml.write_text(xml.read_text().replace('friction="1.2 0.01 0.0001"', 'friction="1.1 0.01 0.0001"'))
+    assert dataset.code_key() != k0
+    assert dataset.code_key(("dyngrasp.datasets.onpolicy",)) != dataset.code_key()
+
+
 def test_finished_dataset_is_not_regenerated(reference):
     before = (reference / "manifest.json").stat().st_mtime_ns
     dataset.generate(dataset.GenConfig(**TINY), reference, n_workers=0, progress=False)

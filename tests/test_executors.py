@@ -126,7 +126,10 @@ def test_generate_survives_a_worker_killed_mid_shard(tmp_path, client, local_set
     man = dataset.generate(ONE_PER_SHARD, out, executor=ExecutorConfig("dask", 2), client=client, progress=False,
                            object_rows=partial(_dies_on_object, str(tmp_path)))
     assert (tmp_path / "died").exists()  # a worker was lost in shard 2 ...
-    assert man == ref_man and _digests(out) == _digests(ref)  # ... and its shard was recomputed, once
+    # ... and its shard was recomputed, once (the rows' code, a test's object_rows, has its own key)
+    assert man["code_key"] != ref_man["code_key"]
+    assert {k: v for k, v in man.items() if k != "code_key"} == {k: v for k, v in ref_man.items() if k != "code_key"}
+    assert _digests(out) == _digests(ref)
     df = dataset.load(out)
     assert sorted(df["sample"]) == list(range(ONE_PER_SHARD.n_objects)) and not list(out.glob(".*tmp"))
 

@@ -190,3 +190,40 @@ def test_pads_stop_on_each_other(sc, gesture):
         assert touched
     pairs = {m.pair(i).name for i in range(m.npair)}
     assert {"thumb_index_distal", "thumb_middle_distal"} <= pairs
+
+
+def test_pinch_geometry_measures_where_the_pads_face():
+    """The precision tips close on each other as q rises, the facing angles are angles, and the
+    summary finds the facing range and the closest approach of the measured rows."""
+    from dyngrasp.studies import hand_study
+
+    geo = hand_study.pinch_geometry(qs=(0.0, 0.3, 0.6))
+    assert list(geo.q) == [0.0, 0.3, 0.6]
+    assert geo.tip_gap_m.is_monotonic_decreasing and geo.tip_gap_m.iloc[0] > 0.05
+    for col in ("index_faces_thumb_deg", "thumb_faces_index_deg", "index_pad_up_deg"):
+        assert geo[col].between(0.0, 180.0).all()
+    # the index pad turns from facing away from the palm (open hand) toward it as the finger curls
+    assert geo.index_pad_up_deg.is_monotonic_decreasing
+    import pandas as pd
+
+    fake = pd.DataFrame({"q": [0.1, 0.2, 0.3], "tip_gap_m": [0.09, 0.05, 0.01],
+                         "index_faces_thumb_deg": [80.0, 10.0, 90.0], "thumb_faces_index_deg": [10.0, 20.0, 10.0],
+                         "index_pad_up_deg": [120.0, 60.0, 5.0]})
+    s = hand_study.pinch_summary(fake, facing_deg=45.0)
+    assert s["facing_q"] == [0.2, 0.2] and s["facing_tip_gap_m"] == [0.05, 0.05]
+    assert s["closest_q"] == 0.3 and s["closest_index_pad_up_deg"] == 5.0
+    assert hand_study.pinch_summary(fake, facing_deg=5.0)["facing_q"] == []
+
+
+def test_test50_reach_reasons_and_bad_counts():
+    import pandas as pd
+
+    from dyngrasp.studies import hand_study
+
+    with pytest.raises(ValueError, match="n_actions"):
+        hand_study.test50_reach(None, 1, 0, 0, pd.DataFrame())
+    df = pd.DataFrame({"object": ["a", "b", "c"], "actions": [5, 5, 5], "lifted_held": [2, 0, 0], "success": [1, 0, 0],
+                       "reason": ["", "span", "none found"]})
+    s = hand_study.test50_reach_summary(df)
+    assert s == {"n_objects": 3, "actions_per_object": 5, "lifted_held_objects": 1, "succeeded_objects": 1,
+                 "never_held": {"b": "span", "c": "none found"}}

@@ -73,3 +73,10 @@ def test_stage_deps_are_the_layer_folders_it_runs():
         extra = sorted(d.rstrip("/") for d in deps if d.startswith("dyngrasp/") and d.rstrip("/") not in need
                        and not d.endswith(".yaml"))
         assert not extra, f"stage {name} depends on {extra}, which it never imports"
+
+
+def test_stage_entry_points_are_what_the_command_runs():
+    st = {"cmd": "papermill notebooks/06_figures.ipynb reports/06_figures.ipynb -p params_file params.yaml",
+          "deps": ["notebooks/06_figures.ipynb", "reports/00b_hand.ipynb", "benchmarks/planner.py", "dyngrasp/sim"]}
+    assert [p.relative_to(layers.REPO_ROOT).as_posix() for p in layers.stage_entry_points(st)] == [
+        "notebooks/06_figures.ipynb"]  # a report it reads is data, a script it does not run is not code

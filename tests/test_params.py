@@ -34,6 +34,7 @@ def test_default_params_are_valid(good):
     (lambda p: p.pop("world"), "missing section 'world'"),
     (lambda p: p["hand_study"].update(card_actions=0), "hand_study.card_actions = 0 must be >= 1"),
     (lambda p: p["hand_study"].update(n_ycb=-1), "hand_study.n_ycb = -1 must be >= 0"),
+    (lambda p: p["hand_study"].update(reach_actions=0), "hand_study.reach_actions = 0 must be >= 1"),
     (lambda p: p["train"]["dgqnn"].update(view_cell_m=0.005), "train.dgqnn.view_cell_m must be 0 or one of"),
     (lambda p: p["train"]["gsnn"].update(class_weight="inverse"), "train.gsnn.class_weight must be none or balanced"),
     (lambda p: p["train"]["dgqnn"].update(members=0), "train.dgqnn.members = 0 must be >= 1"),

@@ -95,6 +95,28 @@ def test_every_number_in_results_equals_its_metric_key():
         assert any(k == c or k.startswith(c + " (") for k in claims), c
 
 
+def test_hand_section_shows_every_acceptance_row(tmp_path):
+    """The hand's section lists every acceptance row of metrics/hand.json with its value, n and
+    verdict, and counts the reached ones from them."""
+    acc = [{"measure": "cards: sampled-action success", "value": 0.0333, "n": 3000, "target": 0.05,
+            "verdict": "not reached"},
+           {"measure": "precision: smallest tip gap with the pads facing each other [m]", "value": 0.0399, "n": 21,
+            "target": 0.03, "verdict": "not reached"},
+           {"measure": "labels equal at half the timestep: small", "value": 1.0, "n": 60, "target": 0.95,
+            "verdict": "no successes"}]
+    (tmp_path / "metrics").mkdir()
+    (tmp_path / "metrics" / "hand.json").write_text(json.dumps({"acceptance": acc}))
+    md = results.hand_section(tmp_path)
+    assert "0 of 3 criteria reached" in md
+    assert "| cards: sampled-action success | 3.3 % | 3000 | 5.0 % | not reached |" in md
+    assert "| 4.0 cm | 21 | 3.0 cm | not reached |" in md
+    assert "| 100.0 % | 60 | 95.0 % | no successes |" in md
+    assert results.hand_section(tmp_path / "nothing") == ""
+    committed = json.loads((REPO / "metrics" / "hand.json").read_text())["acceptance"]
+    assert results.hand_section(REPO) in (REPO / "RESULTS.md").read_text()
+    assert len(committed) == results.hand_section(REPO).count("\n| ") - 1
+
+
 def test_the_check_catches_a_stale_number(tmp_path):
     md = (REPO / "RESULTS.md").read_text()
     row = next(r for r in _table(md) if r["claim"] == "Grasp success, YCB test50")

@@ -174,7 +174,7 @@ def _validate_train(tr: dict, src: str) -> None:
 def _validate_hand_study(hs: dict, src: str) -> None:
     """params ``hand_study``: the hand stage's counts and seed."""
     for k in ("n_shapes", "per_object", "agreement_episodes", "card_placements", "card_actions",
-              "prism_actions", "closing_shapes", "timestep_per_class"):
+              "prism_actions", "closing_shapes", "timestep_per_class", "reach_objects", "reach_actions"):
         check_count(hs.get(k), f"hand_study.{k}", 1, src=src)
     check_count(hs.get("n_ycb"), "hand_study.n_ycb", 0, src=src)
     check_count(hs.get("seed"), "hand_study.seed", 0, src=src)

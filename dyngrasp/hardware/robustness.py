@@ -212,12 +212,13 @@ def jobs(study: TwinStudyConfig, eval_cfg, cal: Calibration, log_root=None) -> l
 
 def study_key(study: TwinStudyConfig, eval_cfg, cal: Calibration) -> str:
     """A digest of everything a trial's row depends on: the study, the evaluation's configuration,
-    the checkpoints' bytes, the calibration and the source of the code that runs it (this module and
-    everything it imports); the cache of :func:`run_study` is keyed by it."""
+    the checkpoints' bytes, the calibration, the source of the code that runs it (this module and
+    everything it imports) and the hand's model files; the cache of :func:`run_study` is keyed by it."""
     import hashlib
 
-    from dyngrasp.infra.io import file_sha256
+    from dyngrasp.infra.io import file_sha256, tree_sha256
     from dyngrasp.infra.layers import source_hash
+    from dyngrasp.infra.paths import HAND_DIR
 
     h = hashlib.sha256()
     h.update(repr(study).encode())
@@ -227,6 +228,7 @@ def study_key(study: TwinStudyConfig, eval_cfg, cal: Calibration) -> str:
     h.update(np.round(cal.T_table_camera, 12).tobytes() + np.round(cal.T_table_base, 12).tobytes())
     h.update(repr(cal.intrinsics).encode())
     h.update(source_hash([__name__]).encode())  # the code the trials run: a code change recomputes them
+    h.update(tree_sha256(HAND_DIR).encode())  # and the hand's model files
     return h.hexdigest()[:16]
 
 

@@ -202,8 +202,11 @@ def stage_folders(entry_points: list[Path], root: Path = PACKAGE_DIR) -> set[str
 
 
 def stage_entry_points(stage: dict) -> list[Path]:
-    """The notebooks and scripts a ``dvc.yaml`` stage runs (its deps outside the library)."""
-    return [REPO_ROOT / d for d in stage.get("deps", []) if d.endswith((".ipynb", ".py")) and not d.startswith("dyngrasp/")]
+    """The notebooks and scripts a ``dvc.yaml`` stage runs: its deps outside the library that its
+    command names (an executed report that a stage reads is data, not code it runs)."""
+    words = set(str(stage.get("cmd", "")).split())
+    return [REPO_ROOT / d for d in stage.get("deps", [])
+            if d.endswith((".ipynb", ".py")) and not d.startswith("dyngrasp/") and d in words]
 
 
 def main(argv=None) -> int:

@@ -338,6 +338,34 @@ def stage_times(root: str | Path = ".") -> dict[str, float]:
     return out
 
 
+HAND_COLUMNS = ("measure", "measured", "n", "target", "verdict")
+
+
+def _hand_value(measure: str, v) -> str:
+    if _missing(v):
+        return "n/a"
+    return f"{100 * v:.1f} cm" if measure.endswith("[m]") else f"{100 * v:.1f} %"
+
+
+def hand_section(root: str | Path = ".") -> str:
+    """The hand's measured acceptance (``metrics/hand.json: acceptance``, the ``hand`` stage) as a
+    section of ``RESULTS.md``: what the hand reaches before any learning, every shortfall included."""
+    hand = Sources(root).file("metrics/hand.json")
+    if not hand or not hand.get("acceptance"):
+        return ""
+    acc = hand["acceptance"]
+    reached = sum(r["verdict"] == "reached" for r in acc)
+    lines = ["", "## The hand: what it reaches before any learning", "",
+             f"Measured by the `hand` stage (`notebooks/00b_hand.ipynb`, `dyngrasp.studies.hand_study`; "
+             f"`metrics/hand.json: acceptance`, `dvc repro hand`): {reached} of {len(acc)} criteria reached. "
+             "A class whose grasps never succeed at either timestep is reported as \"no successes\", not as converged.",
+             "", "| " + " | ".join(HAND_COLUMNS) + " |", "|" + "---|" * len(HAND_COLUMNS)]
+    for r in acc:
+        m = r["measure"].replace("|", "/")
+        lines.append(f"| {m} | {_hand_value(m, r['value'])} | {r['n']} | {_hand_value(m, r['target'])} | {r['verdict']} |")
+    return "\n".join(lines) + "\n"
+
+
 def write_results(path: str | Path = "RESULTS.md", root: str | Path = ".", extra_sections: str = "") -> Path:
     """Write ``RESULTS.md`` from the metric and timing files under ``root``."""
     root = Path(root)
@@ -346,7 +374,7 @@ def write_results(path: str | Path = "RESULTS.md", root: str | Path = ".", extra
             "timing files of the last `dvc repro`; the paper's values come from `dyngrasp/report/published.yaml`. Rates carry "
             "95 % Wilson intervals, Q1 means a normal-approximation 95 % interval. Each row names the file and key "
             "its number comes from and the command that regenerates it; `tests/test_results.py` checks every number "
-            "against its key.\n\n" + markdown_table(rows(root)) + extra_sections)
+            "against its key.\n\n" + markdown_table(rows(root)) + hand_section(root) + extra_sections)
     path = Path(path)
     path.write_text(text)
     return path

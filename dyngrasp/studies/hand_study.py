@@ -10,6 +10,11 @@
 * :func:`card_trials`: sampled actions on random 1-2 mm cards, each card tried with many
   actions (the best-of-sampled success per placement) and every success re-run at half the
   timestep (the card result must not depend on the timestep).
+* :func:`timestep_agreement`: the same grasps at the timestep and at half of it, per size class.
+* :func:`closing_sequence`: fingers first against thumb first, on the same plausible grasps.
+* :func:`pinch_geometry`: where the precision gesture's index and thumb pads face each other.
+* :func:`reach_geometry`, :func:`test50_reach`: the test objects' resting footprints against the
+  hand's open span, and whether any sampled action lifts and holds each of them.
 * :func:`gesture_gallery`, :func:`gallery_frames`, :func:`save_gallery`: the paper's Figure 2,
   each gesture on a box, a sphere and a cylinder (:data:`GALLERY_OBJECTS`), rendered held.
 
@@ -368,6 +373,126 @@ def reach_geometry(names, span_m: float) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def _reach_item(args):
+    cfg, name, k, n_actions, seed = args
+    from dyngrasp.sim import testsets
+
+    rng = stream(seed, k)
+    obj = testsets.test_object("ycb", testsets.test_set_names("ycb").index(name))
+    xy, yaw = random_placement(rng, cfg.workspace_half)
+    p = place(obj, xy, yaw, cfg)
+    lifted = success = 0
+    by_gesture = {g: 0 for g in gestures.GESTURES}
+    for j in range(n_actions):
+        g = stream(seed, k, grasp_key(j))
+        gesture = gestures.GESTURES[j % len(gestures.GESTURES)]
+        u = cfg.action_space.sample(g, p.phi0)
+        r = episode.run_episode(p.scene, p.state, p.centroid, gesture, u, g, cfg.episode)
+        lifted += bool(r.lifted)
+        success += bool(r.success)
+        by_gesture[gesture] += bool(r.lifted)
+    return {"object": name, "actions": n_actions, "lifted_held": lifted, "success": success,
+            **{f"lifted_held_{g}": v for g, v in by_gesture.items()}}
+
+
+def test50_reach(cfg: GenConfig, n_objects: int, n_actions: int, seed: int, reach: pd.DataFrame,
+                 n_workers: int = 0, progress: bool = True) -> pd.DataFrame:
+    """Whether any of ``n_actions`` actions sampled in the paper's space C lifts and holds each of the
+    first ``n_objects`` test50 objects (its resting pose: :func:`reach_geometry`; one placement;
+    the three gestures in turn; nominal physics). A measurement of what the hand can reach, never
+    used to choose anything. ``reach`` (:func:`reach_geometry` of the same objects) adds the
+    footprint and the geometric bound, so every object that no action holds carries its reason:
+    ``span`` (its narrowest footprint side exceeds the open hand) or ``none found``."""
+    from dyngrasp.sim import testsets
+
+    for k, v in (("n_objects", n_objects), ("n_actions", n_actions)):
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
+            raise ValueError(f"test50_reach: {k} must be a positive integer, got {v!r}")
+    names = testsets.test_set_names("ycb")[:n_objects]
+    jobs = [(cfg, name, k, n_actions, seed) for k, name in enumerate(names)]
+    df = pd.DataFrame(pmap(_reach_item, jobs, n_workers, desc="test50 reach", progress=progress))
+    df = df.merge(reach, on="object", how="left")
+    df["reason"] = np.where(df.lifted_held > 0, "", np.where(df.exceeds_span.fillna(False), "span", "none found"))
+    return df
+
+
+def test50_reach_summary(df: pd.DataFrame) -> dict:
+    """Objects some sampled action lifts and holds; each exception with its reason."""
+    never = df[df.lifted_held == 0]
+    return {"n_objects": int(len(df)), "actions_per_object": int(df.actions.max()) if len(df) else 0,
+            "lifted_held_objects": int((df.lifted_held > 0).sum()),
+            "succeeded_objects": int((df.success > 0).sum()),
+            "never_held": {r.object: r.reason for r in never.itertuples()}}
+
+
+# --------------------------------------------------------------------------- the precision pinch
+
+PINCH_QS = tuple(np.round(np.arange(0.0, 1.0001, 0.05), 2))
+
+
+def _palmar_direction(m, d, tip_site: str, joint: str) -> np.ndarray:
+    """Where the tip moves when ``joint`` flexes a little (the pad's palmar normal), world frame."""
+    d2 = mujoco.MjData(m)
+    d2.qpos[:] = d.qpos
+    mujoco.mj_kinematics(m, d2)
+    p0 = d2.site(tip_site).xpos.copy()
+    d2.joint(joint).qpos[0] += 1e-3
+    mujoco.mj_kinematics(m, d2)
+    v = d2.site(tip_site).xpos - p0
+    return v / np.linalg.norm(v)
+
+
+def pinch_geometry(qs=PINCH_QS, settle_s: float = 1.0) -> pd.DataFrame:
+    """The precision gesture closed in free air to each ``q``: the index and thumb tips (hand frame,
+    m), their gap, and whether the pads face each other. ``index_faces_thumb_deg`` is the angle
+    between the index pad's palmar normal (where its tip moves as its distal joint flexes) and the
+    direction from the index tip to the thumb tip; ``thumb_faces_index_deg`` the same for the
+    thumb. A two-sided pinch needs both small (pads face to face) where the gap is an object's
+    size; ``index_pad_up_deg`` is the angle of the index pad's normal from the hand's +z (toward
+    the palm: the pad scoops an object up into the hand rather than pressing it on the thumb)."""
+    sc = build_scene(None)
+    m = sc.model
+    hid = m.body("hand").id
+    rows = []
+    for q in qs:
+        d = sc.new_data()
+        set_wrist_pose(m, d, [0.0, 0.0, 0.3], teleport=True)
+        episode.preshape(m, d, "precision")
+        hand.apply_controls(m, d, hand.gesture_controls(m, "precision", float(q)))
+        for _ in range(int(round(settle_s / m.opt.timestep))):
+            mujoco.mj_step(m, d)
+        R = d.xmat[hid].reshape(3, 3)
+        it, tt = d.site("index_tip").xpos.copy(), d.site("thumb_tip").xpos.copy()
+        n_i = _palmar_direction(m, d, "index_tip", "index_dip")
+        n_t = _palmar_direction(m, d, "thumb_tip", "thumb_ip")
+        u = (tt - it) / np.linalg.norm(tt - it)
+        rows.append({"q": float(q), "tip_gap_m": float(np.linalg.norm(tt - it)),
+                     **{f"index_tip_{a}_m": float(v) for a, v in zip("xyz", R.T @ (it - d.xpos[hid]))},
+                     **{f"thumb_tip_{a}_m": float(v) for a, v in zip("xyz", R.T @ (tt - d.xpos[hid]))},
+                     "index_faces_thumb_deg": float(np.degrees(np.arccos(np.clip(n_i @ u, -1, 1)))),
+                     "thumb_faces_index_deg": float(np.degrees(np.arccos(np.clip(-n_t @ u, -1, 1)))),
+                     "index_pad_up_deg": float(np.degrees(np.arccos(np.clip((R.T @ n_i)[2], -1, 1))))})
+    return pd.DataFrame(rows)
+
+
+PAD_FACING_DEG = 45.0
+"""Pads "face each other" when each pad's normal is within this angle of the other tip."""
+
+
+def pinch_summary(df: pd.DataFrame, facing_deg: float = PAD_FACING_DEG) -> dict:
+    """Where the precision gesture could pinch: the q range in which the pads face each other and
+    the tip gaps there (an object between them must be that size), and where the tips come closest."""
+    facing = df[(df.index_faces_thumb_deg <= facing_deg) & (df.thumb_faces_index_deg <= facing_deg)]
+    closest = df.loc[df.tip_gap_m.idxmin()]
+    return {"facing_deg": facing_deg,
+            "facing_q": [float(facing.q.min()), float(facing.q.max())] if len(facing) else [],
+            "facing_tip_gap_m": [round(float(facing.tip_gap_m.min()), 4), round(float(facing.tip_gap_m.max()), 4)]
+            if len(facing) else [],
+            "closest_q": float(closest.q), "closest_tip_gap_m": round(float(closest.tip_gap_m), 4),
+            "closest_index_faces_thumb_deg": round(float(closest.index_faces_thumb_deg), 1),
+            "closest_index_pad_up_deg": round(float(closest.index_pad_up_deg), 1)}
+
+
 def _card(cfg: GenConfig, i: int, seed: int):
     """Card ``i`` of a card study: its parameters, model and placement."""
     rng = stream(seed, i)
@@ -461,6 +586,8 @@ def summarize(geometry: pd.DataFrame, plausible: pd.DataFrame, agreement: pd.Dat
         "plausible_success_fraction": float(plausible.success.mean()),
         "plausible_success_by_set": {k: float(v) for k, v in plausible.groupby("set").success.mean().items()},
         "plausible_n": int(len(plausible)),
+        "plausible_by_gesture": {k: float(v) for k, v in plausible.groupby("gesture").success.mean().items()},
+        "plausible_n_by_gesture": {k: int(v) for k, v in plausible.groupby("gesture").size().items()},
         # the hand's net vertical force on the object after closing, in object weights (median;
         # negative presses it onto the table: the previous hand pressed at a median 28 weights)
         "closing_force_z_over_weight_median": float(np.nanmedian(plausible.closing_force_z_over_weight)),
@@ -510,7 +637,19 @@ def acceptance_table(metrics: dict, timestep: pd.DataFrame) -> list[dict]:
     row("prism: held grasps touching the resting face", metrics["prism_resting_face_touch_fraction_held"], n_held, 0.5,
         ok=bool(n_held >= 20 and metrics["prism_resting_face_touch_fraction_held"] >= 0.5))
     for g, v in metrics["plausible_by_gesture"].items():
-        row(f"plausible actions succeed: {g}", v, metrics["plausible_n"], 0.6)
+        row(f"plausible actions succeed: {g}", v, metrics["plausible_n_by_gesture"][g], 0.6)
+    reach = metrics.get("test50_reach")
+    if reach and reach["n_objects"]:
+        # every object held by some sampled action, or its exception proved by the span bound
+        proved = all(why == "span" for why in reach["never_held"].values())
+        row(f"test50: some of {reach['actions_per_object']} sampled actions lifts and holds it",
+            reach["lifted_held_objects"] / reach["n_objects"], reach["n_objects"], 1.0, ok=proved)
+    pinch = metrics.get("pinch")
+    if pinch:
+        # a two-sided pinch of a small object (<= 3 cm) needs the pads to face each other at such a gap
+        gap = min(pinch["facing_tip_gap_m"]) if pinch["facing_tip_gap_m"] else float("inf")
+        row("precision: smallest tip gap with the pads facing each other [m]", gap, len(PINCH_QS), 0.03,
+            ok=gap <= 0.03)
     return rows
 
 
