@@ -3,11 +3,13 @@
 # `params:` lists the sections and keys its notebook reads, so DVC re-runs it when one of them changes.
 # Executed notebooks, metrics (results only; wall times go to timings/), plot data (plots/),
 # figures, RESULTS.md and the trained checkpoints (models/, each under 1 MB) are small uncached
-# outputs committed with dvc.lock; the datasets (data/) are cached outputs.
+# outputs committed with dvc.lock; the datasets (data/) are cached outputs. Every command runs through
+# `python -m dyngrasp.infra.stagerun NAME --`, which records the stage's wall time and peak memory
+# when it computes (timings/stages/NAME.json; a run-cache restore brings back the computing run's record).
 stages:
   world:
     cmd: >-
-      papermill notebooks/00_world.ipynb reports/00_world.ipynb -k python3 --no-progress-bar
+      python -m dyngrasp.infra.stagerun world -- papermill notebooks/00_world.ipynb reports/00_world.ipynb -k python3 --no-progress-bar
       -p params_file params.yaml
     deps:
       - notebooks/00_world.ipynb
@@ -25,6 +27,8 @@ stages:
       - objects
       - world
     outs:
+      - timings/stages/world.json:  # its wall time and peak memory when it computed (infra/stagerun)
+          cache: false
       - reports/00_world.ipynb:
           cache: false
       - plots/fig2_hand:
@@ -44,7 +48,7 @@ stages:
           template: scatter
   hand:
     cmd: >-
-      papermill notebooks/00b_hand.ipynb reports/00b_hand.ipynb -k python3 --no-progress-bar
+      python -m dyngrasp.infra.stagerun hand -- papermill notebooks/00b_hand.ipynb reports/00b_hand.ipynb -k python3 --no-progress-bar
       -p params_file params.yaml
     deps:
       - notebooks/00b_hand.ipynb
@@ -69,6 +73,8 @@ stages:
       - action_space
       - hand_study
     outs:
+      - timings/stages/hand.json:  # its wall time and peak memory when it computed (infra/stagerun)
+          cache: false
       - reports/00b_hand.ipynb:
           cache: false
       - figures/hand_preshape.png:
@@ -90,7 +96,7 @@ stages:
           cache: false
   generate_data:
     cmd: >-
-      papermill notebooks/01_generate_data.ipynb reports/01_generate_data.ipynb -k python3 --no-progress-bar
+      python -m dyngrasp.infra.stagerun generate_data -- papermill notebooks/01_generate_data.ipynb reports/01_generate_data.ipynb -k python3 --no-progress-bar
       -p params_file params.yaml
     deps:  # the layer folders this stage runs (tests/test_layers.py follows every import)
       - notebooks/01_generate_data.ipynb
@@ -114,6 +120,8 @@ stages:
       - data
       - executor  # where the shards run (the data do not depend on it)
     outs:
+      - timings/stages/generate_data.json:  # its wall time and peak memory when it computed (infra/stagerun)
+          cache: false
       # persist: an interrupted run resumes from its finished shards; the library wipes
       # shards made with other parameters (their config hash differs)
       - data/grasps:
@@ -141,7 +149,7 @@ stages:
           cache: false
   train_gsnn:
     cmd: >-
-      papermill notebooks/02_train_gsnn.ipynb reports/02_train_gsnn.ipynb -k python3 --no-progress-bar
+      python -m dyngrasp.infra.stagerun train_gsnn -- papermill notebooks/02_train_gsnn.ipynb reports/02_train_gsnn.ipynb -k python3 --no-progress-bar
       -p params_file params.yaml
     deps:
       - notebooks/02_train_gsnn.ipynb
@@ -160,6 +168,8 @@ stages:
       - train.threads
       - train.gsnn
     outs:
+      - timings/stages/train_gsnn.json:  # its wall time and peak memory when it computed (infra/stagerun)
+          cache: false
       - models/gsnn.pt:  # committed to git (under 1 MB): a fresh clone plans without retraining
           cache: false
       - timings/gsnn.json:
@@ -178,7 +188,7 @@ stages:
           y: val_loss
   train_dgqnn:
     cmd: >-
-      papermill notebooks/03_train_dgqnn.ipynb reports/03_train_dgqnn.ipynb -k python3 --no-progress-bar
+      python -m dyngrasp.infra.stagerun train_dgqnn -- papermill notebooks/03_train_dgqnn.ipynb reports/03_train_dgqnn.ipynb -k python3 --no-progress-bar
       -p params_file params.yaml
     deps:
       - notebooks/03_train_dgqnn.ipynb
@@ -212,6 +222,8 @@ stages:
       - data.objects_per_shard
       - executor  # where the on-policy rounds' shards run
     outs:
+      - timings/stages/train_dgqnn.json:  # its wall time and peak memory when it computed (infra/stagerun)
+          cache: false
       # persist: an interrupted round resumes from its finished shards (config hash guarded)
       - data/onpolicy:
           persist: true
@@ -247,7 +259,7 @@ stages:
           y: observed
   planner_benchmark:
     # planning time per plan on this CPU (1000 candidates; the static planner in the same run)
-    cmd: python benchmarks/planner.py --plans ${planner_benchmark.plans} --objects ${planner_benchmark.objects} --static-plans ${planner_benchmark.static_plans} --out timings/planner_benchmark.json
+    cmd: python -m dyngrasp.infra.stagerun planner_benchmark -- python benchmarks/planner.py --plans ${planner_benchmark.plans} --objects ${planner_benchmark.objects} --dev-objects ${planner_benchmark.dev_objects} --static-plans ${planner_benchmark.static_plans} --out timings/planner_benchmark.json
     deps:
       - benchmarks/planner.py
       - dyngrasp/datasets
@@ -260,14 +272,17 @@ stages:
       - models/gsnn.pt
       - models/dgqnn.pt
       - assets/hand
+      - assets/ycb
     params:
       - planner_benchmark
     outs:  # wall times: a timing file, not a result metric
+      - timings/stages/planner_benchmark.json:  # its wall time and peak memory when it computed (infra/stagerun)
+          cache: false
       - timings/planner_benchmark.json:
           cache: false
   evaluate:
     cmd: >-
-      papermill notebooks/04_evaluate.ipynb reports/04_evaluate.ipynb -k python3 --no-progress-bar
+      python -m dyngrasp.infra.stagerun evaluate -- papermill notebooks/04_evaluate.ipynb reports/04_evaluate.ipynb -k python3 --no-progress-bar
       -p params_file params.yaml
     deps:
       - notebooks/04_evaluate.ipynb
@@ -294,6 +309,8 @@ stages:
       - evaluate
       - executor  # where the trials run
     outs:
+      - timings/stages/evaluate.json:  # its wall time and peak memory when it computed (infra/stagerun)
+          cache: false
       - reports/04_evaluate.ipynb:
           cache: false
       - figures/evaluation_success.png:
@@ -321,7 +338,7 @@ stages:
           template: scatter
   q1_comparison:
     cmd: >-
-      papermill notebooks/05_q1_comparison.ipynb reports/05_q1_comparison.ipynb -k python3 --no-progress-bar
+      python -m dyngrasp.infra.stagerun q1_comparison -- papermill notebooks/05_q1_comparison.ipynb reports/05_q1_comparison.ipynb -k python3 --no-progress-bar
       -p params_file params.yaml
     deps:
       - notebooks/05_q1_comparison.ipynb
@@ -351,6 +368,8 @@ stages:
       - evaluate.n_candidates
       - q1
     outs:
+      - timings/stages/q1_comparison.json:  # its wall time and peak memory when it computed (infra/stagerun)
+          cache: false
       - reports/05_q1_comparison.ipynb:
           cache: false
       - plots/fig9:
@@ -368,7 +387,7 @@ stages:
   hardware_twin:
     # the real-robot notebook on the MuJoCo twin: calibration, protocol, safety, the sim-to-real rehearsal
     cmd: >-
-      papermill notebooks/07_hardware.ipynb reports/07_hardware.ipynb -k python3 --no-progress-bar
+      python -m dyngrasp.infra.stagerun hardware_twin -- papermill notebooks/07_hardware.ipynb reports/07_hardware.ipynb -k python3 --no-progress-bar
       -p params_file params.yaml
     deps:
       - notebooks/07_hardware.ipynb
@@ -398,6 +417,8 @@ stages:
       - evaluate.n_candidates
       - hardware_twin
     outs:
+      - timings/stages/hardware_twin.json:  # its wall time and peak memory when it computed (infra/stagerun)
+          cache: false
       - reports/07_hardware.ipynb:
           cache: false
       - figures/hardware_twin_views.png:
@@ -412,7 +433,7 @@ stages:
   figures:
     # the paper's figures and Table 3 from the saved plot data, and RESULTS.md (no simulation here)
     cmd: >-
-      papermill notebooks/06_figures.ipynb reports/06_figures.ipynb -k python3 --no-progress-bar
+      python -m dyngrasp.infra.stagerun figures -- papermill notebooks/06_figures.ipynb reports/06_figures.ipynb -k python3 --no-progress-bar
       -p params_file params.yaml
     deps:
       - notebooks/06_figures.ipynb
@@ -449,6 +470,15 @@ stages:
       - timings/evaluation.json
       - timings/planner_benchmark.json
       - timings/profiles  # written by `make repro PROFILE=...` (the profiles' measured run times)
+      - timings/stages/world.json
+      - timings/stages/hand.json
+      - timings/stages/generate_data.json
+      - timings/stages/train_gsnn.json
+      - timings/stages/train_dgqnn.json
+      - timings/stages/planner_benchmark.json
+      - timings/stages/evaluate.json
+      - timings/stages/q1_comparison.json
+      - timings/stages/hardware_twin.json
       - reports/00_world.ipynb
       - reports/00b_hand.ipynb
       - reports/01_generate_data.ipynb
@@ -460,6 +490,8 @@ stages:
     params:
       - data
     outs:
+      - timings/stages/figures.json:  # its wall time and peak memory when it computed (infra/stagerun)
+          cache: false
       - reports/06_figures.ipynb:
           cache: false
       - RESULTS.md:

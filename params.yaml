@@ -126,7 +126,8 @@ evaluate:                    # simulated evaluation on unseen objects (paper 4.1
 
 planner_benchmark:           # benchmarks/planner.py: time per plan on this CPU (timings/planner_benchmark.json)
   plans: 30                  # plans per object for our planner (and for its CEM variant)
-  objects: 6
+  objects: 6                 # training shapes, one of each type in turn
+  dev_objects: 6             # YCB development objects (outside test50): test-like images
   static_plans: 1            # plans per object for the static planner (about a second each)
 
 q1:                          # Ferrari-Canny Q1 comparison (paper 4.3, Figure 9)

@@ -11,7 +11,7 @@ train:
   dgqnn: {epochs: 2, members: 2}
   dgqnn_table2: {epochs: 1}
   onpolicy: {rounds: 1, n_objects: 2, grasps_per_object: 2, n_top: 1}
-planner_benchmark: {plans: 2, objects: 1, static_plans: 1}
+planner_benchmark: {plans: 2, objects: 1, dev_objects: 1, static_plans: 1}
 hand_study: {n_shapes: 1, n_ycb: 1, per_object: 1, agreement_episodes: 2, card_placements: 1, card_actions: 2,
              prism_actions: 2, n_workers: 0, gallery_tries: 1,
              closing_shapes: 1, timestep_per_class: 1, reach_objects: 1, reach_actions: 2}

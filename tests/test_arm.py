@@ -83,3 +83,13 @@ def test_episode_moves_within_the_speed_limit():
                             np.random.default_rng(1), cfg.episode, recorder=rec)
     assert r.lifted
     assert max(speeds) <= cfg.scene.arm.max_speed * 1.05
+
+
+def test_wrist_force_norm_is_the_norm_of_the_wrist_force():
+    sc = scene.build_scene(None)
+    m, d = sc.model, sc.new_data()
+    A = arm.Arm(m)
+    for _ in range(20):
+        mujoco.mj_step(m, d)
+    d.actuator_force[A.wrist_act] = [3.0, -4.0, 12.5]
+    assert A.wrist_force_norm(d) == np.linalg.norm(A.wrist_force(d))

@@ -62,6 +62,10 @@ def test_tree_digest_covers_inputs_not_notes(tmp_path):
     (tmp_path / "sub" / "b.obj").write_text("v 0 0 0")
     (tmp_path / "sub" / "b.obj").rename(tmp_path / "sub" / "c.obj")  # a renamed input is a new input
     assert tree_sha256(tmp_path) != h0
+    # what counts as a note is the caller's: here every .obj is left out too
+    h1 = tree_sha256(tmp_path, exclude=lambda rel: rel.suffix in (".md", ".obj") or rel.name.startswith("."))
+    (tmp_path / "sub" / "c.obj").write_text("v 1 1 1")
+    assert tree_sha256(tmp_path, exclude=lambda rel: rel.suffix in (".md", ".obj") or rel.name.startswith(".")) == h1
 
 
 def test_decomposition_cache_key_covers_the_code(monkeypatch, tmp_path):

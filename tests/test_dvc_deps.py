@@ -28,6 +28,10 @@ def test_stage_cmds_pass_only_the_params_file_and_paths():
     notebook_stages = 0
     for name, st in stages.items():
         words = shlex.split(st["cmd"])
+        # every stage runs through the recorder of its wall time and memory, named after the stage
+        assert words[:5] == ["python", "-m", "dyngrasp.infra.stagerun", name, "--"], f"stage {name}: {st['cmd']}"
+        assert f"timings/stages/{name}.json" in [next(iter(o)) if isinstance(o, dict) else o for o in st["outs"]]
+        words = words[5:]
         if words[0] != "papermill":
             continue
         notebook_stages += 1
@@ -47,3 +51,14 @@ def test_stage_cmds_pass_only_the_params_file_and_paths():
             assert k not in keys, f"stage {name} passes -p {k}, a params.yaml value"
             assert k.endswith(("_file", "_dir", "_root")) or "/" in v, f"stage {name} passes -p {k} {v}: not a path"
     assert notebook_stages >= 9
+
+
+def test_results_know_the_pipeline_order():
+    """RESULTS.md lists the stages' run times in dvc.yaml's order, and the figures stage reads every
+    other stage's record."""
+    from dyngrasp.report.results import PIPELINE_ORDER
+
+    stages = yaml.safe_load((REPO / "dvc.yaml").read_text())["stages"]
+    assert tuple(stages) == PIPELINE_ORDER
+    deps = stages["figures"]["deps"]
+    assert all(f"timings/stages/{n}.json" in deps for n in PIPELINE_ORDER if n != "figures")

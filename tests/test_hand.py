@@ -215,6 +215,16 @@ def test_pinch_geometry_measures_where_the_pads_face():
     assert hand_study.pinch_summary(fake, facing_deg=5.0)["facing_q"] == []
 
 
+def test_unstable_count_covers_the_reach_episodes():
+    import pandas as pd
+
+    from dyngrasp.studies import hand_study
+
+    failures = [pd.Series(["", "unstable_simulation", "not_lifted"]), pd.Series(["unstable_simulation"])]
+    reach50 = pd.DataFrame({"actions": [200, 200], "unstable_simulation": [1, 0]})
+    assert hand_study.unstable_count(failures, reach50) == (3, 404)
+
+
 def test_test50_reach_reasons_and_bad_counts():
     import pandas as pd
 

@@ -88,3 +88,82 @@ def test_raycast_and_gl_depth_agree(kind, rng):
     assert np.abs(ra - gl).max() < 5e-4  # well under a millimetre everywhere
     with pytest.raises(ValueError, match="backend"):
         perception.DepthCamera(sc, "lidar")
+
+
+def test_min_pool_is_the_block_minimum(rng):
+    a = rng.random((240, 320)).astype(np.float32)
+    for kr, kc in ((1, 1), (2, 2), (10, 10), (3, 4)):
+        h, w = 240 // kr, 320 // kc
+        ref = a[:h * kr, :w * kc].reshape(h, kr, w, kc).min(axis=(1, 3))
+        assert np.array_equal(perception.min_pool(a[:h * kr, :w * kc], kr, kc), ref)
+    with pytest.raises(ValueError, match="multiple"):
+        perception.min_pool(a, 7, 7)
+
+
+def test_object_pixels_are_the_backprojected_mask(rng):
+    obj = objects.make_shape("box", {"x": 0.05, "y": 0.03, "z": 0.02}, rng)
+    sc = scene.build_scene(obj, pos_xy=(0.02, -0.01), yaw=0.4)
+    d = sc.new_data()
+    cam = sc.config.camera
+    with perception.DepthCamera(sc) as dc:
+        depth = dc.render(d)
+    pts = perception.backproject(depth, cam)
+    mask = pts[..., 2] > perception.SEGMENT_THRESHOLD_M
+    px = perception.object_pixels(depth, cam)
+    assert np.array_equal(px.points, pts[mask]) and np.array_equal(px.depth, depth[mask])
+    a = perception.estimate_pose(depth, cam)
+    b = perception.estimate_pose(depth, cam, pixels=px)
+    assert np.array_equal(a.centroid, b.centroid) and (a.phi0, a.length, a.width, a.n_pixels) == (
+        b.phi0, b.length, b.width, b.n_pixels)
+
+
+def _scenes_for_window(rng):
+    """Scenes where the window must hold: shapes of every type anywhere in view, a card, a YCB object,
+    an object half out of the image, and the hand lowered into the view over the object."""
+    out = []
+    for i, kind in enumerate(objects.TRAINING_TYPES):
+        obj = objects.random_training_object(rng, kind=kind)
+        out.append(scene.build_scene(obj, pos_xy=tuple(rng.uniform(-0.06, 0.06, 2)), yaw=float(rng.uniform(-3, 3))))
+    out.append(scene.build_scene(objects.make_shape("card", {"length": 0.08, "width": 0.05, "thickness": 0.001}, rng),
+                                 pos_xy=(0.01, 0.02), yaw=0.3))
+    out.append(scene.build_scene(objects.load_ycb("a_cups"), pos_xy=(-0.02, 0.01), yaw=1.0))
+    out.append(scene.build_scene(objects.make_shape("box", {"x": 0.05, "y": 0.05, "z": 0.03}, rng),
+                                 pos_xy=(0.155, 0.0), yaw=0.0))  # across the image edge
+    return out
+
+
+def test_windowed_ray_cast_equals_a_cast_of_every_pixel(rng):
+    """The background cache and the object's window give the full cast's image bit for bit."""
+    for k, sc in enumerate(_scenes_for_window(rng)):
+        d = sc.new_data()
+        scene.settle(sc, d, 0.05)
+        if k == 0:  # the hand in view, just above the object: it is in the background and the window
+            scene.set_wrist_pose(sc.model, d, [0.0, 0.0, 0.12], teleport=True)
+            import mujoco
+
+            mujoco.mj_forward(sc.model, d)
+        with perception.DepthCamera(sc) as fast, perception.DepthCamera(sc, window=False) as full:
+            a, b = fast.render(d), full.render(d)
+        assert np.array_equal(a, b), k
+    # an empty table: no object body, the whole image is cast
+    sc = scene.build_scene(None)
+    with perception.DepthCamera(sc) as fast, perception.DepthCamera(sc, window=False) as full:
+        assert np.array_equal(fast.render(sc.new_data()), full.render(sc.new_data()))
+
+
+def test_object_window_bounds_the_object(rng):
+    import mujoco
+
+    obj = objects.make_shape("box", {"x": 0.04, "y": 0.04, "z": 0.02}, rng)
+    sc = scene.build_scene(obj, pos_xy=(0.0, 0.0), yaw=0.0)
+    d = sc.new_data()
+    mujoco.mj_forward(sc.model, d)
+    cam = sc.config.camera
+    win = perception.object_window(sc.model, d, sc.model.body("object").id, d.cam("overhead").xpos,
+                                   d.cam("overhead").xmat.reshape(3, 3), cam, np.array([1, 0, 1, 0, 0, 0], np.uint8))
+    r0, r1, c0, c1 = win
+    with perception.DepthCamera(sc, window=False) as full:
+        depth = full.render(d)
+    rows, cols = np.nonzero(depth < cam.height - perception.SEGMENT_THRESHOLD_M)
+    assert r0 <= rows.min() and rows.max() < r1 and c0 <= cols.min() and cols.max() < c1
+    assert (r1 - r0) * (c1 - c0) < 0.2 * cam.width * cam.height_px  # a small part of the image

@@ -46,20 +46,27 @@ def test_prepare_copies_the_project_with_the_profile_params(tmp_path, repo_root)
 
 def test_paper_estimate_scales_generation_and_training():
     default, paper = profiles.params_for("default"), profiles.params_for("paper")
-    stage_s = {"01_generate_data": 1000.0, "02_train_gsnn": 100.0, "03_train_dgqnn": 600.0, "04_evaluate": 800.0,
-               "07_hardware": 500.0}
+    stage_s = {"world": 20.0, "hand": 900.0, "generate_data": 1000.0, "train_gsnn": 100.0, "train_dgqnn": 600.0,
+               "planner_benchmark": 30.0, "evaluate": 800.0, "q1_comparison": 40.0, "hardware_twin": 500.0}
     data_t = {"grasp_worker_s": 2000.0, "grasp_rows": 20000, "gesture_worker_s": 1500.0, "gesture_rows": 15000,
               "episodes_per_s_per_worker": 10.0, "grasp_generation_this_run_s": 0.0,
               "gesture_generation_this_run_s": 0.0}
-    est = profiles.estimate_paper_s(stage_s, data_t, default, paper)
-    assert est["04_evaluate"] == 800.0
+    dgqnn_t = {"onpolicy_generation_s": [200.0], "onpolicy_retrain_s": [100.0]}
+    est = profiles.estimate_paper_s(stage_s, data_t, default, paper, dgqnn_t)
+    assert set(est) == set(stage_s)  # every stage is estimated
+    for k in ("world", "hand", "planner_benchmark", "evaluate", "q1_comparison"):
+        assert est[k] == stage_s[k]  # independent of the profile's parameters
     h0, h1 = default["hardware_twin"], paper["hardware_twin"]
-    assert est["07_hardware"] == pytest.approx(500.0 * h1["placements"] / h0["placements"])  # same objects
-    assert est["02_train_gsnn"] == pytest.approx(400.0)
-    assert est["03_train_dgqnn"] == pytest.approx(600.0 * 15)
+    assert est["hardware_twin"] == pytest.approx(500.0 * h1["placements"] / h0["placements"])  # same objects
+    assert est["train_gsnn"] == pytest.approx(400.0)
+    # uniform training x 15 (grasps); on-policy episodes x 15 (objects); re-training x all its rows
+    o0, o1 = default["train"]["onpolicy"], {**default["train"]["onpolicy"], **paper["train"]["onpolicy"]}
+    r0 = o0["rounds"] * o0["n_objects"] * o0["grasps_per_object"]
+    r1 = o1["rounds"] * o1["n_objects"] * o1["grasps_per_object"]
+    assert est["train_dgqnn"] == pytest.approx(300.0 * 15 + 200.0 * r1 / r0 + 100.0 * (300_000 + r1) / (20_000 + r0))
     # 300k grasps at 0.1 worker-s each + 60k images at 0.1 + 961 x 20 heat-map episodes at 0.1, on 2 workers
     heat0 = 13 * 13 * 10 / 10.0 / 2
-    assert est["01_generate_data"] == pytest.approx(1000.0 - heat0 + (30000 + 6000 + 1922) / 2)
+    assert est["generate_data"] == pytest.approx(1000.0 - heat0 + (30000 + 6000 + 1922) / 2)
 
 
 def test_an_existing_run_keeps_its_lock_and_outputs(tmp_path, repo_root):

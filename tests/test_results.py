@@ -200,3 +200,15 @@ def test_checkpoints_are_tracked_by_git():
     assert {"models/gsnn.pt", "models/dgqnn.pt"} <= set(out)
     for f in out:
         assert (REPO / f).stat().st_size < 1_000_000, f
+
+
+def test_stage_records_in_pipeline_order(tmp_path):
+    from dyngrasp.report import results
+    from dyngrasp.infra.timings import write_timings
+
+    with pytest.raises(FileNotFoundError, match="stage records"):
+        results.stage_records(tmp_path)
+    for name, s in (("evaluate", 30.0), ("world", 10.0), ("figures", 5.0), ("hand", 20.0)):
+        write_timings(tmp_path / "timings" / "stages" / f"{name}.json",
+                      {"stage": name, "wall_s": s, "peak_rss_bytes": 1, "computed_at": "2026-12-18T00:00:00+00:00"})
+    assert list(results.stage_times(tmp_path).items()) == [("world", 10.0), ("hand", 20.0), ("evaluate", 30.0)]

@@ -137,11 +137,22 @@ def run(name: str, root: str | Path = REPO_ROOT, dvc: str | None = None) -> int:
 
 # --------------------------------------------------------------------------- run-time estimate
 
-def estimate_paper_s(stage_s: dict[str, float], data_t: dict, default: dict, paper: dict) -> dict[str, float]:
-    """Estimated wall time of each stage at ``paper``'s parameters on this machine, from the
-    default run's stage times ``stage_s`` (papermill durations) and its data rates ``data_t``
-    (``timings/data.json``): generation scales with the episodes, training with the rows, the
-    hardware twin's rehearsal with its objects x placements."""
+def estimate_paper_s(stage_s: dict[str, float], data_t: dict, default: dict, paper: dict,
+                     dgqnn_t: dict | None = None) -> dict[str, float]:
+    """Estimated wall time [s] of every stage at ``paper``'s parameters on this machine, from the
+    default run's stage times ``stage_s`` (``timings/stages``, by stage name), its data rates
+    ``data_t`` (``timings/data.json``) and the DGQNN stage's split ``dgqnn_t``
+    (``timings/dgqnn.json``: on-policy generation and re-training):
+
+    * ``generate_data``: generation scales with the episodes and images (at the measured rates per
+      worker), the Figure 4E heat map with its cells x trials;
+    * ``train_gsnn``: with the gesture images;
+    * ``train_dgqnn``: the uniform-data training with the grasps, each on-policy round's episodes
+      with its objects x grasps x rounds, its re-training with all the rows it trains on;
+    * ``hardware_twin``: the rehearsal's trials, objects x placements;
+    * every other stage (world, hand, planner benchmark, evaluation, Q1, figures) does not depend
+      on the profile's parameters: its measured time.
+    """
     d0, d1 = default["data"], paper["data"]
     workers = max(int(d1.get("n_workers", 1)), 1)
     grasp_row_s = data_t["grasp_worker_s"] / max(data_t["grasp_rows"], 1)
@@ -151,26 +162,34 @@ def estimate_paper_s(stage_s: dict[str, float], data_t: dict, default: dict, pap
         n = int(round(0.06 / d["heatmap_step_m"])) + 1
         return n * n * d["heatmap_trials"]
 
+    def onpolicy_rows(p):
+        o = p.get("train", {}).get("onpolicy") or {}
+        return int(o.get("rounds", 0)) * int(o.get("n_objects", 0)) * int(o.get("grasps_per_object", 0))
+
     grasps0 = d0["n_grasp_objects"] * d0["grasps_per_object"]
     grasps1 = d1["n_grasp_objects"] * d1["grasps_per_object"]
     out = dict(stage_s)
-    if "01_generate_data" in out:
+    if "generate_data" in out:
         # the run's own duration, less the default heat map and whatever generation ran this time,
         # plus generating the paper's datasets and heat map from scratch
-        fixed = max(out["01_generate_data"] - data_t.get("grasp_generation_this_run_s", 0.0)
+        fixed = max(out["generate_data"] - data_t.get("grasp_generation_this_run_s", 0.0)
                     - data_t.get("gesture_generation_this_run_s", 0.0)
                     - cells(d0) / data_t["episodes_per_s_per_worker"] / workers, 0.0)
         generate = (grasps1 * grasp_row_s + d1["n_gesture_images"] * image_s
                     + cells(d1) / data_t["episodes_per_s_per_worker"]) / workers
-        out["01_generate_data"] = fixed + generate
-    if "02_train_gsnn" in out:
-        out["02_train_gsnn"] *= d1["n_gesture_images"] / d0["n_gesture_images"]
-    if "03_train_dgqnn" in out:
-        out["03_train_dgqnn"] *= grasps1 / grasps0
+        out["generate_data"] = fixed + generate
+    if "train_gsnn" in out:
+        out["train_gsnn"] *= d1["n_gesture_images"] / d0["n_gesture_images"]
+    if "train_dgqnn" in out:
+        t = dgqnn_t or {}
+        gen0, fit0 = sum(t.get("onpolicy_generation_s", [])), sum(t.get("onpolicy_retrain_s", []))
+        uniform0 = max(out["train_dgqnn"] - gen0 - fit0, 0.0)
+        r0, r1 = onpolicy_rows(default), onpolicy_rows(paper)
+        out["train_dgqnn"] = (uniform0 * grasps1 / grasps0 + (gen0 * r1 / r0 if r0 else 0.0)
+                              + (fit0 * (grasps1 + r1) / (grasps0 + r0) if r0 else 0.0))
     h0, h1 = default.get("hardware_twin"), paper.get("hardware_twin")
-    for stage in [k for k in out if "hardware" in k]:
-        if h0 and h1:  # the rehearsal's trials dominate: they scale with objects x placements
-            out[stage] *= (len(h1["objects"]) * h1["placements"]) / (len(h0["objects"]) * h0["placements"])
+    if "hardware_twin" in out and h0 and h1:
+        out["hardware_twin"] *= (len(h1["objects"]) * h1["placements"]) / (len(h0["objects"]) * h0["placements"])
     return out
 
 

@@ -205,12 +205,13 @@ def perceive_scene(scene, data, rng, noise_range):
     if sigma > 0:
         depth = (depth + rng.normal(0.0, sigma, size=depth.shape)).astype(np.float32)
     pooled = perception.pool_depth(depth)
+    px = perception.object_pixels(depth, cam)  # back-projected once, for both
     try:
-        est = perception.estimate_pose(depth, cam)
+        est = perception.estimate_pose(depth, cam, pixels=px)
     except perception.PerceptionError:
         est = None
     canonical = (np.zeros(perception.CANONICAL_SHAPE, np.float32) if est is None else
-                 perception.canonical_heightmap(depth, cam, est.centroid, est.phi0))
+                 perception.canonical_heightmap(depth, cam, est.centroid, est.phi0, pixels=px))
     return depth, pooled, canonical, est, sigma
 
 

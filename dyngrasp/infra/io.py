@@ -55,17 +55,24 @@ def file_sha256(path: str | Path) -> str:
     return h.hexdigest()
 
 
-def tree_sha256(folder: str | Path) -> str:
+def is_note(rel: Path) -> bool:
+    """Hidden files and Markdown notes (``README``, ``CHANGELOG``): documentation, not inputs."""
+    return any(part.startswith(".") for part in rel.parts) or rel.suffix == ".md"
+
+
+def tree_sha256(folder: str | Path, exclude=is_note) -> str:
     """The sha256 of every file under ``folder``: their paths relative to it and their bytes, in
-    sorted order (hidden files and ``README``/``CHANGELOG`` notes left out: they are not inputs)."""
+    sorted order, leaving out the files for which ``exclude(relative path)`` is true (by default
+    :func:`is_note`)."""
     folder = Path(folder)
     h = hashlib.sha256()
     for p in sorted(folder.rglob("*")):
         rel = p.relative_to(folder)
-        if not p.is_file() or any(part.startswith(".") for part in rel.parts) or p.suffix == ".md":
+        if not p.is_file() or exclude(rel):
             continue
         h.update(str(rel.as_posix()).encode() + b"\0" + file_sha256(p).encode() + b"\0")
     return h.hexdigest()
 
 
-__all__ = ["tmp_path", "atomic_path", "atomic_write_bytes", "atomic_write_text", "file_sha256", "tree_sha256"]
+__all__ = ["tmp_path", "atomic_path", "atomic_write_bytes", "atomic_write_text", "file_sha256", "is_note",
+           "tree_sha256"]

@@ -48,13 +48,3 @@ def read(path: str | Path) -> dict:
     if not path.is_file():
         raise FileNotFoundError(f"timing file {path} not found (run its stage: dvc repro)")
     return json.loads(path.read_text())
-
-
-def notebook_duration_s(path: str | Path) -> float | None:
-    """The wall time papermill recorded for an executed notebook (None if it has none)."""
-    try:
-        nb = json.loads(Path(path).read_text())
-    except (OSError, ValueError):
-        return None
-    d = nb.get("metadata", {}).get("papermill", {}).get("duration")
-    return float(d) if d is not None else None

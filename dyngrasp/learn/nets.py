@@ -91,7 +91,8 @@ class GSNN(_Normalised):
     @torch.no_grad()
     def predict(self, depth) -> np.ndarray:
         """Gesture probabilities (N, 3) for raw depth images (N, 24, 32) [m]."""
-        self.eval()
+        if self.training:  # eval() walks every submodule: only when needed
+            self.eval()
         x = torch.as_tensor(np.asarray(depth, np.float32))
         return torch.softmax(self(x), dim=1).numpy()
 
@@ -136,7 +137,8 @@ class DGQNN(_Normalised):
 
         A single image (24, 32) with many actions is broadcast: one image pass, N action passes.
         """
-        self.eval()
+        if self.training:  # eval() walks every submodule: only when needed
+            self.eval()
         d = torch.as_tensor(np.asarray(depth, np.float32))
         a = torch.as_tensor(np.asarray(actions, np.float32))
         g = torch.as_tensor(np.asarray(gesture, np.int64))

@@ -202,7 +202,7 @@ class Occupancy:
     def __post_init__(self):
         k = OCCUPANCY_POOL
         H, W = self.depth.shape
-        self.coarse = self.depth[:H - H % k, :W - W % k].reshape(H // k, k, W // k, k).min(axis=(1, 3))
+        self.coarse = perception.min_pool(self.depth[:H - H % k, :W - W % k], k, k)
 
     def min_depth(self, radius_px: int) -> np.ndarray:
         if radius_px not in self.filtered:
@@ -341,11 +341,12 @@ class Planner:
                              f"got {depth.shape}")
         if not np.all(np.isfinite(depth)):
             raise ValueError("depth image has non-finite values")
+        px = perception.object_pixels(depth, cam)  # back-projected once, for both
         try:
-            est = perception.estimate_pose(depth, cam)
+            est = perception.estimate_pose(depth, cam, pixels=px)
         except perception.PerceptionError as exc:
             raise PlanningError(str(exc)) from exc
-        canonical = perception.canonical_heightmap(depth, cam, est.centroid, est.phi0)
+        canonical = perception.canonical_heightmap(depth, cam, est.centroid, est.phi0, pixels=px)
         return Images(perception.pool_depth(depth), canonical), est
 
     def select_gesture(self, images: Images) -> tuple[str, np.ndarray]:

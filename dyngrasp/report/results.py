@@ -26,7 +26,9 @@ README_END = "<!-- end of results summary -->"
 SUMMARY_CLAIMS = ("Grasp success, unseen objects", "Grasp success, YCB test50", "Grasp success, thin objects",
                   "GSNN test accuracy", "Planning time per grasp", "Q1, ours, YCB test50")
 
-FIGURES_REPORT = "06_figures"
+FIGURES_STAGE = "figures"
+PIPELINE_ORDER = ("world", "hand", "generate_data", "train_gsnn", "train_dgqnn", "planner_benchmark", "evaluate",
+                  "q1_comparison", "hardware_twin", "figures")  # dvc.yaml's stages, in the order they run
 COLUMNS = ("claim", "paper", "reproduced", "95 % CI", "verdict", "source (file: key)", "regenerate")
 
 
@@ -200,6 +202,22 @@ def planning_rows(s: Sources) -> list[Row]:
         p = published.value(claim)
         rows.append(Row(f"{label} (median, {cpu})", f"{1000 * p:.0f} ms", f"{1000 * v:.1f} ms" if _ok(v) else "not measured",
                         "", _time_verdict(v, p), f"{f}: {key}", "dvc repro planner_benchmark"))
+    # the artifact's own target, on test-like images and inside the evaluation's worker processes
+    target, target95 = s.get(f, "target_s"), s.get(f, "target_p95_s")
+    for rel, med_key, p95_key, label in (
+            (f, "dev.median_s", "dev.p95_s", f"Planning time, YCB development objects (median / p95, {cpu})"),
+            ("timings/evaluation.json", "planning_time_s.ours.median", "planning_time_s.ours.p95",
+             f"Planning time inside the evaluation, test objects (median / p95, {s.get('timings/evaluation.json', 'n_workers')} "
+             f"workers, {s.get('timings/evaluation.json', 'cpu') or 'this CPU'})")):
+        med, p95 = s.get(rel, med_key), s.get(rel, p95_key)
+        ok = _ok(med) and _ok(p95)
+        tgt = f"{1000 * target:.0f} ms / {1000 * target95:.0f} ms" if _ok(target) and _ok(target95) else "n/a"
+        verdict = ("not measured" if not ok or tgt == "n/a" else
+                   f"this artifact's target {tgt}: " + ("met" if med <= target and p95 <= target95 else
+                                                         "median met, p95 not met" if med <= target else "not met"))
+        rows.append(Row(label, "(no paper value)", f"{1000 * med:.1f} ms / {1000 * p95:.1f} ms" if ok else "not measured",
+                        "", verdict, f"{rel}: {med_key}; {rel}: {p95_key}",
+                        "dvc repro planner_benchmark" if rel == f else "dvc repro evaluate"))
     v = s.get(f, "static_median_s")
     rows.append(Row(f"Planning time, static planner (median, {cpu})", "Liu et al. (2019): 3 s",
                     f"{1000 * v:.0f} ms" if _ok(v) else "not measured", "", "for comparison (GraspIt!-style analogue)",
@@ -325,17 +343,25 @@ def markdown_table(rs: list[Row]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def stage_times(root: str | Path = ".") -> dict[str, float]:
-    """Wall time of each notebook stage of the last run (papermill's record in ``reports/``)."""
+def stage_records(root: str | Path = ".") -> dict[str, dict]:
+    """What each stage cost when it last computed (``timings/stages/NAME.json``, written by
+    :mod:`dyngrasp.infra.stagerun`): wall time, peak memory, date and CPU, in pipeline order.
+    The ``figures`` stage's own record is left out (it is written after this table)."""
     root = Path(root)
     out = {}
-    for nb in sorted((root / "reports").glob("*.ipynb")):
-        if nb.stem == FIGURES_REPORT:
-            continue  # the stage that writes this table (its own report is not finished yet)
-        d = timings.notebook_duration_s(nb)
-        if d is not None:
-            out[nb.stem] = d
-    return out
+    for f in sorted((root / "timings" / "stages").glob("*.json"), key=lambda f: f.stem):
+        if f.stem == FIGURES_STAGE:
+            continue
+        out[f.stem] = timings.read(f)
+    if not out:
+        raise FileNotFoundError(f"no stage records in {root / 'timings' / 'stages'} (each stage writes its own: dvc repro)")
+    order = {name: i for i, name in enumerate(PIPELINE_ORDER)}
+    return dict(sorted(out.items(), key=lambda kv: (order.get(kv[0], len(order)), kv[0])))
+
+
+def stage_times(root: str | Path = ".") -> dict[str, float]:
+    """Wall time [s] of each stage when it last computed (:func:`stage_records`)."""
+    return {k: float(r["wall_s"]) for k, r in stage_records(root).items()}
 
 
 HAND_COLUMNS = ("measure", "measured", "n", "target", "verdict")

@@ -20,6 +20,7 @@ behind its trajectory. SI units throughout.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import mujoco
@@ -131,12 +132,15 @@ class Arm:
         self.kp = model.actuator_gainprm[self.act, 0].copy()
         self.kv = -model.actuator_biasprm[self.act, 2].copy()
         self.force_limit = model.actuator_forcerange[self.act, 1].copy()
+        self.feed_forward = self.kv / self.kp  # target offset per unit target velocity [s]
+        self.z = SLIDES.index("arm_z")
+        self.wrist_act = self.act[:3]
 
     def command(self, data: mujoco.MjData, q_target, qd_target=None) -> None:
         """Servo targets for joint values ``q_target`` moving at ``qd_target`` (feed-forward)."""
         ctrl = np.asarray(q_target, float)
         if qd_target is not None:
-            ctrl = ctrl + (self.kv / self.kp) * np.asarray(qd_target, float)
+            ctrl = ctrl + self.feed_forward * np.asarray(qd_target, float)
         data.ctrl[self.act] = ctrl
 
     def teleport(self, data: mujoco.MjData, q) -> None:
@@ -150,14 +154,19 @@ class Arm:
 
     def wrist_force(self, data: mujoco.MjData) -> np.ndarray:
         """Force (N) the three slide servos exert on the hand, world axes."""
-        return data.actuator_force[self.act[:3]].copy()
+        return data.actuator_force[self.wrist_act]
+
+    def wrist_force_norm(self, data: mujoco.MjData) -> float:
+        """``np.linalg.norm(wrist_force(data))`` (the same number: the root of the dot product), cheaper."""
+        f = data.actuator_force[self.wrist_act]
+        return math.sqrt(float(f.dot(f)))
 
     def press(self, data: mujoco.MjData, q_hold, force: float) -> None:
         """Hold the pose ``q_hold`` but push down with ``force`` (N) only: the z servo's target
         rides ``force / kp`` below the hand, so the hand yields upward to anything pushing harder
         (the guarded descent's contact phase)."""
         q = np.array(q_hold, float)
-        z = SLIDES.index("arm_z")
+        z = self.z
         q[z] = data.qpos[self.qadr[z]] - force / self.kp[z]
         self.command(data, q)
 

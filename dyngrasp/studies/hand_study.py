@@ -30,8 +30,9 @@ import mujoco
 import numpy as np
 import pandas as pd
 
-from dyngrasp.sim import episode, gestures, hand, objects
+from dyngrasp.sim import episode, gestures, hand, objects, testsets
 from dyngrasp.datasets.dataset import GenConfig
+from dyngrasp.infra.checks import check_count
 from dyngrasp.infra.parallel import pmap
 from dyngrasp.infra.rng import AGREEMENT_ACTION, AGREEMENT_PUSH, PUSH, grasp_key, stream
 from dyngrasp.studies.probes import CARD_SIZES
@@ -55,6 +56,19 @@ def _local(d, hand_id, p):
     return R.T @ (np.asarray(p) - d.xpos[hand_id])
 
 
+def closed_in_free_air(sc, gesture: str, q: float, settle_s: float) -> mujoco.MjData:
+    """The hand of the empty scene ``sc`` held in free air 0.3 m up, pre-shaped like an episode,
+    driven to ``q`` of ``gesture`` and left to settle for ``settle_s``."""
+    m = sc.model
+    d = sc.new_data()
+    set_wrist_pose(m, d, [0.0, 0.0, 0.3], teleport=True)
+    episode.preshape(m, d, gesture)
+    hand.apply_controls(m, d, hand.gesture_controls(m, gesture, float(q)))
+    for _ in range(int(round(settle_s / m.opt.timestep))):
+        mujoco.mj_step(m, d)
+    return d
+
+
 def preshape_geometry(qs=(0.0, 0.5), settle_s: float = 1.0) -> pd.DataFrame:
     """Fingertip, thumb-tip and grasp-centre positions (hand frame, m) per gesture and q.
 
@@ -73,12 +87,7 @@ def preshape_geometry(qs=(0.0, 0.5), settle_s: float = 1.0) -> pd.DataFrame:
     rows = []
     for g in gestures.GESTURES:
         for q in qs:
-            d = sc.new_data()
-            set_wrist_pose(m, d, [0.0, 0.0, 0.3], teleport=True)
-            episode.preshape(m, d, g)
-            hand.apply_controls(m, d, hand.gesture_controls(m, g, float(q)))
-            for _ in range(int(round(settle_s / m.opt.timestep))):
-                mujoco.mj_step(m, d)
+            d = closed_in_free_air(sc, g, q, settle_s)
             tips = {s: _local(d, hid, d.site(f"{s}_tip").xpos) for s in ("index", "middle", "thumb")}
             fingers = 0.5 * (tips["index"] + tips["middle"])
             rows.append({
@@ -375,13 +384,11 @@ def reach_geometry(names, span_m: float) -> pd.DataFrame:
 
 def _reach_item(args):
     cfg, name, k, n_actions, seed = args
-    from dyngrasp.sim import testsets
-
     rng = stream(seed, k)
     obj = testsets.test_object("ycb", testsets.test_set_names("ycb").index(name))
     xy, yaw = random_placement(rng, cfg.workspace_half)
     p = place(obj, xy, yaw, cfg)
-    lifted = success = 0
+    lifted = success = unstable = 0
     by_gesture = {g: 0 for g in gestures.GESTURES}
     for j in range(n_actions):
         g = stream(seed, k, grasp_key(j))
@@ -390,9 +397,10 @@ def _reach_item(args):
         r = episode.run_episode(p.scene, p.state, p.centroid, gesture, u, g, cfg.episode)
         lifted += bool(r.lifted)
         success += bool(r.success)
+        unstable += r.failure == "unstable_simulation"
         by_gesture[gesture] += bool(r.lifted)
     return {"object": name, "actions": n_actions, "lifted_held": lifted, "success": success,
-            **{f"lifted_held_{g}": v for g, v in by_gesture.items()}}
+            "unstable_simulation": unstable, **{f"lifted_held_{g}": v for g, v in by_gesture.items()}}
 
 
 def test50_reach(cfg: GenConfig, n_objects: int, n_actions: int, seed: int, reach: pd.DataFrame,
@@ -403,17 +411,23 @@ def test50_reach(cfg: GenConfig, n_objects: int, n_actions: int, seed: int, reac
     used to choose anything. ``reach`` (:func:`reach_geometry` of the same objects) adds the
     footprint and the geometric bound, so every object that no action holds carries its reason:
     ``span`` (its narrowest footprint side exceeds the open hand) or ``none found``."""
-    from dyngrasp.sim import testsets
-
-    for k, v in (("n_objects", n_objects), ("n_actions", n_actions)):
-        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
-            raise ValueError(f"test50_reach: {k} must be a positive integer, got {v!r}")
+    n_objects = check_count(n_objects, "n_objects", src="test50_reach")
+    n_actions = check_count(n_actions, "n_actions", src="test50_reach")
     names = testsets.test_set_names("ycb")[:n_objects]
     jobs = [(cfg, name, k, n_actions, seed) for k, name in enumerate(names)]
     df = pd.DataFrame(pmap(_reach_item, jobs, n_workers, desc="test50 reach", progress=progress))
     df = df.merge(reach, on="object", how="left")
     df["reason"] = np.where(df.lifted_held > 0, "", np.where(df.exceeds_span.fillna(False), "span", "none found"))
     return df
+
+
+def unstable_count(failures: list[pd.Series], reach50: pd.DataFrame) -> tuple[int, int]:
+    """``unstable_simulation`` among all the hand stage's episodes: ``(count, episodes)`` over the
+    studies' failure columns ``failures`` and the test50 reach study's episodes (``reach50``,
+    counted per object by :func:`test50_reach`)."""
+    f = pd.concat(failures) if failures else pd.Series([], dtype=object)
+    return (int((f == "unstable_simulation").sum()) + int(reach50["unstable_simulation"].sum()),
+            int(len(f)) + int(reach50["actions"].sum()))
 
 
 def test50_reach_summary(df: pd.DataFrame) -> dict:
@@ -455,12 +469,7 @@ def pinch_geometry(qs=PINCH_QS, settle_s: float = 1.0) -> pd.DataFrame:
     hid = m.body("hand").id
     rows = []
     for q in qs:
-        d = sc.new_data()
-        set_wrist_pose(m, d, [0.0, 0.0, 0.3], teleport=True)
-        episode.preshape(m, d, "precision")
-        hand.apply_controls(m, d, hand.gesture_controls(m, "precision", float(q)))
-        for _ in range(int(round(settle_s / m.opt.timestep))):
-            mujoco.mj_step(m, d)
+        d = closed_in_free_air(sc, "precision", q, settle_s)
         R = d.xmat[hid].reshape(3, 3)
         it, tt = d.site("index_tip").xpos.copy(), d.site("thumb_tip").xpos.copy()
         n_i = _palmar_direction(m, d, "index_tip", "index_dip")

@@ -157,18 +157,20 @@ class _Monitor:
         n = data.ncon
         if n == 0:
             return np.zeros(0, bool), np.zeros(0)
-        ho = hand.contact_mask(self.hand_geom, self.obj_geom, data.contact.geom1[:n], data.contact.geom2[:n])
-        return ho, data.contact.dist[:n]
+        c = data.contact
+        ho = hand.contact_mask(self.hand_geom, self.obj_geom, c.geom1[:n], c.geom2[:n])
+        return ho, c.dist[:n]
 
     def check(self, data) -> str:
-        if not (np.isfinite(data.qpos).all() and np.isfinite(data.qvel).all()):
+        qvel = data.qvel
+        if not (np.isfinite(data.qpos).all() and np.isfinite(qvel).all()):
             self.reason_detail = "non-finite state"
             return "unstable_simulation"
         counts = data.warning.number
         if counts.any():
             self.reason_detail = f"MuJoCo warning {mujoco.mjtWarning(int(np.argmax(counts > 0))).name}"
             return "unstable_simulation"
-        v = data.qvel[self.obj_dof:self.obj_dof + 3]
+        v = qvel[self.obj_dof:self.obj_dof + 3]
         ho, dist = self._pairs(data)
         if float(v @ v) > self.cfg.max_speed ** 2:
             why = sch.speed_failure(int(ho.sum()))
@@ -384,10 +386,11 @@ class _CpuEpisode:
     def segment(self, q0, q1, seconds):
         """Servo targets along the straight segment q0 -> q1 (minimum jerk, ``seconds`` long)."""
         dq = q1 - q0
+        command, d = self.arm.command, self.d
 
         def each(s):
             p, dp = arm_mod.min_jerk(s)
-            self.arm.command(self.d, q0 + p * dq, dp / seconds * dq)
+            command(d, q0 + p * dq, dp / seconds * dq)
         return each
 
     def press(self):
@@ -399,7 +402,7 @@ class _CpuEpisode:
         def each(s):
             if self.guard_stopped:
                 return
-            if self.cfg.guarded and s > 0 and np.linalg.norm(self.arm.wrist_force(self.d)) > self.arm_cfg.guard_force:
+            if self.cfg.guarded and s > 0 and self.arm.wrist_force_norm(self.d) > self.arm_cfg.guard_force:
                 self.guard_stopped = True  # a guarded move: stop where the hand is, then press lightly
                 self.guard_q = self.arm.q(self.d)
                 self.press()
@@ -408,9 +411,17 @@ class _CpuEpisode:
         return each
 
     def ramp(self, digits):
+        """The digits' controls from open to closed along a minimum-jerk profile (written by
+        actuator index: the same numbers as ``hand.apply_controls`` by name)."""
         st, m, d = self.start, self.m, self.d
-        return lambda s: hand.apply_controls(m, d, {f: st.open_ctrl[f] + arm_mod.min_jerk(s)[0]
-                                                    * (st.close_ctrl[f] - st.open_ctrl[f]) for f in digits})
+        ids = np.array([m.actuator(f).id for f in digits])
+        lo = np.array([st.open_ctrl[f] for f in digits], float)
+        span = np.array([st.close_ctrl[f] - st.open_ctrl[f] for f in digits], float)
+        ctrl = d.ctrl
+
+        def each(s):
+            ctrl[ids] = lo + arm_mod.min_jerk(s)[0] * span
+        return each
 
     # ------------------------------------------------------------------ one phase
     def run_phase(self, phase: sch.Phase, each=None) -> str:
@@ -419,24 +430,28 @@ class _CpuEpisode:
         ob = self.obj_id
         if phase.sample:  # push phases set (or clear) the force on the object
             d.xfrc_applied[ob, :3] = self.start.forces[phase.push] if phase.push >= 0 else 0.0
+        # the loop runs once per step: what does not change within the phase is looked up once
+        step, check, recorder, name = mujoco.mj_step, self.mon.check, self.recorder, phase.name
+        fraction, press = phase.fraction, phase.guarded_press
+        drop_tests = self.cfg.early_exit and phase.drop_test_every
         for k in range(phase.steps):
             if each is not None:
-                each(phase.fraction(k))
-            if phase.guarded_press and self.guard_stopped:
+                each(fraction(k))
+            if press and self.guard_stopped:
                 self.press()
-            mujoco.mj_step(m, d)
+            step(m, d)
             self.steps += 1
-            if self.recorder is not None:
-                self.recorder(phase.name, m, d)
+            if recorder is not None:
+                recorder(name, m, d)
             if sch.is_check_step(self.steps, phase, k):
-                bad = self.mon.check(d)
+                bad = check(d)
                 if bad == sch.LEFT_HAND:
                     return sch.drop_failure(phase, self.obj_rise())
                 if bad:
                     return bad
             if phase.sample:
                 self.samples.append(self.rel_pos())
-            if self.cfg.early_exit and sch.is_drop_test_step(phase, k) and self.dropped():
+            if drop_tests and sch.is_drop_test_step(phase, k) and self.dropped():
                 return sch.drop_failure(phase, self.obj_rise())
         if self.cfg.early_exit and phase.drop_test_at_end and self.dropped():
             return "dropped_during_push"
