@@ -41,6 +41,8 @@ sys.path.insert(0, str(HERE))  # planner.py, the planning benchmark's scenes
 STAGES = ("gesture", "grasp", "plan", "plan-dev")
 DEFAULT_N = {"gesture": 60, "grasp": 4, "plan": 6, "plan-dev": 6}
 PLANS_PER_SCENE = 10
+# dyngrasp.infra.parallel.WORKER_THREAD_VARS, spelled out: --against runs this script with an older
+# library, which may not define it
 THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 GROUPS = (  # (label, substrings of pstats' function labels), first match wins
     ("MuJoCo: mj_step", ("mj_step",)),
