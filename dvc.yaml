@@ -75,6 +75,8 @@ stages:
     outs:
       - timings/stages/hand.json:  # its wall time and peak memory when it computed (infra/stagerun)
           cache: false
+      - timings/hand.json:  # the wall-time cost of the half timestep
+          cache: false
       - reports/00b_hand.ipynb:
           cache: false
       - figures/hand_preshape.png:
@@ -441,8 +443,10 @@ stages:
       - dyngrasp/evaluate
       - dyngrasp/infra
       - dyngrasp/report
+      - dyngrasp/review
       - dyngrasp/sim
       - profiles
+      - reruns  # a published re-run of one commit on two machines: the spread section of RESULTS.md
       - plots/fig2_hand
       - plots/fig2_grasps
       - plots/fig4c_quality.csv

@@ -110,11 +110,11 @@ evaluate:                    # simulated evaluation on unseen objects (paper 4.1
   sets: [unseen, ycb, thin]
   trials: 8                  # random placements per object, the same for every method (YCB: 400, CI <= +-5 points)
   seed: 11
-  methods: [ours, ours_cem, random, centroid, static]  # (ours_round0: the same before on-policy data)
+  methods: [ours, ours_cem, random, centroid, static]  # (also available: ours_round0, the DGQNN before on-policy data)
   n_candidates: 1000         # the paper's 1000 sampled actions
   cem_iterations: 3          # of ours_cem (beyond the paper: GQ-CNN's cross-entropy refinement)
   gsnn_checkpoint: models/gsnn.pt
-  dgqnn_checkpoint: models/dgqnn.pt   # the paper's Table 2 schedule
+  dgqnn_checkpoint: models/dgqnn.pt   # the planner's DGQNN ensemble (uniform and on-policy rows; schedule: train_dgqnn)
   dgqnn_round0_checkpoint: models/dgqnn_round0.pt  # of ours_round0: before the on-policy rounds
   static_samples: 200        # static baseline: random hand poses, then
   static_anneal: 200         # simulated-annealing steps (GraspIt!-style)

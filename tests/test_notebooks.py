@@ -158,7 +158,7 @@ def _figures_params(tmp):
         "fig_dir": str(tmp / "figures"), "plots_dir": str(REPO / "plots"), "metrics_dir": str(REPO / "metrics"),
         "timings_dir": str(REPO / "timings"), "reports_dir": str(REPO / "reports"),
         "results_file": str(tmp / "RESULTS.md"), "stages_file": str(tmp / "stages.json"),
-        "results_root": str(REPO)}
+        "results_root": str(REPO), "rerun_dir": str(REPO / "reruns" / "amd-epyc-2026-12-17")}
 
 
 def _hardware_params(tmp):

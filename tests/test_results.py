@@ -78,11 +78,17 @@ def check_results(md: str, root: Path) -> int:
         if not shown:
             assert "not" in r["reproduced"] or "no " in r["reproduced"], r
             continue
-        assert len(shown) >= len(values), (r["claim"], shown, values)
         scale = _scale(r["reproduced"])
         for (num, decimals), v in zip(shown, values):
             tol = 0.5 * 10 ** -decimals + 1e-9
             assert abs(num - v * scale) <= tol, f"{r['claim']}: RESULTS.md shows {num}, {src} holds {v}"
+            checked += 1
+        # a further cited key's number stands in the verdict (e.g. a same-workload estimate)
+        in_verdict = _numbers(r["verdict"])
+        v_scale = _scale(r["verdict"])
+        for v in values[len(shown):]:
+            assert any(abs(num - v * v_scale) <= 0.5 * 10 ** -d + 1e-9 for num, d in in_verdict), \
+                f"{r['claim']}: {v} of {src} is neither in the reproduced cell nor in the verdict"
             checked += 1
     return checked
 
@@ -145,10 +151,45 @@ def test_verdicts_follow_the_numbers(tmp_path):
           "thin_success_rate": 0.9, "thin_ci95": [0.8, 1.0], "thin_trials": 20}
     (tmp_path / "metrics" / "evaluation.json").write_text(json.dumps(ev))
     rs = {r.claim: r for r in results.rows(tmp_path)}
-    assert rs["Grasp success, YCB test50"].verdict == "reached"
-    assert rs["Grasp success, unseen objects"].verdict.startswith("not reached: 43.4 points")
-    assert rs["Grasp success, thin objects"].verdict.startswith("not excluded")
-    assert rs["GSNN test accuracy"].reproduced == "not measured"
+    assert rs["Grasp success, YCB test50"].kind == results.REPRODUCED
+    assert rs["Grasp success, unseen objects"].kind == results.NOT_REPRODUCED
+    assert rs["Grasp success, unseen objects"].verdict.startswith("43.4 points short")
+    assert rs["Grasp success, thin objects"].kind == results.REPRODUCED  # 100 % lies in [0.8, 1.0]
+    assert rs["Grasp success, thin objects"].verdict == "the paper's value lies in the interval"
+    assert rs["GSNN test accuracy"].reproduced == "not measured" and rs["GSNN test accuracy"].kind == results.NOT_MEASURED
+
+
+def test_every_row_has_a_verdict_type_and_the_summary_counts_only_the_papers_claims():
+    rs = results.rows(REPO)
+    assert all(r.kind in results.KINDS for r in rs)
+    t = results.tally(rs)
+    sentence = results.tally_sentence(rs)
+    n_paper = sum(t[k] for k in results.PAPER_KINDS)
+    assert sentence.startswith(f"Of the paper's {n_paper} claims in this table, {t[results.REPRODUCED]} reproduced")
+    assert n_paper < len(rs)  # consistency checks and this artifact's own claims are left out
+    with pytest.raises(ValueError, match="verdict type"):
+        results.Row("c", "p", "r", "", "reached", "v", "", "")
+
+
+def test_unlike_workloads_are_not_comparable():
+    rs = {r.claim: r for r in results.rows(REPO)}
+    for claim, r in rs.items():
+        if claim.startswith("Planning time") and "(no paper value)" not in r.paper:
+            assert r.kind in (results.NOT_COMPARABLE, results.NOT_MEASURED), claim
+        if claim.startswith("Q1"):
+            assert "executed" in claim or "planned" in claim, claim  # like with like
+    assert rs["DGQNN training time (the final training run)"].kind == results.NOT_COMPARABLE
+    assert rs["Prism: static grasps not force closure below mu = sqrt(3)/3"].kind == results.CONSISTENCY
+
+
+def test_rows_on_few_trials_say_so(tmp_path):
+    (tmp_path / "metrics").mkdir()
+    (tmp_path / "metrics" / "q1.json").write_text(json.dumps({
+        "prism_ours_q1_after_lift_mean_successful": 0.2, "prism_ours_success_rate": 0.2, "prism_trials": 20,
+        "prism_ours_resting_face_contact_fraction_successful": 0.75}))
+    rs = {r.claim: r for r in results.rows(tmp_path)}
+    r = rs["Prism: Q1 of the dynamic grasp (held grasps, after the lift)"]
+    assert "(n=4)" in r.reproduced and "rests on 4 trials (fewer than 20)" in r.verdict
 
 
 def test_published_numbers_live_in_one_file():

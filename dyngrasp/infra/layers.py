@@ -20,7 +20,7 @@ from dyngrasp.infra.paths import PACKAGE_DIR, REPO_ROOT
 # bottom first; a module may import its own layer and those before it. studies and hardware share a rank.
 LAYERS: tuple[tuple[str, int], ...] = (
     ("infra", 0), ("sim", 1), ("sim.episode", 2), ("learn", 3), ("plan", 4), ("datasets", 5), ("evaluate", 6),
-    ("studies", 7), ("hardware", 7), ("report", 8), ("config", 9), ("__main__", 10),
+    ("studies", 7), ("hardware", 7), ("report", 8), ("config", 9), ("review", 10), ("__main__", 11),
 )
 
 

@@ -98,8 +98,9 @@ def prism_trials(cfg: EvalConfig, n: int, seed: int, static: bool = True, progre
 
 
 def q1_metrics(trials: pd.DataFrame) -> dict:
-    """Mean Q1 of ours (contacts after the lift; 0 when not held) and of the static baseline
-    (its planned quasi-static Q1) on the same evaluation objects and placements."""
+    """Mean Q1 of ours (contacts after the lift; 0 when not held) and of the static baseline, both
+    planned (its quasi-static Q1) and executed (its contacts after the lift, like ours), on the same
+    evaluation objects and placements; ``{set}_q1_n`` is [ours, static] trials."""
     out = {}
     ours = trials[trials["method"] == "ours"]
     st = trials[trials["method"] == "static"]
@@ -124,6 +125,10 @@ def q1_metrics(trials: pd.DataFrame) -> dict:
             s = st[st["test_set"] == which]
             out[f"{which}_q1_static_mean"] = mean(s["static_q1"])
             out[f"{which}_q1_static_ci95"] = mean_interval(s["static_q1"])
+            # executed like ours: the static plan's contacts after the lift (0 when not held)
+            out[f"{which}_q1_static_executed_mean"] = mean(s["q1_after_lift"])
+            out[f"{which}_q1_static_executed_ci95"] = mean_interval(s["q1_after_lift"])
+            out[f"{which}_q1_n"] = [int(len(o)), int(len(s))]
             out[f"{which}_static_force_closure_rate"] = mean(s["static_force_closure"].astype(float))
     if "resting_face_contacts" in ours:
         held = ours[ours["q1_after_lift"].notna() & (ours["n_contacts_after_lift"] > 0)]

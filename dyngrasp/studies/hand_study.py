@@ -352,16 +352,23 @@ def timestep_agreement(cfg: GenConfig, per_class: int, seed: int, n_workers: int
 
 
 def timestep_summary(df: pd.DataFrame) -> dict:
-    """Per size class: agreement of the labels at dt and dt/2, successes at each, n, the cost ratio."""
+    """Per size class: agreement of the labels at dt and dt/2, successes at each, n (results only: the
+    wall-time cost of the half timestep is a timing, :func:`timestep_cost`)."""
     out = {}
     for cls in SIZE_CLASSES:
         g = df[df["class"] == cls]
         if not len(g):
             continue
         out[cls] = {"agreement": float((g.dt_success == g.half_dt_success).mean()), "n": int(len(g)),
-                    "successes_dt_half_dt": [int(g.dt_success.sum()), int(g.half_dt_success.sum())],
-                    "half_dt_cost_ratio": round(float(g.half_dt_wall_s.sum() / max(g.dt_wall_s.sum(), 1e-9)), 3)}
+                    "successes_dt_half_dt": [int(g.dt_success.sum()), int(g.half_dt_success.sum())]}
     return out
+
+
+def timestep_cost(df: pd.DataFrame) -> dict:
+    """Per size class: wall time of the half-timestep episodes over that of the same episodes at dt
+    (a machine-dependent timing, kept in ``timings/``, not in the result metrics)."""
+    return {cls: round(float(g.half_dt_wall_s.sum() / max(g.dt_wall_s.sum(), 1e-9)), 3)
+            for cls in SIZE_CLASSES if len(g := df[df["class"] == cls])}
 
 
 # --------------------------------------------------------------------------- reach of the test objects
