@@ -37,7 +37,9 @@ import yaml
 from scipy import stats
 
 from dyngrasp.infra import provenance
+from dyngrasp.infra.metrics import wilson_interval
 from dyngrasp.infra.paths import REPO_ROOT
+from dyngrasp.report import results
 
 SAME, NOISE, DIFFERENT, MISSING = "same", "within noise", "different", "not in both runs"
 NOT_JUDGED = "not judged"  # shown, without a test: a maximum over noisy cells, a mean of a handful of grasps
@@ -80,12 +82,7 @@ class Run:
         return self._json[rel]
 
     def get(self, rel: str, key: str):
-        data = self.json(rel)
-        for part in key.split("."):
-            if not isinstance(data, dict) or part not in data:
-                return None
-            data = data[part]
-        return data
+        return results.lookup(self.json(rel), key)
 
     def machine(self) -> tuple[dict | None, str | None]:
         """(provenance record, CPU line) of the run's machine, from its timing files."""
@@ -364,13 +361,6 @@ def spread_markdown(outcomes: list[Outcome]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _wilson(p: float, n: int, z: float = 1.959964) -> tuple[float, float]:
-    den = 1 + z * z / n
-    c = (p + z * z / (2 * n)) / den
-    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
-    return c - h, c + h
-
-
 def method_comparisons(base: Run, other: Run, ours: str = "ours") -> list[dict]:
     """``ours`` against every other method on every set, in both runs: the sign of the difference
     and whether the Wilson intervals are apart. A comparison *survives the machine* when both runs
@@ -386,7 +376,7 @@ def method_comparisons(base: Run, other: Run, ours: str = "ours") -> list[dict]:
                 na, nb = run.get(ev, f"methods.{ours}.{s}.n_trials"), run.get(ev, f"methods.{m}.{s}.n_trials")
                 if not all(_finite(x) for x in (a, b)) or not (na and nb):
                     break
-                (la, ha), (lb, hb) = _wilson(a, na), _wilson(b, nb)
+                (la, ha), (lb, hb) = wilson_interval(round(a * na), na), wilson_interval(round(b * nb), nb)
                 cells[tag] = (a - b, la > hb or ha < lb)
             if len(cells) < 2:
                 continue
