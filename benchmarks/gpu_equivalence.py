@@ -17,7 +17,8 @@ CPU-device rate is reported apart, it is not a GPU figure). The rates go to
 ``timings/gpu_equivalence.json`` (wall times never go into metrics; ``gpu_episodes_per_s`` is
 repeated in the metrics file, where the checks read it).
 
-Each object's paired rows are cached under ``runs/gpu_equivalence/`` (atomically), so an
+Each object's paired rows are cached under ``runs/gpu_equivalence/`` (atomically; keyed by the
+configuration, the code of both paths and the hand model), so an
 interrupted run resumes. Writes ``metrics/gpu_equivalence.json``, the paired episodes
 (``metrics/gpu_equivalence_episodes.csv``) and ``figures/gpu_equivalence.png``.
 """
@@ -152,7 +153,9 @@ def main(argv=None) -> int:
     params = config.load_params()
     cfg = replace(GenConfig.from_params(params, "grasp", n_objects=args.objects, seed=args.seed),
                   grasps_per_object=args.grasps)
-    cache = Path(args.cache) / f"{cfg.hash()}-{device.replace(':', '')}"
+    # keyed by the configuration, the code of both episode paths and the hand model (dataset.code_key)
+    key = dataset.code_key(("dyngrasp.datasets.mjwarp", "dyngrasp.sim.episode.mjwarp", __name__))
+    cache = Path(args.cache) / f"{cfg.hash()}-{key}-{device.replace(':', '')}"
     cache.mkdir(parents=True, exist_ok=True)
     from dyngrasp.infra.progress import bar
 

@@ -52,7 +52,7 @@ CHECKPOINT_STAGES = {"gsnn.pt": "train_gsnn", "dgqnn.pt": "train_dgqnn", "dgqnn_
 
 def default_workers() -> int:
     """The number of cores this process may run on (all of the machine's where unknown)."""
-    from dyngrasp.infra.timings import available_cores
+    from dyngrasp.infra.provenance import available_cores
 
     return available_cores()
 

@@ -2,6 +2,9 @@ import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")  # headless: before anything imports mujoco
 os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
+# every figure the suite draws (the notebooks on tiny parameters, the smoke dvc repro) is refused when
+# its texts overlap (dyngrasp.report.plotting.text_overlaps)
+os.environ.setdefault("DYNGRASP_CHECK_FIGURES", "raise")
 
 from pathlib import Path  # noqa: E402
 

@@ -438,3 +438,20 @@ def test_a_fresh_clone_evaluates_with_the_committed_checkpoints(tmp_path, capsys
     res = json.loads(out.read_text())
     assert res["by_method"]["ours"]["n_trials"] == 1 and res["objects"][0]["mass_source"] == "objects.json"
     assert "mug" in capsys.readouterr().out
+
+
+def test_a_slow_loop_reports_seconds_per_item(capsys, monkeypatch):
+    """'28 mesh in 898.1 s (32.1 s per mesh)', not '(0.0 per second)'; fast loops keep items per second."""
+    from dyngrasp.infra import progress
+
+    clock = iter([0.0, 898.1, 0.0, 2.0])
+    monkeypatch.setattr(progress.time, "perf_counter", lambda: next(clock))
+    b = progress.SummaryBar(total=28, desc="convex decomposition", unit="mesh")
+    b.update(28)
+    b.close()
+    fast = progress.SummaryBar(total=10, desc="episodes", unit="episode")
+    fast.update(10)
+    fast.close()
+    out = capsys.readouterr().out
+    assert "convex decomposition: 28 mesh in 898.1 s (32.1 s per mesh)" in out
+    assert "episodes: 10 episode in 2.0 s (5.0 per second)" in out

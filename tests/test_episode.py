@@ -135,10 +135,12 @@ def test_pregrasp_collision_is_infeasible(sphere, cfg):
     assert r.failure == "infeasible_pregrasp" and r.n_steps == 0
 
 
-@pytest.mark.parametrize("card,action", [(0, 38), (1, 5), (2, 11)])
+@pytest.mark.parametrize("card,action", [(0, 18), (1, 42), (2, 6)])
 def test_card_grasp_does_not_depend_on_the_timestep(card, action):
     """Card grasps of the hand stage's study (params.yaml hand_study.seed + 2) that lift and hold a
-    1 mm card at the dataset timestep do the same at half of it."""
+    1 mm card at the dataset timestep do the same at half of it (on each of the study's first three
+    cards, its first such grasp; of all its successes on them 63 % keep the label, `metrics/hand.json`
+    gives the whole study's rate)."""
     from dyngrasp import config
     from dyngrasp.studies import hand_study
 
@@ -205,12 +207,14 @@ def test_speed_in_the_hand_is_an_instability(sphere, cfg):
 
 
 # grasps of a 3 x 2.5 x 2 cm, 7.5 g box (a small object: the precision gesture by the rule) that hold;
-# found by trying plausible actions with each gesture (seed [1, j]); none in the precision gesture did
+# found by trying 100 plausible actions with each gesture (seed [1, j]): 24 medium wrap, 20 power and
+# 3 precision grasps held, and 23, 15 and 2 of them also at half the timestep
 SMALL_BOX_GRASPS = [
     ("medium_wrap", 28, [0.0033, 0.003, 0.0069, 0.0993, 0.2925, -0.0915, 0.9697]),
     ("medium_wrap", 40, [0.0027, -0.0043, -0.0066, -0.0856, 0.2706, -0.0415, 0.885]),
-    ("power", 51, [-0.0047, 0.0081, -0.0072, -0.0844, 0.3561, -0.1713, 0.9357]),
+    ("power", 40, [0.0027, -0.0043, -0.0066, -0.0856, 0.2706, -0.0415, 0.885]),
     ("medium_wrap", 70, [-0.0006, 0.005, 0.0073, -0.0618, 0.2776, -0.0523, 0.8964]),
+    ("precision", 94, [-0.0027, -0.003, -0.0028, -0.0356, 0.3441, 0.1864, 0.9521]),
 ]
 
 

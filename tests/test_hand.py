@@ -94,8 +94,11 @@ def test_free_air_targets_reached(sc, gesture):
                 pair_contact |= {m.geom(c.geom1).name.split("_")[0], m.geom(c.geom2).name.split("_")[0]}
         for coord, target in gestures.joint_targets(gesture, q).items():
             digit = "thumb" if coord.startswith("thumb") else coord
-            if digit in pair_contact and digit == "thumb":  # the fingers press the compliant thumb
-                assert reached[coord] == pytest.approx(target, abs=0.15), (gesture, q, coord)
+            if digit in pair_contact and digit == "thumb":  # the fingers press the compliant thumb:
+                # it yields at most as far as its servo's torque limit over its stiffness allows
+                act = m.actuator(coord)
+                give = float(np.max(np.abs(act.forcerange))) / float(act.gainprm[0]) if coord == "thumb_aa" else 0.15
+                assert reached[coord] == pytest.approx(target, abs=give + 0.01), (gesture, q, coord)
             elif digit in pair_contact:
                 assert reached[coord] <= target + 0.03, (gesture, q, coord)
             else:

@@ -255,6 +255,10 @@ def test_notebook_executes(nb, tmp_path):
     executed = nbformat.read(out, as_version=4)
     errors = [o for c in executed.cells for o in c.get("outputs", []) if o.get("output_type") == "error"]
     assert not errors
+    # a report shows results, not the return values of file writes
+    texts = ["".join(o.get("data", {}).get("text/plain", "")) + "".join(o.get("text", ""))
+             for c in executed.cells for o in c.get("outputs", [])]
+    assert not [t for t in texts if "PosixPath(" in t]
     if nb.name == "00_world.ipynb":
         m = json.loads((tmp_path / "metrics" / "world.json").read_text())
         assert m["n_actuators"] == 6

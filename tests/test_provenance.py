@@ -45,3 +45,23 @@ def test_describe_is_one_line_with_the_cpu_and_libraries():
     line = provenance.describe(provenance.provenance())
     assert "\n" not in line and "MuJoCo" in line and "PyTorch" in line and "cores" in line
     assert provenance.describe(None) == "not recorded"
+
+
+def test_describe_leaves_the_commit_to_the_records():
+    """A report header names the machine and the library builds, not the development commit (the
+    timing records keep it; dvc.lock identifies the code)."""
+    p = provenance.provenance()
+    p["code"] = {"git_commit": "7b337a8" + "0" * 33, "git_dirty": True}
+    line = provenance.describe(p)
+    assert "commit" not in line and "7b337a8" not in line and "uncommitted" not in line
+
+
+def test_the_cpu_line_has_one_home():
+    m = provenance.machine()
+    assert timings.cpu_name() == provenance.cpu_line(m) == f"{m['cpu_model']}, {m['cores']} cores"
+
+
+def test_the_mkl_version_is_a_version():
+    mkl = provenance.libraries()["torch_math_library"]
+    assert mkl in ("MKL", "no MKL") or (mkl.startswith("MKL ") and "Product" not in mkl
+                                        and mkl.split()[1][0].isdigit())

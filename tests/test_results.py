@@ -253,3 +253,42 @@ def test_stage_records_in_pipeline_order(tmp_path):
         write_timings(tmp_path / "timings" / "stages" / f"{name}.json",
                       {"stage": name, "wall_s": s, "peak_rss_bytes": 1, "computed_at": "2026-12-18T00:00:00+00:00"})
     assert list(results.stage_times(tmp_path).items()) == [("world", 10.0), ("hand", 20.0), ("evaluate", 30.0)]
+
+
+def _rate(s, n):
+    lo, hi = results.wilson_interval(s, n)
+    return {"success_rate": s / n, "n_trials": n, "n_successes": s, "ci95": [lo, hi]}
+
+
+def test_every_method_on_every_set_and_the_shortfalls(tmp_path):
+    """The comparison section shows every baseline on every set, says which comparisons hold (intervals
+    apart) from the numbers, and lists the shortfalls with n and their source keys."""
+    methods = {
+        "ours": {"unseen": {**_rate(60, 100), "by_gesture": {"precision": _rate(1, 12), "power": _rate(59, 88)}},
+                 "thin": _rate(20, 80), "gesture_rule_agreement": {"unseen": 0.7, "thin": 0.8}},
+        "centroid": {"unseen": _rate(57, 100), "thin": _rate(8, 80)},
+        "static": {"unseen": _rate(20, 100), "thin": _rate(1, 80)},
+        "ours_cem": {"unseen": _rate(80, 100), "thin": _rate(30, 80)},
+    }
+    (tmp_path / "metrics").mkdir()
+    (tmp_path / "metrics/evaluation.json").write_text(json.dumps(
+        {"methods": methods, "candidate_study": {"thin": {"placements": 10, "top1_success": 0.2, "oracle_any_executed": 0.9}}}))
+    (tmp_path / "metrics/dgqnn.json").write_text(json.dumps({"test_accuracy": 0.89, "positive_rate": 0.11, "roc_auc": 0.9}))
+    (tmp_path / "metrics/gsnn.json").write_text(json.dumps({"test_accuracy": 0.95}))
+    sec = results.comparison_section(tmp_path)
+    rows = _table(sec)
+    assert {(r["set"], r["method"]) for r in rows} == {
+        (w, results.METHOD_LABELS[m]) for w in ("unseen", "thin") for m in ("ours", "centroid", "static", "ours_cem")}
+    by = {(r["set"], r["method"]): r for r in rows}
+    assert by[("unseen", results.METHOD_LABELS["static"])]["ours against it"] == "above, intervals apart"
+    assert by[("unseen", results.METHOD_LABELS["centroid"])]["ours against it"] == "intervals overlap"
+    assert by[("unseen", results.METHOD_LABELS["ours_cem"])]["ours against it"] == "below, intervals apart"
+    assert by[("unseen", results.METHOD_LABELS["static"])]["ours minus it"] == "+40.0 points"
+    sentence = sec.split("\n\n")[1]
+    assert "below, with the intervals apart: ours + CEM on unseen" in sentence
+    assert "centroid heuristic on unseen" in sentence.split("overlap):")[1]
+    short = sec.split("## Where the method falls short")[1]
+    assert "ours, precision gesture chosen, unseen | 8.3 % (1 of 12)" in short
+    assert "methods.ours.gesture_rule_agreement.thin" in short
+    assert "fewer than 20" in short.split("first choice succeeds, thin")[1].split("\n")[0]
+    assert "always predicting failure: 89.0 %" in short

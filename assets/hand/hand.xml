@@ -22,8 +22,8 @@
       <site group="4" rgba="1 0 0 1"/>
     </default>
     <default class="thumb_pair"><pair condim="3" friction="1.0 1.0 0.005 0.0001 0.0001" solref="0.004 1" solimp="0.95 0.99 0.001 0.5 2"/></default>
-    <default class="flexor"><position kp="4000" ctrlrange="0 0.034" forcerange="-10 40"/></default>
-    <default class="thumb_flexor"><position kp="8000" ctrlrange="-0.004 0.02" forcerange="-20 80"/></default>
+    <default class="flexor"><position kp="20000" ctrlrange="0 0.034" forcerange="-10 40"/></default>
+    <default class="thumb_flexor"><position kp="40000" ctrlrange="-0.004 0.02" forcerange="-20 80"/></default>
     <default class="thumb_abductor"><position kp="6" ctrlrange="0 1.9" forcerange="-1.5 1.5"/></default>
   </default>
   <asset>

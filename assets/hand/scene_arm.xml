@@ -55,10 +55,10 @@
       <pair solref="0.004" solimp="0.95 0.99"/>
     </default>
     <default class="flexor">
-      <general ctrlrange="0 0.034" forcerange="-10 40" input="pos" biastype="affine" gainprm="4000" biasprm="0 -4000"/>
+      <general ctrlrange="0 0.034" forcerange="-10 40" input="pos" biastype="affine" gainprm="20000" biasprm="0 -20000"/>
     </default>
     <default class="thumb_flexor">
-      <general ctrlrange="-0.004 0.02" forcerange="-20 80" input="pos" biastype="affine" gainprm="8000" biasprm="0 -8000"/>
+      <general ctrlrange="-0.004 0.02" forcerange="-20 80" input="pos" biastype="affine" gainprm="40000" biasprm="0 -40000"/>
     </default>
     <default class="thumb_abductor">
       <general ctrlrange="0 1.9" forcerange="-1.5 1.5" input="pos" biastype="affine" gainprm="6" biasprm="0 -6"/>

@@ -497,6 +497,8 @@ def summarize(df: pd.DataFrame, skipped: list[dict] | None = None) -> dict:
         for which, ds in dm.groupby("test_set", sort=False):
             m[which]["q1_after_lift_mean"] = float(ds["q1_after_lift"].mean())
             m[which]["q1_after_lift_ci95"] = mean_interval(ds["q1_after_lift"])
+            if "gesture" in ds and ds["gesture"].notna().any():  # success of each gesture the planner chose
+                m[which]["by_gesture"] = {g: _rate(dg) for g, dg in ds[ds["gesture"].notna()].groupby("gesture")}
             if "static_q1" in ds and ds["static_q1"].notna().any():
                 m[which]["static_q1_mean"] = float(ds["static_q1"].mean())
                 m[which]["static_q1_ci95"] = mean_interval(ds["static_q1"])

@@ -49,8 +49,8 @@ class SummaryBar:
         dt = time.perf_counter() - self.t0
         done = self.n - self.initial
         line = f"{self.desc}: {done} {self.unit} in {dt:.1f} s"
-        if done and dt > 0:
-            line += f" ({done / dt:,.1f} per second)"
+        if done and dt > 0:  # the rate a person reads: items per second, or seconds per item when slow
+            line += f" ({done / dt:,.1f} per second)" if done >= dt else f" ({dt / done:,.1f} s per {self.unit.rstrip('s') or 'item'})"
         if self.initial:
             line += f", {self.initial} done before"
         if self.postfix:

@@ -43,15 +43,20 @@ def _cpuinfo() -> dict[str, str]:
     return out
 
 
+def available_cores() -> int:
+    """Cores this process may run on (the affinity mask where the OS has one)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not Linux
+        return os.cpu_count() or 1
+
+
 @functools.lru_cache(maxsize=1)
 def machine() -> dict:
     """CPU model (vendor, family, model number), its vector extensions, cores usable, OS."""
     info = _cpuinfo()
     flags = set(info.get("flags", info.get("features", "")).split())
-    try:
-        cores = len(os.sched_getaffinity(0))
-    except AttributeError:  # pragma: no cover - not Linux
-        cores = os.cpu_count() or 1
+    cores = available_cores()
     return {"cpu_model": info.get("model name") or platform.processor() or platform.machine() or "unknown",
             "cpu_vendor": info.get("vendor_id", ""), "cpu_family": info.get("cpu family", ""),
             "cpu_model_number": info.get("model", ""),
@@ -80,7 +85,8 @@ def libraries() -> dict:
     if out["torch"] is not None:
         import torch
         info = torch.__config__.parallel_info()
-        mkl = [ln.split("Version", 1)[1].split()[0] for ln in info.splitlines()
+        # "Intel(R) Math Kernel Library Version 2024.2-Product Build ...": the version is 2024.2
+        mkl = [ln.split("Version", 1)[1].split()[0].split("-")[0] for ln in info.splitlines()
                if "Math Kernel Library Version" in ln]
         out["torch_math_library"] = (f"MKL {mkl[0]}" if mkl else
                                      "MKL" if torch.backends.mkl.is_available() else "no MKL")
@@ -140,8 +146,14 @@ def _show(v) -> str:
     return "not recorded" if v is None else str(v)
 
 
+def cpu_line(m: dict) -> str:
+    """The CPU model and its cores, e.g. ``"AMD EPYC 7B13, 2 cores"``, from a :func:`machine` record."""
+    return f"{m.get('cpu_model') or 'unknown CPU'}, {m.get('cores', '?')} cores"
+
+
 def describe(p: dict | None) -> str:
-    """One line for a report header: CPU, extensions, cores and the library builds."""
+    """One line for a report header: CPU, extensions, cores and the library builds (the commit stays
+    in the timing records; the code a result depends on is identified by ``dvc.lock``)."""
     if not p:
         return "not recorded"
     m, lib = p.get("machine", {}), p.get("libraries", {})
@@ -150,9 +162,6 @@ def describe(p: dict | None) -> str:
                                                            ("NumPy", "numpy")) if lib.get(key))
     extra = "; ".join(x for x in (lib.get("numpy_blas") and f"NumPy BLAS {lib['numpy_blas']}",
                                   lib.get("torch_math_library")) if x)
-    commit = (p.get("code") or {}).get("git_commit")
-    dirty = (p.get("code") or {}).get("git_dirty")
-    where = f"; code at commit {commit[:7]}{' with uncommitted changes' if dirty else ''}" if commit else ""
     fam = f" (family {m['cpu_family']}, model {m['cpu_model_number']})" if m.get("cpu_family") else ""
-    return (f"{m.get('cpu_model', 'unknown CPU')}{fam}, {m.get('cores', '?')} cores, {ext}; {libs}"
-            + (f" ({extra})" if extra else "") + where)
+    return (f"{m.get('cpu_model') or 'unknown CPU'}{fam}, {m.get('cores', '?')} cores, {ext}; {libs}"
+            + (f" ({extra})" if extra else ""))

@@ -7,36 +7,15 @@ measured here, the machine, library builds, threads and commit (:mod:`dyngrasp.i
 from __future__ import annotations
 
 import json
-import os
-import platform
-from functools import lru_cache
 from pathlib import Path
 
 from dyngrasp.infra.metrics import write_metrics
-from dyngrasp.infra.provenance import provenance
+from dyngrasp.infra.provenance import cpu_line, machine, provenance
 
 
-@lru_cache(maxsize=1)
 def cpu_name() -> str:
     """The CPU model and the cores this process may use, e.g. ``"AMD EPYC 7B13, 2 cores"``."""
-    model = ""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.lower().startswith("model name"):
-                model = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    model = model or platform.processor() or platform.machine() or "unknown CPU"
-    return f"{model}, {available_cores()} cores"
-
-
-def available_cores() -> int:
-    """Cores this process may run on (the affinity mask where the OS has one)."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # pragma: no cover - not Linux
-        return os.cpu_count() or 1
+    return cpu_line(machine())
 
 
 def write_timings(path: str | Path, timings: dict, cpu: str | None = None) -> Path:

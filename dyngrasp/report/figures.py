@@ -165,8 +165,8 @@ def fig6(gsnn_hist: pd.DataFrame, dgqnn_hist: pd.DataFrame, table2_hist: pd.Data
         if t2 is not None and len(t2) == len(table2_hist):
             axes[1, 1].plot(np.asarray(t2) / 60.0, table2_hist["val_loss"], color="tab:gray", ls="-.",
                             label="validation, Table 2 schedule")
-    for ax in (axes[0, 1], axes[1, 1]):
-        ax.axvline(paper_s / 60.0, color="r", ls=":", lw=1, label=f"paper: about {paper_s / 60:.0f} min (GPU)")
+    # the paper's training time is the DGQNN's (it gives none for the GSNN)
+    axes[1, 1].axvline(paper_s / 60.0, color="r", ls=":", lw=1, label=f"paper: about {paper_s / 60:.0f} min (GPU)")
     for ax in axes.ravel():
         ax.legend(fontsize=7)
         ax.grid(alpha=0.3)
@@ -180,7 +180,8 @@ def fig6(gsnn_hist: pd.DataFrame, dgqnn_hist: pd.DataFrame, table2_hist: pd.Data
 def fig7(panels: dict, trials: pd.DataFrame):
     """Figure 7: one successful grasp per gesture (precision included) and a thin object,
     closed and lifted (A-C), and the analogue of 7D: Q1 of the executed grasps per gesture on
-    the YCB objects, ours (after the lift) against the static planner (as planned)."""
+    the YCB objects, ours (after the lift) against the static planner executed the same way, and the
+    static planner's planned Q1 apart (right of the dashed line)."""
     order = [*GESTURE_ORDER, "card"]
     letters = dict(zip(order, "ABCE"))  # D is the Q1 panel
     picks = sorted(dict.fromkeys(m["pick"] for _, m in panels.values()),
@@ -217,18 +218,26 @@ def fig7(panels: dict, trials: pd.DataFrame):
         d = ours.loc[ours["gesture"] == g, "q1_after_lift"].dropna()
         if len(d):
             data.append(d.to_numpy()); labels.append(f"ours\n{_label(g)}\n(n={len(d)})")
-    if len(static):
-        d = static["static_q1"].dropna()
-        data.append(d.to_numpy()); labels.append(f"static\nplanned\n(n={len(d)})")
+    n_executed = len(data)
+    if len(static):  # executed like ours (after the lift), and as planned: the two apart
+        for col, what in (("q1_after_lift", "executed"), ("static_q1", "planned")):
+            d = static[col].dropna() if col in static else pd.Series(dtype=float)
+            if len(d):
+                data.append(d.to_numpy()); labels.append(f"static\n{what}\n(n={len(d)})")
+    for i, d in enumerate(data[:n_executed]):
+        if len(d) and not np.any(d > 0):
+            labels[i] += "\nnone held"
     if data:
         ax.boxplot(data, tick_labels=labels, showmeans=True)
+        if len(data) > n_executed + 1:
+            ax.axvline(len(data) - 0.5, color="0.6", lw=0.8, ls="--")  # planned Q1 is not comparable with executed
     paper_q1 = float(published.value("q1_ours"))
     ax.axhline(paper_q1, color="r", ls=":", lw=1, label=f"paper: mean Q1 {paper_q1:g} (YCB)")
     ax.set_ylabel("Ferrari-Canny Q1 per trial (0: not held)")
     ax.set_ylim(bottom=0)
     ax.tick_params(axis="x", labelsize=7)
     ax.legend(fontsize=7)
-    ax.set_title("D: grasp quality on the 50 YCB test objects", fontsize=9)
+    ax.set_title("D: grasp quality on the 50 YCB test objects\n(executed: after the lift; right: as planned)", fontsize=9)
     fig.suptitle("Figure 7 analogue: the planner's grasps (A-C, E) and their Q1 (D)")
     fig.tight_layout()
     return fig
@@ -253,8 +262,16 @@ def fig9(curve: pd.DataFrame, panels: dict, dynamic_q1: float | None, n_dynamic:
     ax.set_ylim(0, top)
     ax.annotate(r"$\mu = \sqrt{3}/3$", xy=(tan30, 0.55 * top), xytext=(6, 0), textcoords="offset points",
                 color="grey", fontsize=9, rotation=90, va="center")
+    mus = (panels.get("ours", (None, {}))[1] or {}).get("mu") or []
     if dynamic_q1 is not None and math.isfinite(dynamic_q1):
-        ax.axhline(dynamic_q1, color="C3", label=f"ours (dynamic), after the lift: mean of {n_dynamic} held")
+        # ours at the friction it was computed with: the simulation's per-contact mu (pads, phalanges, nails)
+        if mus:
+            mid = float(np.median(mus))
+            ax.errorbar([mid], [dynamic_q1], xerr=[[mid - min(mus)], [max(mus) - mid]], fmt="s", color="C3", capsize=4,
+                        label=f"ours (dynamic), after the lift: mean of {n_dynamic} held, at the simulation's mu "
+                              f"{min(mus):.1f}-{max(mus):.1f}")
+        else:
+            ax.plot([], [], "s", color="C3", label=f"ours (dynamic): mean of {n_dynamic} held (no contact mu recorded)")
     ax.axhline(paper_q1, color="C3", ls=":", lw=1, label=f"paper: dynamic Q1 = {paper_q1:g}")
     ax.set_xlabel(r"friction coefficient $\mu$ (all contacts)")
     ax.set_ylabel("Ferrari-Canny Q1")
@@ -270,6 +287,9 @@ def fig9(curve: pd.DataFrame, panels: dict, dynamic_q1: float | None, n_dynamic:
         mus = m.get("mu", [])
         friction = (f"mu {min(mus):.2f}-{max(mus):.2f} (MuJoCo per contact)" if mus else "no contact")
         what = "B: static plan (kinematic closure)" if name == "static" else "C: ours after the lift"
+        if "executed_success" in m:
+            done = "held" if m["executed_success"] else f"not held ({m.get('executed_failure', '')})"
+            what += f"; executed: {done}"
         a.set_title(f"{what}\nQ1 {m.get('q1', 0.0):.3f}, {m.get('n_contacts', 0)} contacts, {friction}\n"
                     f"red: inward contact normals", fontsize=8)
     fig.tight_layout()

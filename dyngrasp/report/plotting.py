@@ -6,7 +6,9 @@ paper figure re-runs the ``figures`` stage only. Figures are saved at 150 dpi or
 """
 from __future__ import annotations
 
+import json
 import math
+import os
 from pathlib import Path
 
 import matplotlib.pyplot as plt
@@ -14,12 +16,79 @@ import numpy as np
 import pandas as pd
 
 MIN_DPI = 150
+CHECK_ENV = "DYNGRASP_CHECK_FIGURES"
+"""``raise``: :func:`save_figure` refuses a figure whose texts overlap (the test suite sets it);
+a file path: it appends each such figure there as a JSON line; unset: no check."""
+
+
+class FigureLayoutError(ValueError):
+    """A figure whose texts overlap (titles, labels, tick labels, legends, annotations)."""
+
+
+def _in_view(tick, lo, hi) -> bool:
+    lo, hi = min(lo, hi), max(lo, hi)
+    span = hi - lo
+    return lo - 1e-9 * span <= tick.get_loc() <= hi + 1e-9 * span
+
+
+def drawn_texts(fig) -> list:
+    """The texts a figure draws: every visible, non-empty text artist, tick labels only where their
+    tick is inside the view and the axis is shown."""
+    from matplotlib.text import Text
+
+    ticks, shown = set(), []
+    for ax in fig.axes:
+        for axis, lim in ((ax.xaxis, ax.get_xlim()), (ax.yaxis, ax.get_ylim())):
+            for t in axis.get_major_ticks() + axis.get_minor_ticks():
+                ticks.update((id(t.label1), id(t.label2)))
+                if ax.axison and axis.get_visible() and _in_view(t, *lim):
+                    shown += [lab for lab in (t.label1, t.label2) if lab.get_visible()]
+    others = [t for t in fig.findobj(Text) if id(t) not in ticks]
+    return [t for t in others + shown if t.get_visible() and t.get_text().strip()
+            and all(a.get_visible() for a in _ancestors(t))]
+
+
+def _ancestors(t):
+    a = t.axes
+    return [a] if a is not None else []
+
+
+def text_overlaps(fig, tol_px: float = 1.0) -> list[tuple[str, str]]:
+    """Pairs of drawn texts whose bounding boxes overlap by more than ``tol_px`` pixels each way."""
+    fig.canvas.draw()
+    r = fig.canvas.get_renderer()
+    boxes = [(t.get_text().strip().replace("\n", " "), t.get_window_extent(r)) for t in drawn_texts(fig)]
+    out = []
+    for i, (a, ba) in enumerate(boxes):
+        for b, bb in boxes[i + 1:]:
+            w = min(ba.x1, bb.x1) - max(ba.x0, bb.x0)
+            h = min(ba.y1, bb.y1) - max(ba.y0, bb.y0)
+            if w > tol_px and h > tol_px:
+                out.append((a[:60], b[:60]))
+    return out
+
+
+def check_layout(fig, path) -> None:
+    """Apply the :data:`CHECK_ENV` check to ``fig`` about to be saved as ``path``."""
+    mode = os.environ.get(CHECK_ENV)
+    if not mode:
+        return
+    pairs = text_overlaps(fig)
+    if not pairs:
+        return
+    if mode == "raise":
+        shown = "; ".join(f"{a!r} / {b!r}" for a, b in pairs[:6])
+        raise FigureLayoutError(f"{path}: {len(pairs)} overlapping text pairs: {shown}")
+    with open(mode, "a") as f:
+        f.write(json.dumps({"figure": str(path), "overlaps": pairs}) + "\n")
 
 
 def save_figure(fig, path: str | Path, dpi: int = MIN_DPI) -> Path:
-    """Write ``fig`` as a PNG whose bytes depend only on its content (at least 150 dpi)."""
+    """Write ``fig`` as a PNG whose bytes depend only on its content (at least 150 dpi); with
+    :data:`CHECK_ENV` set, its texts are checked for overlaps first (:func:`text_overlaps`)."""
     if dpi < MIN_DPI:
         raise ValueError(f"figures are saved at {MIN_DPI} dpi or more, got {dpi}")
+    check_layout(fig, path)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=dpi, metadata={"Software": None}, bbox_inches="tight", pad_inches=0.05)

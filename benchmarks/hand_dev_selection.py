@@ -1,0 +1,122 @@
+"""How the hand's tendon-servo stiffness was chosen, and what moving the thumb forward does: on
+development grasps only (random training shapes and the YCB objects outside test50).
+
+    python benchmarks/hand_dev_selection.py [--per-class 50] [--ycb-per-object 3]
+                                            [--variant kp=1] [--variant kp=5] [--variant thumb_x=-0.02] ...
+
+Each variant edits a copy of ``assets/hand/hand.xml`` (``kp=K``: every flexor servo's ``kp`` times K;
+``thumb_x=X``: the thumb base at x = X m along the palm; several edits joined by commas) and runs,
+with the pipeline's own code in a subprocess on that copy:
+
+* ``hand_study.timestep_agreement``: per size class (small, medium, large, thin), ``--per-class``
+  random training shapes, half with a plausible action, half with one sampled in the paper's space,
+  each labelled at the timestep and at half of it (the hand stage's check);
+* ``hand_study.plausible_trials`` on the 28 YCB development objects (``--ycb-per-object`` each).
+
+It prints, per variant: success per class at the timestep, label agreement at half the timestep per
+class, and the YCB development success per gesture. Seeded: the same table on every run of one
+machine. The edits apply to this checkout's ``hand.xml``: ``kp=1`` is the model as it is (20 kN/m on
+a finger tendon), ``kp=0.2`` the earlier 4 kN/m, ``kp=2`` 40 kN/m (the defaults, with the thumb
+moved 2 cm forward).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+SEED = 99
+
+
+def edit_hand(xml: str, variant: str) -> str:
+    """``hand.xml`` with the edits of ``variant`` (``kp=K``, ``thumb_x=X``, comma-separated)."""
+    for part in filter(None, variant.split(",")):
+        key, _, value = part.partition("=")
+        if key == "kp":
+            k = float(value)
+
+            def scale(m):
+                return f'{m.group(1)}kp="{float(m.group(2)) * k:g}"'
+            xml, n = re.subn(r'(<default class="(?:flexor|thumb_flexor)"><position )kp="([0-9.]+)"', scale, xml)
+        elif key == "thumb_x":
+            xml, n = re.subn(r'<body name="thumb_base" pos="[^ ]+ ', f'<body name="thumb_base" pos="{float(value):.4f} ', xml)
+        else:
+            raise SystemExit(f"unknown edit {key!r} in variant {variant!r}: expected kp=K or thumb_x=X")
+        if not n:
+            raise SystemExit(f"edit {part!r} matched nothing in hand.xml")
+    return xml
+
+
+def worker(per_class: int, ycb_per_object: int) -> dict:
+    """Run in the copy: the two development measurements, as one JSON-able dict."""
+    from dyngrasp import config
+    from dyngrasp.datasets.dataset import GenConfig
+    from dyngrasp.studies import hand_study
+
+    cfg = GenConfig.from_params(config.load_params(), "grasp")
+    ts = hand_study.timestep_agreement(cfg, per_class, SEED, n_workers=2, progress=False)
+    out = {"classes": {}}
+    for cls, g in ts.groupby("class"):
+        out["classes"][cls] = {"n": int(len(g)), "success": float(g.dt_success.mean()),
+                               "agreement_half_dt": float((g.dt_success == g.half_dt_success).mean())}
+    if ycb_per_object:
+        pl = hand_study.plausible_trials(cfg, 0, 28, ycb_per_object, SEED, n_workers=2, progress=False)
+        out["ycb_dev"] = {"n": int(len(pl)), "success": float(pl.success.mean()),
+                          "by_gesture": {k: [float(v.mean()), int(len(v))] for k, v in pl.groupby("gesture").success}}
+    return out
+
+
+def run_variant(variant: str, per_class: int, ycb_per_object: int) -> dict:
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        shutil.copytree(ROOT / "dyngrasp", tmp / "dyngrasp", ignore=shutil.ignore_patterns("__pycache__"))
+        shutil.copytree(ROOT / "assets", tmp / "assets")
+        shutil.copy(ROOT / "params.yaml", tmp / "params.yaml")
+        (ROOT / ".cache").mkdir(exist_ok=True)
+        (tmp / ".cache").symlink_to(ROOT / ".cache")  # the YCB convex decompositions, keyed by mesh
+        hand = tmp / "assets/hand/hand.xml"
+        hand.write_text(edit_hand(hand.read_text(), variant))
+        env = {**os.environ, "PYTHONPATH": str(tmp), "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+        r = subprocess.run([sys.executable, __file__, "--worker", "--per-class", str(per_class),
+                            "--ycb-per-object", str(ycb_per_object)], cwd=tmp, env=env, capture_output=True, text=True)
+        if r.returncode:
+            raise SystemExit(f"variant {variant!r} failed:\n{r.stderr[-3000:]}")
+        return json.loads(r.stdout.strip().splitlines()[-1])
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--per-class", type=int, default=50)
+    ap.add_argument("--ycb-per-object", type=int, default=3)
+    ap.add_argument("--variant", action="append", default=None)
+    ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
+    a = ap.parse_args(argv)
+    if a.per_class < 2 or a.ycb_per_object < 0:
+        ap.error("--per-class must be at least 2 and --ycb-per-object at least 0")
+    if a.worker:
+        print(json.dumps(worker(a.per_class, a.ycb_per_object)))
+        return
+    variants = a.variant or ["kp=0.2", "kp=1", "kp=2", "thumb_x=-0.02"]
+    print("variant | success per class at dt (small / medium / large / thin) | labels equal at dt/2 | "
+          "YCB development, plausible actions")
+    for v in variants:
+        r = run_variant(v, a.per_class, a.ycb_per_object)
+        c = r["classes"]
+        order = [k for k in ("small", "medium", "large", "thin") if k in c]
+        succ = " / ".join(f"{100 * c[k]['success']:.0f} %" for k in order)
+        agree = " / ".join(f"{100 * c[k]['agreement_half_dt']:.0f} %" for k in order)
+        y = r.get("ycb_dev")
+        ycb = (f"{100 * y['success']:.1f} % of {y['n']} ("
+               + ", ".join(f"{g} {100 * s:.0f} % of {n}" for g, (s, n) in y["by_gesture"].items()) + ")") if y else "-"
+        print(f"{v} | {succ} (n = {c[order[0]]['n']} each) | {agree} | {ycb}", flush=True)
+
+
+if __name__ == "__main__":
+    main()
