@@ -240,3 +240,22 @@ def test_test50_reach_reasons_and_bad_counts():
     s = hand_study.test50_reach_summary(df)
     assert s == {"n_objects": 3, "actions_per_object": 5, "lifted_held_objects": 1, "succeeded_objects": 1,
                  "never_held": {"b": "span", "c": "none found"}}
+
+
+def test_the_hand_selection_benchmark_edits_what_it_names():
+    """benchmarks/hand_dev_selection.py: each variant edits exactly the named values of hand.xml."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).parents[1] / "benchmarks" / "hand_dev_selection.py"
+    spec = importlib.util.spec_from_file_location("hand_dev_selection", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    xml = HAND_SCENE_XML.with_name("hand.xml").read_text()
+    out = mod.edit_hand(xml, "kp=0.2,thumb_x=-0.02")
+    assert '<default class="flexor"><position kp="4000"' in out
+    assert '<default class="thumb_flexor"><position kp="8000"' in out
+    assert '<body name="thumb_base" pos="-0.0200 0.018 -0.002"' in out
+    assert mod.edit_hand(xml, "kp=1") == xml  # the model as it is
+    with pytest.raises(SystemExit, match="unknown edit"):
+        mod.edit_hand(xml, "stiffness=2")
