@@ -169,10 +169,13 @@ stages:
       - train.seed
       - train.threads
       - train.gsnn
+      - train.gsnn_paper
     outs:
       - timings/stages/train_gsnn.json:  # its wall time and peak memory when it computed (infra/stagerun)
           cache: false
       - models/gsnn.pt:  # committed to git (under 1 MB): a fresh clone plans without retraining
+          cache: false
+      - models/paper_gsnn.pt:  # the paper's GSNN as published (train.gsnn_paper)
           cache: false
       - timings/gsnn.json:
           cache: false
@@ -210,7 +213,7 @@ stages:
       - train.seed
       - train.threads
       - train.dgqnn
-      - train.dgqnn_table2
+      - train.dgqnn_paper
       - train.learning_curve
       - train.onpolicy
       - seed
@@ -232,6 +235,8 @@ stages:
       - models/dgqnn.pt:  # committed to git, like every checkpoint here (each under 1 MB)
           cache: false
       - models/dgqnn_round0.pt:
+          cache: false
+      - models/paper_dgqnn.pt:  # the paper's DGQNN as published (train.dgqnn_paper)
           cache: false
       - models/ablation:
           cache: false
@@ -299,6 +304,8 @@ stages:
       - models/gsnn.pt
       - models/dgqnn.pt
       - models/dgqnn_round0.pt
+      - models/paper_gsnn.pt
+      - models/paper_dgqnn.pt
       - models/ablation
       - assets/ycb
       - assets/hand

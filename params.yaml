@@ -98,8 +98,13 @@ train:                       # paper Table 2 (SGD with momentum, cross-entropy)
   # loss, an ensemble of `members` scored by mean - kappa * std
   dgqnn: {lr: 0.01, batch_size: 100, epochs: 20, momentum: 0.9, dropout: 0.5, view_cell_m: 0.004,
           class_weight: balanced, members: 3, kappa: 0.5}
-  # Table 2's schedule itself, trained on the same input as an ablation row
-  dgqnn_table2: {lr: 0.0001, batch_size: 100, epochs: 100, momentum: 0.9, dropout: 0.5}
+  # the paper's method as published (the `paper` evaluation method): Table 2's schedules exactly, the
+  # pooled 32 x 24 depth image (view_cell_m 0), unweighted loss, one DGQNN on the uniform data, no
+  # flips; the DGQNN's schedule is also the Table 2 lever of the ablation (on the canonical view)
+  gsnn_paper: {lr: 0.01, batch_size: 64, epochs: 30, momentum: 0.5, dropout: 0.5, view_cell_m: 0.0,
+               class_weight: none, flip_augment: false}
+  dgqnn_paper: {lr: 0.0001, batch_size: 100, epochs: 100, momentum: 0.9, dropout: 0.5, view_cell_m: 0.0,
+                class_weight: none, members: 1}
   # the planner's DGQNN (one member) re-trained on nested subsets of the training objects
   learning_curve: {fractions: [0.125, 0.25, 0.5, 1.0], seed: 3}
   # on-policy rounds (dyngrasp.onpolicy): new training objects, the model's n_top best candidates
@@ -110,12 +115,14 @@ evaluate:                    # simulated evaluation on unseen objects (paper 4.1
   sets: [unseen, ycb, thin]
   trials: 8                  # random placements per object, the same for every method (YCB: 400, CI <= +-5 points)
   seed: 11
-  methods: [ours, ours_cem, random, centroid, static]  # (also available: ours_round0, the DGQNN before on-policy data)
+  methods: [paper, ours, ours_cem, random, centroid, static]  # (also available: ours_round0, the DGQNN before on-policy data)
   n_candidates: 1000         # the paper's 1000 sampled actions
   cem_iterations: 3          # of ours_cem (beyond the paper: GQ-CNN's cross-entropy refinement)
   gsnn_checkpoint: models/gsnn.pt
   dgqnn_checkpoint: models/dgqnn.pt   # the planner's DGQNN ensemble (uniform and on-policy rows; schedule: train_dgqnn)
   dgqnn_round0_checkpoint: models/dgqnn_round0.pt  # of ours_round0: before the on-policy rounds
+  paper_gsnn_checkpoint: models/paper_gsnn.pt    # of paper: the networks trained as published (train.*_paper)
+  paper_dgqnn_checkpoint: models/paper_dgqnn.pt
   static_samples: 200        # static baseline: random hand poses, then
   static_anneal: 200         # simulated-annealing steps (GraspIt!-style)
   n_workers: 2

@@ -5,7 +5,8 @@ development grasps only (random training shapes and the YCB objects outside test
                                             [--variant kp=1] [--variant kp=5] [--variant thumb_x=-0.02] ...
 
 Each variant edits a copy of ``assets/hand/hand.xml`` (``kp=K``: every flexor servo's ``kp`` times K;
-``thumb_x=X``: the thumb base at x = X m along the palm; several edits joined by commas) and runs,
+``thumb_x=X``: the thumb base at x = X m along the palm; ``noslip=N``: ``N`` noslip iterations of
+the solver; several edits joined by commas) and runs,
 with the pipeline's own code in a subprocess on that copy:
 
 * ``hand_study.timestep_agreement``: per size class (small, medium, large, thin), ``--per-class``
@@ -29,6 +30,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -36,7 +38,7 @@ SEED = 99
 
 
 def edit_hand(xml: str, variant: str) -> str:
-    """``hand.xml`` with the edits of ``variant`` (``kp=K``, ``thumb_x=X``, comma-separated)."""
+    """``hand.xml`` with the edits of ``variant`` (``kp=K``, ``thumb_x=X``, ``noslip=N``, comma-separated)."""
     for part in filter(None, variant.split(",")):
         key, _, value = part.partition("=")
         if key == "kp":
@@ -45,10 +47,12 @@ def edit_hand(xml: str, variant: str) -> str:
             def scale(m):
                 return f'{m.group(1)}kp="{float(m.group(2)) * k:g}"'
             xml, n = re.subn(r'(<default class="(?:flexor|thumb_flexor)"><position )kp="([0-9.]+)"', scale, xml)
+        elif key == "noslip":
+            xml, n = re.subn(r'(<option [^>]*?)\s*/>', lambda m: f'{m.group(1)} noslip_iterations="{int(value)}"/>', xml, count=1)
         elif key == "thumb_x":
             xml, n = re.subn(r'<body name="thumb_base" pos="[^ ]+ ', f'<body name="thumb_base" pos="{float(value):.4f} ', xml)
         else:
-            raise SystemExit(f"unknown edit {key!r} in variant {variant!r}: expected kp=K or thumb_x=X")
+            raise SystemExit(f"unknown edit {key!r} in variant {variant!r}: expected kp=K, noslip=N or thumb_x=X")
         if not n:
             raise SystemExit(f"edit {part!r} matched nothing in hand.xml")
     return xml
@@ -105,9 +109,13 @@ def main(argv=None) -> None:
         return
     variants = a.variant or ["kp=0.2", "kp=1", "kp=2", "thumb_x=-0.02"]
     print("variant | success per class at dt (small / medium / large / thin) | labels equal at dt/2 | "
-          "YCB development, plausible actions")
+          "YCB development, plausible actions | wall time (ratio to the first variant)")
+    first = None
     for v in variants:
+        t0 = time.perf_counter()
         r = run_variant(v, a.per_class, a.ycb_per_object)
+        wall = time.perf_counter() - t0
+        first = first or wall
         c = r["classes"]
         order = [k for k in ("small", "medium", "large", "thin") if k in c]
         succ = " / ".join(f"{100 * c[k]['success']:.0f} %" for k in order)
@@ -115,7 +123,8 @@ def main(argv=None) -> None:
         y = r.get("ycb_dev")
         ycb = (f"{100 * y['success']:.1f} % of {y['n']} ("
                + ", ".join(f"{g} {100 * s:.0f} % of {n}" for g, (s, n) in y["by_gesture"].items()) + ")") if y else "-"
-        print(f"{v} | {succ} (n = {c[order[0]]['n']} each) | {agree} | {ycb}", flush=True)
+        print(f"{v} | {succ} (n = {c[order[0]]['n']} each) | {agree} | {ycb} | {wall:.0f} s ({wall / first:.2f})",
+              flush=True)
 
 
 if __name__ == "__main__":

@@ -4,12 +4,13 @@ world: {n_perception_objects: 4, settle_s: 0.2}
 data: {n_grasp_objects: 6, grasps_per_object: 2, n_gesture_images: 12, n_workers: 2, objects_per_shard: 3,
        heatmap_step_m: 0.03, heatmap_trials: 1, card_trials: 4}
 evaluate: {trials: 1, max_objects: 1, static_samples: 20, static_anneal: 10, n_workers: 2,
-           methods: [ours, random, static]}
+           methods: [paper, ours, random, static]}
 q1: {prism_trials: 1, mu: [0.3, 0.8]}
 train:
   gsnn: {epochs: 2}
   dgqnn: {epochs: 2, members: 2}
-  dgqnn_table2: {epochs: 1}
+  gsnn_paper: {epochs: 1}
+  dgqnn_paper: {epochs: 1}
   onpolicy: {rounds: 1, n_objects: 2, grasps_per_object: 2, n_top: 1}
 planner_benchmark: {plans: 2, objects: 1, dev_objects: 1, static_plans: 1}
 hand_study: {n_shapes: 1, n_ycb: 1, per_object: 1, agreement_episodes: 2, card_placements: 1, card_actions: 2,

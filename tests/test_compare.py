@@ -115,6 +115,8 @@ def test_every_results_metric_is_compared():
     alias = {("metrics/evaluation.json", f"{s}_success_rate"): f"methods.ours.{s}.success_rate"
              for s in ("unseen", "ycb", "thin")}
     alias[("metrics/evaluation.json", "ours_cem_headline.ycb_success_rate")] = "methods.ours_cem.ycb.success_rate"
+    alias |= {("metrics/evaluation.json", f"paper_headline.{s}_success_rate"): f"methods.paper.{s}.success_rate"
+              for s in ("unseen", "ycb", "thin")}
     compared = {(c.file, c.key) for c in compare.claims(compare.Run(REPO), compare.Run(REPO))}
     missing = []
     for r in results.rows(REPO):

@@ -11,7 +11,7 @@ from dyngrasp.evaluate import evaluation
 from dyngrasp.infra import metrics
 from dyngrasp.report import results
 from dyngrasp.learn import training
-from dyngrasp.learn.nets import DGQNN
+from dyngrasp.learn.nets import DGQNN, GSNN
 from dyngrasp.evaluate.evaluation import EvalConfig
 from dyngrasp.infra import checks
 from dyngrasp.learn.checkpoints import save_checkpoint
@@ -134,3 +134,38 @@ def test_lever_ablation_executes_each_variant_first_choice(cfg, checkpoints, tmp
     t = evaluation.ablation_table(a)
     assert list(t.index) == ["paper", "canonical"] and (t["placements"] == 2).all()
     assert evaluation.ablation_study(srcs, cfg, {}, progress=False).empty
+
+
+def test_the_paper_method_plans_with_its_own_networks_and_planners_load_lazily(cfg, checkpoints, tmp_path):
+    """`paper` reads the networks trained as published; a stage that plans with `ours` only never
+    reads the other methods' checkpoints."""
+    p = config.load_params()
+    e = EvalConfig.from_params(p)
+    assert "paper" in e.methods and e.paper_gsnn_checkpoint == p["evaluate"]["paper_gsnn_checkpoint"]
+    assert e.paper_dgqnn_checkpoint == p["evaluate"]["paper_dgqnn_checkpoint"]
+    missing = replace(cfg, methods=("paper", "ours"), paper_gsnn_checkpoint=str(tmp_path / "none.pt"),
+                      paper_dgqnn_checkpoint=str(tmp_path / "none.pt"))
+    pls = evaluation.Planners(missing)
+    assert pls["ours"] is pls["ours"] and set(pls) == {"ours"}
+    with pytest.raises(FileNotFoundError):
+        pls["paper"]
+    with pytest.raises(KeyError, match="no planner"):
+        pls["magic"]
+    torch.manual_seed(1)
+    save_checkpoint(tmp_path / "pg.pt", GSNN(), schedule.GSNN_TABLE2)
+    save_checkpoint(tmp_path / "pd.pt", DGQNN(), schedule.DGQNN_TABLE2)
+    ok = replace(cfg, methods=("paper", "ours"), paper_gsnn_checkpoint=str(tmp_path / "pg.pt"),
+                 paper_dgqnn_checkpoint=str(tmp_path / "pd.pt"))
+    pls = evaluation.Planners(ok)
+    assert pls["paper"].dgqnn is not pls["ours"].dgqnn and pls["paper"].dgqnn.view == 0
+    rows = evaluation.run_trial((evaluation.set_sources("unseen")[0], ok, 0, 0, 0))
+    assert [r["method"] for r in rows] == ["paper", "ours"] and len({(r["x0"], r["yaw0"]) for r in rows}) == 1
+
+
+def test_the_method_vocabulary_only_grows_at_its_end():
+    """A method's candidate draws come from the stream keyed by its index in ``METHODS``
+    (``run_trial``): inserting a method anywhere but at the end would re-draw every later method's
+    candidates and move their results. The committed evaluation was drawn with this order."""
+    from dyngrasp.evaluate.methods import METHODS
+
+    assert METHODS[:7] == ("paper", "ours", "ours_cem", "ours_round0", "random", "centroid", "static")

@@ -359,8 +359,26 @@ def test_a_trial_is_reproducible_and_summaries_have_the_metric_keys(eval_cfg):
     s = robustness.summarize(pd.DataFrame([a, c]), STUDY)
     assert set(s["robustness"]) == {"calibration_mm"} and set(s["robustness"]["calibration_mm"]) == {"0", "5"}
     assert 0 <= s["success_rate"] <= 1 and s["n_trials"] == 1
-    assert robustness.tolerances({"success_rate": 1.0, "robustness": {"x": {
-        "0": {"success_rate": 1.0}, "1": {"success_rate": 0.95}, "2": {"success_rate": 0.5}, "3": {"success_rate": 0.9}}}}) == {"x": 1.0}
+    assert {"lost", "gained", "p_paired"} <= set(s["robustness"]["calibration_mm"]["5"])
+
+
+def test_a_tolerance_needs_a_significant_paired_loss_and_an_inert_perturbation_is_named():
+    import pandas as pd
+
+    nominal = pd.DataFrame({"object_index": [0] * 20, "placement": range(20), "held": [True] * 16 + [False] * 4})
+    worse = nominal.assign(held=[False] * 14 + [True] * 2 + [False] * 4)  # 14 lost, none gained
+    r = robustness.paired_change(nominal, worse)
+    assert r["lost"] == 14 and r["gained"] == 0 and r["p_paired"] < 0.001
+    same = robustness.paired_change(nominal, nominal)
+    assert same == {"lost": 0, "gained": 0, "p_paired": 1.0}
+    noisy = robustness.paired_change(nominal, nominal.assign(held=[False] + [True] * 15 + [True] + [False] * 3))
+    assert noisy["lost"] == 1 and noisy["gained"] == 1 and noisy["p_paired"] == 1.0
+    summary = {"robustness": {
+        "x": {"0": same, "1": noisy, "2": r, "3": noisy},   # level 2 costs grasps: tolerated up to 1
+        "latency": {"0": same, "100": same, "200": same},    # nothing changed: inert
+        "noise": {"0": same, "1": noisy}}}
+    assert robustness.tolerances(summary) == {"x": 1.0, "latency": 200.0, "noise": 1.0}
+    assert robustness.effects(summary) == {"x": "costs grasps", "latency": "inert", "noise": "no significant loss"}
 
 
 # --------------------------------------------------------------------------- Kinova (Kortex), faked

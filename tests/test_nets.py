@@ -161,11 +161,11 @@ def test_schedule_from_params():
     from dyngrasp.config import load_params
 
     p = load_params()
-    cfg = TrainConfig.from_params(p, "dgqnn_table2")
-    assert cfg.epochs == p["train"]["dgqnn_table2"]["epochs"]
-    p["train"]["dgqnn_table2"]["lr"] = -1
-    with pytest.raises(ValueError, match="train.dgqnn_table2.*learning rate"):
-        TrainConfig.from_params(p, "dgqnn_table2")
+    cfg = TrainConfig.from_params(p, "dgqnn_paper")
+    assert cfg.epochs == p["train"]["dgqnn_paper"]["epochs"]
+    p["train"]["dgqnn_paper"]["lr"] = -1
+    with pytest.raises(ValueError, match="train.dgqnn_paper.*learning rate"):
+        TrainConfig.from_params(p, "dgqnn_paper")
     with pytest.raises(ValueError, match="train.nope"):
         TrainConfig.from_params(p, "nope")
 
@@ -260,3 +260,16 @@ def test_random_flips_preserve_the_images_up_to_mirroring():
         states.append(m.state_dict())
     for k in states[0]:
         assert torch.equal(states[0][k], states[1][k]), k
+
+
+def test_the_paper_method_trains_as_published():
+    """The `paper` method's networks are Table 2's schedules on the pooled image, unweighted, one DGQNN, no flips."""
+    from dataclasses import replace
+
+    from dyngrasp.config import load_params
+
+    p = load_params()
+    for key, table2 in (("gsnn_paper", schedule.GSNN_TABLE2), ("dgqnn_paper", schedule.DGQNN_TABLE2)):
+        cfg = TrainConfig.from_params(p, key)
+        assert replace(cfg, seed=table2.seed, threads=table2.threads) == table2, key
+        assert cfg.view_cell_m == 0.0 and cfg.class_weight == "none" and cfg.members == 1 and not cfg.flip_augment

@@ -82,13 +82,15 @@ def _train_params(tmp, net):
               "model_file": str(tmp / "models" / f"{net}.pt"), "metrics_file": str(tmp / "metrics" / f"{net}.json"),
               "history_file": str(tmp / "metrics" / f"{net}_history.csv")}
     if net == "gsnn":
-        return tiny_params(tmp, {"train": {"gsnn": {"epochs": 2}}}) | common | {"data_dir": str(root / "gestures")}
-    tiny = {"train": {"dgqnn": {"epochs": 2, "members": 2}, "dgqnn_table2": {"epochs": 1},
+        return tiny_params(tmp, {"train": {"gsnn": {"epochs": 2}, "gsnn_paper": {"epochs": 1}}}) | common | {
+            "data_dir": str(root / "gestures"), "paper_model_file": str(tmp / "models" / "paper_gsnn.pt")}
+    tiny = {"train": {"dgqnn": {"epochs": 2, "members": 2}, "dgqnn_paper": {"epochs": 1},
                       "onpolicy": {"rounds": 1, "n_objects": 2, "n_top": 1}},
             "data": {"n_workers": 0}}
     return tiny_params(tmp, tiny) | common | {"data_dir": str(root / "grasps"),
                                               "onpolicy_dir": str(tmp / "data" / "onpolicy"),
                                               "round0_model_file": str(tmp / "models" / "dgqnn_round0.pt"),
+                                              "paper_model_file": str(tmp / "models" / "paper_dgqnn.pt"),
                                               "ablation_dir": str(tmp / "models" / "ablation"),
                                               "calibration_file": str(tmp / "metrics" / "cal.csv")}
 
@@ -110,16 +112,19 @@ def _tiny_models(tmp):
         checkpoints.save_checkpoint(root / "gsnn.pt", nets.GSNN(view_cell_m=0.006), cfg)
         checkpoints.save_checkpoint(root / "dgqnn.pt", nets.DGQNN(view_cell_m=0.004), cfg)
         checkpoints.save_checkpoint(root / "dgqnn_paper_input.pt", nets.DGQNN(), cfg)
+        checkpoints.save_checkpoint(root / "gsnn_paper_input.pt", nets.GSNN(), cfg)
     return root
 
 
 def _eval_params(tmp):
     m = _tiny_models(tmp)
     tiny = {"evaluate": {"trials": 1, "n_workers": 0, "max_objects": 1,
-                         "methods": ["ours", "ours_cem", "ours_round0", "random", "centroid", "static"],
+                         "methods": ["paper", "ours", "ours_cem", "ours_round0", "random", "centroid", "static"],
                          "static_samples": 20, "static_anneal": 10, "gsnn_checkpoint": str(m / "gsnn.pt"),
                          "dgqnn_checkpoint": str(m / "dgqnn.pt"),
                          "dgqnn_round0_checkpoint": str(m / "dgqnn_paper_input.pt"), "study_top": 2,
+                         "paper_gsnn_checkpoint": str(m / "gsnn_paper_input.pt"),
+                         "paper_dgqnn_checkpoint": str(m / "dgqnn_paper_input.pt"),
                          "study_random": 2}}
     return tiny_params(tmp, tiny) | {
             "ablation_dir": str(tmp / "no-ablation"),

@@ -292,3 +292,41 @@ def test_every_method_on_every_set_and_the_shortfalls(tmp_path):
     assert "methods.ours.gesture_rule_agreement.thin" in short
     assert "fewer than 20" in short.split("first choice succeeds, thin")[1].split("\n")[0]
     assert "always predicting failure: 89.0 %" in short
+
+
+def test_readme_summary_takes_only_the_claims_table_and_the_profile_table():
+    md = ("# R\n\n| claim | paper | reproduced | CI | type | verdict |\n|---|---|---|---|---|---|\n"
+          "| GSNN test accuracy | 99 % | 95 % | [94, 96] % | not reproduced | short |\n\n"
+          "## Run times\n\n| profile | time |\n|---|---|\n| smoke | 3 min |\n\nPer stage:\n\n"
+          "| stage | wall |\n|---|---|\n| hand | 14 |\n\n## Spread\n\n| GSNN test accuracy | 1500 | 96 % |\n")
+    block = results.readme_summary(md)
+    assert block.count("GSNN test accuracy") == 1 and "| smoke | 3 min |" in block
+    assert "| hand | 14 |" not in block and "1500" not in block
+    assert results.first_table("no table here") == []
+
+
+def test_deviations_from_the_paper_come_from_the_metric_files(tmp_path):
+    (tmp_path / "metrics").mkdir()
+    lever = {"all": 0.5, "placements": 80.0}
+    ev = {"unseen_success_rate": 0.6, "unseen_trials": 160, "ycb_success_rate": 0.7, "ycb_trials": 400,
+          "paper_headline": {"ycb_success_rate": 0.55, "ycb_trials": 400},
+          "lever_ablation": {"canonical view": lever, "+ balanced loss": {"all": 0.65, "placements": 80.0}}}
+    (tmp_path / "metrics" / "evaluation.json").write_text(json.dumps(ev))
+    (tmp_path / "metrics" / "gsnn.json").write_text(json.dumps({
+        "view_cell_m": 0.006, "epochs": 60, "momentum": 0.9, "flip_augment": True, "test_accuracy": 0.95,
+        "n_test": 1500, "paper_method_test_accuracy": 0.93,
+        "input_ablation_test_accuracy": {"pooled_depth": 0.94, "canonical": 0.95}}))
+    (tmp_path / "metrics" / "dgqnn.json").write_text(json.dumps({
+        "view_cell_m": 0.004, "class_weight": "balanced", "lr": 0.01, "epochs": 20, "members": 3, "kappa": 0.5}))
+    rows = {r[0]: r for r in results.deviation_rows(results.Sources(tmp_path))}
+    assert rows["the whole method"][3].startswith("success, the paper's method as published: YCB test50 55.0 % "
+                                                  "(n = 400); ours: unseen 60.0 % (n = 160) / YCB test50 70.0 % (n = 400)")
+    assert "93.0 %" in rows["GSNN schedule"][3] and "95.0 %" in rows["GSNN schedule"][3]
+    assert rows["DGQNN loss"][3] == ("first choice: unweighted 50.0 % [39.3, 60.7] % (n = 80), "
+                                     "weighted 65.0 % [54.1, 74.5] % (n = 80)")
+    assert rows["DGQNN schedule"][3].startswith("first choice: Table 2 not measured")
+    assert rows["DGQNN ensemble"][2] == "3 networks scored by mean - 0.5 std"
+    section = results.deviations_section(tmp_path)
+    assert section.startswith(results.DEVIATIONS_HEADING) and section.count("\n| ") == 11  # the header and 10 rows
+    md = "| a | b | c | d | e | f |\n|---|---|---|---|---|---|\n\n" + section
+    assert "| DGQNN loss |" in results.readme_summary(md)

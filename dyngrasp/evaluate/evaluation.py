@@ -15,6 +15,9 @@ which methods are run.
 
 Methods:
 
+* ``paper``: the paper's method as published: its GSNN and one DGQNN trained with Table 2's
+  schedules on the pooled 32 x 24 depth image and the uniform data (``train.gsnn_paper``,
+  ``train.dgqnn_paper``), planning by sample, filter, argmax (the reproduction proper);
 * ``ours``: GSNN gesture + DGQNN argmax over 1000 candidates in the constraint set C
   (:class:`dyngrasp.plan.planner.Planner`);
 * ``ours_cem``: the same plus a cross-entropy refinement of the best candidates;
@@ -207,6 +210,8 @@ class EvalConfig:
     gsnn_checkpoint: str = "models/gsnn.pt"
     dgqnn_checkpoint: str = "models/dgqnn.pt"
     dgqnn_round0_checkpoint: str = "models/dgqnn_round0.pt"  # of ours_round0: before the on-policy rounds
+    paper_gsnn_checkpoint: str = "models/paper_gsnn.pt"  # of paper: the networks as published
+    paper_dgqnn_checkpoint: str = "models/paper_dgqnn.pt"
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     cem_iterations: int = 3  # of the ours_cem method
     static_samples: int = 200
@@ -236,6 +241,8 @@ class EvalConfig:
         return cls(trials=int(ev["trials"]), seed=int(ev["seed"]), methods=tuple(ev["methods"]),
                    gsnn_checkpoint=str(ev["gsnn_checkpoint"]), dgqnn_checkpoint=str(ev["dgqnn_checkpoint"]),
                    dgqnn_round0_checkpoint=str(ev["dgqnn_round0_checkpoint"]),
+                   paper_gsnn_checkpoint=str(ev["paper_gsnn_checkpoint"]),
+                   paper_dgqnn_checkpoint=str(ev["paper_dgqnn_checkpoint"]),
                    planner=PlannerConfig(n_candidates=int(ev["n_candidates"]), action_space=gen.action_space,
                                          pregrasp_height=gen.episode.pregrasp_height),
                    cem_iterations=int(ev["cem_iterations"]), static_samples=int(ev["static_samples"]),
@@ -247,24 +254,40 @@ class EvalConfig:
 PLANNER_CACHE: dict = {}
 
 
-def planners(cfg: EvalConfig) -> dict[str, Planner]:
-    """The planners of this process (loaded once per worker)."""
-    key = (cfg.gsnn_checkpoint, cfg.dgqnn_checkpoint, cfg.dgqnn_round0_checkpoint, cfg.methods, repr(cfg.planner),
-           cfg.cem_iterations, cfg.gen.scene.camera)
-    if key not in PLANNER_CACHE:
-        from dataclasses import replace
+class Planners(dict):
+    """The planners of one evaluation by method name, each loaded the first time it is asked for
+    (a stage that plans with ``ours`` only never reads the other methods' checkpoints)."""
 
-        base = Planner.from_checkpoints(cfg.gsnn_checkpoint, cfg.dgqnn_checkpoint, camera=cfg.gen.scene.camera,
-                                        config=cfg.planner)
-        cem = Planner(base.gsnn, base.dgqnn, camera=cfg.gen.scene.camera,
-                      config=replace(cfg.planner, cem_iterations=cfg.cem_iterations))
-        out = {"ours": base, "ours_cem": cem}
-        if "ours_round0" in cfg.methods:
-            r0 = Planner.from_checkpoints(None, cfg.dgqnn_round0_checkpoint, camera=cfg.gen.scene.camera,
-                                          config=cfg.planner)
-            out["ours_round0"] = Planner(base.gsnn, r0.dgqnn, camera=cfg.gen.scene.camera, config=cfg.planner)
+    def __init__(self, cfg: EvalConfig):
+        super().__init__()
+        self.cfg = cfg
+
+    def __missing__(self, method: str) -> Planner:
+        cfg, cam = self.cfg, self.cfg.gen.scene.camera
+        if method == "ours":
+            p = Planner.from_checkpoints(cfg.gsnn_checkpoint, cfg.dgqnn_checkpoint, camera=cam, config=cfg.planner)
+        elif method == "ours_cem":
+            p = Planner(self["ours"].gsnn, self["ours"].dgqnn, camera=cam,
+                        config=replace(cfg.planner, cem_iterations=cfg.cem_iterations))
+        elif method == "ours_round0":
+            r0 = Planner.from_checkpoints(None, cfg.dgqnn_round0_checkpoint, camera=cam, config=cfg.planner)
+            p = Planner(self["ours"].gsnn, r0.dgqnn, camera=cam, config=cfg.planner)
+        elif method == "paper":
+            p = Planner.from_checkpoints(cfg.paper_gsnn_checkpoint, cfg.paper_dgqnn_checkpoint, camera=cam,
+                                         config=cfg.planner)
+        else:
+            raise KeyError(f"no planner for method {method!r}")
+        self[method] = p
+        return p
+
+
+def planners(cfg: EvalConfig) -> Planners:
+    """The planners of this process (each loaded once per worker, when first used)."""
+    key = (cfg.gsnn_checkpoint, cfg.dgqnn_checkpoint, cfg.dgqnn_round0_checkpoint, cfg.paper_gsnn_checkpoint,
+           cfg.paper_dgqnn_checkpoint, repr(cfg.planner), cfg.cem_iterations, cfg.gen.scene.camera)
+    if key not in PLANNER_CACHE:
         PLANNER_CACHE.clear()
-        PLANNER_CACHE[key] = out
+        PLANNER_CACHE[key] = Planners(cfg)
     return PLANNER_CACHE[key]
 
 
@@ -336,7 +359,7 @@ def static_planner(sc, state, obj, cfg: EvalConfig):
 def _plan(method, cfg, planners, sc, d, state, obj, depth, rng):
     """(gesture, action, centroid, predicted, plan_time, timings, extra) of one method."""
     extra = {}
-    if method in ("ours", "ours_cem", "ours_round0"):
+    if method in ("paper", "ours", "ours_cem", "ours_round0"):
         p = planners[method].plan(depth, rng)
         return p.gesture, p.action, p.centroid, p.predicted_quality, p.timings["total"], p.timings, extra
     if method == "random":
@@ -576,7 +599,8 @@ def evaluate_folder(objects_dir: str | Path, cfg: EvalConfig, checkpoints: str |
             planner and the baselines' budgets; its trials, methods, seed and checkpoints are
             replaced by the arguments here.
         checkpoints: the folder holding ``gsnn.pt`` and the DGQNN checkpoints (named as in ``cfg``;
-            the round-0 one only when ``methods`` has ``ours_round0``).
+            the round-0 one only when ``methods`` has ``ours_round0``, the paper's two only when it
+            has ``paper``).
         out: the results JSON file (:func:`save_results`).
         methods: the methods to run (some of :data:`METHODS`); the first is the headline's.
         trials: random placements per object.
@@ -608,6 +632,9 @@ def evaluate_folder(objects_dir: str | Path, cfg: EvalConfig, checkpoints: str |
     names = {"gsnn_checkpoint": "gsnn.pt", "dgqnn_checkpoint": Path(cfg.dgqnn_checkpoint).name}
     if "ours_round0" in methods:
         names["dgqnn_round0_checkpoint"] = Path(cfg.dgqnn_round0_checkpoint).name
+    if "paper" in methods:
+        names["paper_gsnn_checkpoint"] = Path(cfg.paper_gsnn_checkpoint).name
+        names["paper_dgqnn_checkpoint"] = Path(cfg.paper_dgqnn_checkpoint).name
     for name in names.values():
         if not (checkpoints / name).is_file():
             raise FolderEvaluationError(f"checkpoint {checkpoints / name} not found", checkpoints / name)

@@ -45,7 +45,7 @@ AXES = {  # parameter key -> (Perturbation field, factor from the parameter's un
     "hand_strength": ("hand_strength", 1.0, "hand actuator strength [x nominal]"),
 }
 HOLES_PER_MM = 0.01  # depth holes fraction per mm of depth noise (a RealSense loses more where it is noisier)
-TOLERANCE_DROP = 0.10  # a perturbation is tolerated while success stays within this of the nominal rate
+TOLERANCE_ALPHA = 0.05  # a perturbation costs grasps when its paired sign test against nominal has p below this
 
 
 @dataclass(frozen=True)
@@ -294,8 +294,11 @@ def summarize(df: pd.DataFrame, study: TwinStudyConfig) -> dict:
     for axis, levels in study.levels.items():
         rob[axis] = {}
         for v in levels:
-            sub = nom if float(v) == float(levels[0]) else df[(df["axis"] == axis) & (df["level"] == float(v))]
-            rob[axis][f"{float(v):g}"] = rate(sub)
+            if float(v) == float(levels[0]):
+                rob[axis][f"{float(v):g}"] = rate(nom) | {"lost": 0, "gained": 0, "p_paired": 1.0}
+            else:
+                sub = df[(df["axis"] == axis) & (df["level"] == float(v))]
+                rob[axis][f"{float(v):g}"] = rate(sub) | paired_change(nom, sub)
     out["robustness"] = rob
     out["units"] = {a: AXES[a][2] for a in study.levels}
     return metrics.clean(out, 4)
@@ -305,19 +308,52 @@ def nominal_level(axis: str) -> float:
     return 1.0 if axis == "hand_strength" else 0.0
 
 
-def tolerances(summary: dict, drop: float = TOLERANCE_DROP) -> dict:
-    """Per perturbation, the largest error tried (furthest from the nominal level) up to which
-    success stays within ``drop`` of the nominal rate; None when even the smallest error tried
-    loses more. Levels are ordered by their distance from nominal, so a summary read back from
-    its JSON file (keys sorted as text) gives the same answer."""
-    nominal = summary["success_rate"]
+def paired_change(nominal: pd.DataFrame, perturbed: pd.DataFrame) -> dict:
+    """The same placements held under nominal and under a perturbation: ``lost`` (held nominal,
+    not perturbed), ``gained`` (the reverse) and ``p_paired``, the two-sided exact sign test of
+    lost against gained (1 when no trial changed)."""
+    from scipy.stats import binomtest
+
+    key = ["object_index", "placement"]
+    m = nominal[key + ["held"]].merge(perturbed[key + ["held"]], on=key, suffixes=("_nominal", "_perturbed"))
+    a, b = m["held_nominal"].astype(bool), m["held_perturbed"].astype(bool)
+    lost, gained = int((a & ~b).sum()), int((~a & b).sum())
+    p = float(binomtest(lost, lost + gained).pvalue) if lost + gained else 1.0
+    return {"lost": lost, "gained": gained, "p_paired": p}
+
+
+def _costs_grasps(r: dict, alpha: float) -> bool:
+    return r.get("lost", 0) > r.get("gained", 0) and r.get("p_paired", 1.0) < alpha
+
+
+def tolerances(summary: dict, alpha: float = TOLERANCE_ALPHA) -> dict:
+    """Per perturbation, the largest error tried (furthest from the nominal level) before the
+    first one that costs grasps: more placements lost than gained against nominal, with the
+    paired sign test's p below ``alpha``; None when even the smallest error tried costs grasps.
+    Levels are ordered by their distance from nominal, so a summary read back from its JSON file
+    (keys sorted as text) gives the same answer. :func:`effects` says whether a tolerance means
+    anything: up to an inert perturbation's largest level nothing changed at all."""
     out = {}
     for axis, lv in summary["robustness"].items():
         ok = None
         for k, r in sorted(lv.items(), key=lambda kv: abs(float(kv[0]) - nominal_level(axis))):
-            if r["success_rate"] is not None and r["success_rate"] >= nominal - drop - 1e-12:
-                ok = float(k)
-            else:
+            if _costs_grasps(r, alpha):
                 break
+            ok = float(k)
         out[axis] = ok
+    return out
+
+
+def effects(summary: dict, alpha: float = TOLERANCE_ALPHA) -> dict:
+    """Per perturbation, what the study can say of it: ``inert`` (no placement changed its outcome
+    at any level: the study cannot show an effect of it), ``costs grasps`` (some level does, see
+    :func:`tolerances`) or ``no significant loss`` (outcomes changed, but not significantly)."""
+    out = {}
+    for axis, lv in summary["robustness"].items():
+        if all(r.get("lost", 0) == 0 and r.get("gained", 0) == 0 for r in lv.values()):
+            out[axis] = "inert"
+        elif any(_costs_grasps(r, alpha) for r in lv.values()):
+            out[axis] = "costs grasps"
+        else:
+            out[axis] = "no significant loss"
     return out

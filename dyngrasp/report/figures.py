@@ -81,14 +81,17 @@ def fig4c(hist: pd.DataFrame):
         h = hist[hist["object_type"] == kind]
         ax.bar(h["bin_lo"], h["count"], width=h["bin_hi"] - h["bin_lo"], align="edge",
                color="tab:gray" if kind == "all" else "tab:blue")
-        ax.set_yscale("log")
         ax.axvline(threshold, color="r", ls="--", lw=1)
         n = int(h["count"].sum())
         ok = int(h.loc[h["bin_lo"] >= threshold, "count"].sum())
+        low = h.iloc[int(np.argmin(h["bin_lo"].to_numpy()))]  # the lowest bin: Q = -1, the object not held
+        ax.text(0.42, 0.85, f"{100 * low['count'] / max(n, 1):.0f} % at Q = -1 (not held)", transform=ax.transAxes,
+                fontsize=8)
         ax.set_title(f"{kind} (n = {n}, {100 * ok / max(n, 1):.1f} % above the threshold)", fontsize=9)
         ax.set_xlabel("grasp quality Q")
-        ax.set_ylabel("grasps (log scale)")
-    fig.suptitle("Figure 4C analogue: Q of uniformly sampled actions (dashed: success threshold)")
+        ax.set_ylabel("grasps")
+        ax.tick_params(labelbottom=True)
+    fig.suptitle("Figure 4C analogue: Q of uniformly sampled actions (dashed: success threshold; linear counts)")
     fig.tight_layout()
     return fig
 
@@ -170,6 +173,7 @@ def fig6(gsnn_hist: pd.DataFrame, dgqnn_hist: pd.DataFrame, table2_hist: pd.Data
     for ax in axes.ravel():
         ax.legend(fontsize=7)
         ax.grid(alpha=0.3)
+        ax.xaxis.set_major_locator(plt.MaxNLocator(5))  # a short run's minutes are fractions: few labelled ticks
     fig.suptitle("Figure 6 analogue: training curves (the DGQNN: first member of the planner's ensemble)")
     fig.tight_layout()
     return fig
@@ -179,7 +183,7 @@ def fig6(gsnn_hist: pd.DataFrame, dgqnn_hist: pd.DataFrame, table2_hist: pd.Data
 
 def fig7(panels: dict, trials: pd.DataFrame):
     """Figure 7: one successful grasp per gesture (precision included) and a thin object,
-    closed and lifted (A-C), and the analogue of 7D: Q1 of the executed grasps per gesture on
+    closed and lifted (A-C; the best trial of any test set, named in its title), and the analogue of 7D: Q1 of the executed grasps per gesture on
     the YCB objects, ours (after the lift) against the static planner executed the same way, and the
     static planner's planned Q1 apart (right of the dashed line)."""
     order = [*GESTURE_ORDER, "card"]
@@ -205,7 +209,8 @@ def fig7(panels: dict, trials: pd.DataFrame):
                 state = "held" if m.get("success") else f"best attempt, failed: {m.get('failure', '')}"
                 what = (f"thin object ({_label(m.get('gesture', ''))})" if pick == "card"
                         else _label(m.get("gesture", "")))
-                ax.set_title(f"{letters.get(pick, '?')}: {what}\n{m.get('object', '')} ({state})", fontsize=8)
+                where = f" ({m['test_set']} set)" if m.get("test_set") else ""  # the best of any set: say which
+                ax.set_title(f"{letters.get(pick, '?')}: {what}\n{m.get('object', '')}{where}\n{state}", fontsize=8)
             else:
                 ax.set_title(f"lifted 30 cm; Q1 {m.get('q1_after_lift', float('nan')):.2f}, "
                              f"{m.get('n_contacts', 0)} contacts", fontsize=7)

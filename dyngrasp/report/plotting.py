@@ -45,12 +45,7 @@ def drawn_texts(fig) -> list:
                     shown += [lab for lab in (t.label1, t.label2) if lab.get_visible()]
     others = [t for t in fig.findobj(Text) if id(t) not in ticks]
     return [t for t in others + shown if t.get_visible() and t.get_text().strip()
-            and all(a.get_visible() for a in _ancestors(t))]
-
-
-def _ancestors(t):
-    a = t.axes
-    return [a] if a is not None else []
+            and (t.axes is None or t.axes.get_visible())]
 
 
 def text_overlaps(fig, tol_px: float = 1.0) -> list[tuple[str, str]]:

@@ -338,7 +338,8 @@ def report(base: Run, other: Run, outcomes: list[Outcome], alpha: float = ALPHA)
     return "\n".join(lines) + "\n"
 
 
-HEADLINE = ("success, ours, unseen", "success, ours, ycb", "success, ours, thin", "success, ours_cem, unseen",
+HEADLINE = ("success, paper, unseen", "success, paper, ycb", "success, paper, thin",
+            "success, ours, unseen", "success, ours, ycb", "success, ours, thin", "success, ours_cem, unseen",
             "success, ours_cem, ycb", "success, ours_cem, thin", "success, centroid, unseen", "success, centroid, ycb",
             "success, centroid, thin", "success, static, unseen", "success, static, ycb", "success, static, thin",
             "GSNN test accuracy", "DGQNN test ROC AUC", "twin: held", "prism held by ours")

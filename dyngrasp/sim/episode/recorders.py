@@ -47,8 +47,8 @@ def record_frames(placed, action, rng, ep_cfg: EpisodeConfig, rnd=None, phases=N
 
 def render_action(placed, action, size=(360, 480), distance=0.32, azimuth=135.0,
                   elevation=-25.0) -> np.ndarray:
-    """The hand pre-shaped at the grasp pose of ``action`` (before closing), with the
-    reference point ``grasp_center`` and the hand frame drawn."""
+    """The hand pre-shaped at the grasp pose of ``action`` (before closing), drawn see-through,
+    with the reference point ``grasp_center`` and its frame (red x, green y, blue z, 4 cm long)."""
     m = placed.scene.model
     d = mujoco.MjData(m)
     mujoco.mj_setState(m, d, placed.state, mujoco.mjtState.mjSTATE_PHYSICS)
@@ -56,9 +56,30 @@ def render_action(placed, action, size=(360, 480), distance=0.32, azimuth=135.0,
     set_wrist_pose(m, d, pos, quat, teleport=True)
     preshape(m, d, placed.gesture)
     mujoco.mj_forward(m, d)
-    with ColorRenderer(m, *size) as rr:
-        rr.option.sitegroup[:] = 0
-        rr.option.sitegroup[3] = 1  # only the reference point grasp_center
-        rr.option.frame = mujoco.mjtFrame.mjFRAME_SITE
-        cam = free_camera(placed.centroid + np.array([0, 0, 0.03]), distance, azimuth, elevation)
-        return rr.render(d, cam)
+    length, width = float(m.vis.scale.framelength), float(m.vis.scale.framewidth)
+    # the frame's drawn size is a visual setting (scaled by the model's mean body size): set for this
+    # picture only, then restored
+    m.vis.scale.framelength = 0.04 / max(float(m.stat.meansize), 1e-6)
+    m.vis.scale.framewidth = 0.004 / max(float(m.stat.meansize), 1e-6)
+    try:
+        with ColorRenderer(m, *size) as rr:
+            rr.option.sitegroup[:] = 0
+            rr.option.sitegroup[3] = 1  # only the reference point grasp_center
+            rr.option.frame = mujoco.mjtFrame.mjFRAME_SITE
+            rr.option.flags[mujoco.mjtVisFlag.mjVIS_TRANSPARENT] = 1  # the site inside the hand shows
+            cam = free_camera(placed.centroid + np.array([0, 0, 0.03]), distance, azimuth, elevation)
+            return rr.render(d, cam)
+    finally:
+        m.vis.scale.framelength, m.vis.scale.framewidth = length, width
+
+
+def action_pictures(placed, action, rng, ep_cfg: EpisodeConfig, size=(360, 480), distance=0.32,
+                    elevation=-25.0) -> tuple[np.ndarray, np.ndarray | None, str]:
+    """What an action means, in two pictures: the hand pre-shaped at its grasp pose
+    (:func:`render_action`) and the same action executed up to the end of the closing, at its
+    ``q``. Returns ``(pre-shape, closed, failure)``; ``closed`` is None where the episode ended
+    before the closing did (``failure`` says why)."""
+    pre = render_action(placed, action, size=size, distance=distance, elevation=elevation)
+    res, frames = record_frames(placed, action, rng, ep_cfg, phases=(sch.CLOSE_THUMB,), size=size,
+                                distance=distance, elevation=elevation)
+    return pre, frames.get(sch.CLOSE_THUMB), res.failure
