@@ -665,3 +665,23 @@ def test_an_interrupted_rehearsal_resumes_from_its_finished_trials(eval_cfg, tmp
     other = robustness.run_study(STUDY, eval_cfg, true_calibration(RigGeometry(base_position=(-0.46, 0, 0))),
                                  cache_dir=tmp_path, progress=False)
     assert len(list(tmp_path.glob("*/"))) == 2 and len(other) == 2  # another calibration: its own cache
+
+
+def test_two_evaluations_compare_trial_by_trial():
+    """benchmarks/paired_trials.py: matched trials of each method and set, with the twin's sign test."""
+    import importlib.util
+
+    import pandas as pd
+
+    from pathlib import Path
+
+    path = Path(__file__).parents[1] / "benchmarks" / "paired_trials.py"
+    spec = importlib.util.spec_from_file_location("paired_trials", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    old = pd.DataFrame({"method": "ours", "test_set": "thin", "object": "card", "object_index": 0,
+                        "trial": range(10), "success": [False] * 10})
+    new = old.assign(success=[True] * 8 + [False] * 2)
+    t = mod.paired_table(old, pd.concat([new, new.assign(method="static")]))
+    assert len(t) == 1 and t.iloc[0][["n", "lost", "gained"]].tolist() == [10, 0, 8]
+    assert t.iloc[0]["old"] == 0.0 and t.iloc[0]["new"] == 0.8 and t.iloc[0]["p_paired"] < 0.01
