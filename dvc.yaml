@@ -266,7 +266,7 @@ stages:
           y: observed
   planner_benchmark:
     # planning time per plan on this CPU (1000 candidates; the static planner in the same run)
-    cmd: python -m dyngrasp.infra.stagerun planner_benchmark -- python benchmarks/planner.py --plans ${planner_benchmark.plans} --objects ${planner_benchmark.objects} --dev-objects ${planner_benchmark.dev_objects} --static-plans ${planner_benchmark.static_plans} --out timings/planner_benchmark.json
+    cmd: python -m dyngrasp.infra.stagerun planner_benchmark -- python benchmarks/planner.py --plans ${planner_benchmark.plans} --objects ${planner_benchmark.objects} --dev-objects ${planner_benchmark.dev_objects} --static-plans ${planner_benchmark.static_plans} --cem-iterations ${evaluate.cem_iterations} --out timings/planner_benchmark.json
     deps:
       - benchmarks/planner.py
       - dyngrasp/datasets
@@ -282,6 +282,7 @@ stages:
       - assets/ycb
     params:
       - planner_benchmark
+      - evaluate.cem_iterations  # our planner's refinement rounds
     outs:  # wall times: a timing file, not a result metric
       - timings/stages/planner_benchmark.json:  # its wall time and peak memory when it computed (infra/stagerun)
           cache: false
@@ -375,6 +376,7 @@ stages:
       - evaluate.gsnn_checkpoint
       - evaluate.dgqnn_checkpoint
       - evaluate.n_candidates
+      - evaluate.cem_iterations  # ours plans with the CEM refinement
       - q1
     outs:
       - timings/stages/q1_comparison.json:  # its wall time and peak memory when it computed (infra/stagerun)
@@ -424,6 +426,7 @@ stages:
       - evaluate.gsnn_checkpoint
       - evaluate.dgqnn_checkpoint
       - evaluate.n_candidates
+      - evaluate.cem_iterations  # ours plans with the CEM refinement
       - hardware_twin
     outs:
       - timings/stages/hardware_twin.json:  # its wall time and peak memory when it computed (infra/stagerun)
@@ -449,6 +452,7 @@ stages:
       - dyngrasp/config
       - dyngrasp/evaluate
       - dyngrasp/infra
+      - dyngrasp/learn
       - dyngrasp/report
       - dyngrasp/review
       - dyngrasp/sim

@@ -115,9 +115,11 @@ evaluate:                    # simulated evaluation on unseen objects (paper 4.1
   sets: [unseen, ycb, thin]
   trials: 8                  # random placements per object, the same for every method (YCB: 400, CI <= +-5 points)
   seed: 11
-  methods: [paper, ours, ours_cem, random, centroid, static]  # (also available: ours_round0, the DGQNN before on-policy data)
+  methods: [paper, ours, ours_argmax, ours_round0, random, centroid, static]
   n_candidates: 1000         # the paper's 1000 sampled actions
-  cem_iterations: 3          # of ours_cem (beyond the paper: GQ-CNN's cross-entropy refinement)
+  cem_iterations: 3          # ours refines its best candidates by GQ-CNN's cross-entropy method (beyond the paper;
+                             # ours_argmax: none); kept because the development set supports it (selection_trials)
+  selection_trials: 16       # placements per YCB development object on which ours and ours_argmax are compared
   gsnn_checkpoint: models/gsnn.pt
   dgqnn_checkpoint: models/dgqnn.pt   # the planner's DGQNN ensemble (uniform and on-policy rows; schedule: train_dgqnn)
   dgqnn_round0_checkpoint: models/dgqnn_round0.pt  # of ours_round0: before the on-policy rounds

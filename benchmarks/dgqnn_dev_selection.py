@@ -14,7 +14,8 @@ The test split and the unseen, YCB test50 and thin sets are not touched. The GSN
 ``models/gsnn.pt`` gives the gestures (run ``dvc repro train_gsnn`` first).
 
 With ``--planners`` it instead compares the committed planner (``models/``) with and without
-the CEM refinement on the same development placements (whole episodes, GSNN gestures).
+the CEM refinement on the same development placements (whole episodes, GSNN gestures): the
+evaluate stage's ``evaluation.planner_selection`` with ``--dev-trials`` placements per object.
 """
 from __future__ import annotations
 
@@ -35,7 +36,6 @@ from dyngrasp import config
 from dyngrasp.datasets import dataset
 from dyngrasp.evaluate import evaluation
 from dyngrasp.evaluate.evaluation import EvalConfig
-from dyngrasp.infra import metrics
 from dyngrasp.infra.paths import REPO_ROOT
 from dyngrasp.learn import checkpoints
 from dyngrasp.learn import inputs as learn_inputs
@@ -72,17 +72,22 @@ def main(argv=None) -> None:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--only", default="", help="comma-separated design names (default: all)")
     ap.add_argument("--out", type=Path, default=None, help="write the table as CSV")
-    ap.add_argument("--planners", action="store_true", help="ours vs ours_cem on the development objects")
+    ap.add_argument("--planners", action="store_true", help="ours (CEM) vs ours_argmax on the development objects")
     args = ap.parse_args(argv)
     params = config.load_params()
-    if args.planners:
-        ecfg = replace(EvalConfig.from_params(params), methods=("ours", "ours_cem"), trials=args.dev_trials)
-        df, _ = evaluation.evaluate({"ycb_dev": evaluation.set_sources(testsets.DEVELOPMENT_SET)}, ecfg,
-                                    n_workers=args.workers)
-        for method, d in df.groupby("method", sort=False):
-            s, n = int(d["success"].sum()), len(d)
-            lo, hi = metrics.wilson_interval(s, n)
-            print(f"{method}: {s}/{n} = {s / n:.3f} [{lo:.3f}, {hi:.3f}] on the YCB development objects")
+    if args.planners:  # what the evaluate stage runs (evaluation.planner_selection), with --dev-trials placements
+        ecfg = EvalConfig.from_params(params)
+        df, sel = evaluation.planner_selection(ecfg, args.dev_trials, n_workers=args.workers)
+        for method in ("ours_argmax", "ours"):
+            r = sel[method]
+            lo, hi = r["ci95"]
+            print(f"{method}: {r['successes']}/{r['n_trials']} = {r['success_rate']:.3f} [{lo:.3f}, {hi:.3f}] "
+                  "on the YCB development objects")
+        print(f"ours (CEM, {sel['cem_iterations']} rounds) against ours_argmax on the same {sel['n_placements']} "
+              f"placements: {sel['gained']} gained, {sel['lost']} lost, paired sign test p = {sel['p_paired']:.3g}; "
+              f"refinement supported: {sel['refinement_supported']}")
+        if args.out:
+            df.to_csv(args.out, index=False)
         return
     base = TrainConfig.from_params(params, "dgqnn")
     if args.epochs:

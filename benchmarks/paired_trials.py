@@ -1,12 +1,13 @@
 """Two evaluations of the same trials compared trial by trial: per method and test set, the
 success of each, how many trials were lost and gained, and the paired sign test
-(``dyngrasp.hardware.robustness.paired_change``, the test the twin's tolerances use).
+(``dyngrasp.infra.metrics.paired_change``, the test the twin's tolerances use).
 
     python benchmarks/paired_trials.py OLD_TRIALS_CSV [NEW_TRIALS_CSV]
 
 ``NEW_TRIALS_CSV`` defaults to ``metrics/evaluation_trials.csv``; an earlier commit's file is
 ``git show <commit>:metrics/evaluation_trials.csv > /tmp/old.csv``. Trials are matched by test set,
-object, object index and trial (placement); only trials present in both are compared.
+object, object index and trial (placement); only trials present in both are compared. A file
+written before the CEM planner became ``ours`` (it names it ``ours_cem``) is read in today's names.
 """
 from __future__ import annotations
 
@@ -17,7 +18,16 @@ from pathlib import Path
 import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from dyngrasp.hardware.robustness import paired_change  # noqa: E402
+from dyngrasp.infra.metrics import paired_change  # noqa: E402
+from dyngrasp.review.compare import OLD_METHOD_NAMES  # noqa: E402
+
+
+def current_names(trials: pd.DataFrame) -> pd.DataFrame:
+    """Trials of a run that still names the CEM planner ``ours_cem`` in today's names (``ours``;
+    its argmax ``ours_argmax``), so that the same planner is compared with itself."""
+    if "ours_cem" not in set(trials["method"]):
+        return trials
+    return trials.assign(method=trials["method"].map(lambda m: OLD_METHOD_NAMES.get(m, m)))
 
 
 def paired_table(old: pd.DataFrame, new: pd.DataFrame) -> pd.DataFrame:
@@ -45,7 +55,7 @@ def main(argv=None) -> None:
     for f in (a.old, a.new):
         if not Path(f).is_file():
             ap.error(f"no such trials file: {f}")
-    t = paired_table(pd.read_csv(a.old), pd.read_csv(a.new))
+    t = paired_table(current_names(pd.read_csv(a.old)), current_names(pd.read_csv(a.new)))
     print(t.to_string(index=False, float_format=lambda v: f"{v:.3f}"))
 
 

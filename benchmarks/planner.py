@@ -1,4 +1,5 @@
-"""Planning time: our planner (1000 candidates, one batched DGQNN pass) against the static
+"""Planning time: our planner (1000 candidates, one batched DGQNN pass, ``--cem-iterations`` CEM
+rounds; also without them) against the static
 GraspIt!-style baseline, measured in the same run on the same placements.
 
     python benchmarks/planner.py [--plans 30] [--objects 6] [--dev-objects 6] [--static-plans 1]
@@ -14,12 +15,13 @@ when present (models/), else untrained networks of the same size (the time does 
 the weights). With ``--out`` the figures are also written as JSON (the ``planner_benchmark``
 stage of ``dvc repro`` writes ``timings/planner_benchmark.json``): ``median_s``, ``p95_s``,
 ``breakdown`` (training shapes), ``dev`` (the same for the YCB development objects),
-``static_median_s``, ``static_over_ours``, the CEM planner's ``cem_median_s``, ``target_met``
+``static_median_s``, ``static_over_ours``, ``argmax`` (the same without the CEM refinement), ``target_met``
 (both targets on both workloads) and what was measured.
 """
 from __future__ import annotations
 
 import argparse
+from dataclasses import replace
 import os
 import sys
 import time
@@ -118,22 +120,28 @@ def main(argv=None) -> None:
     ap.add_argument("--objects", type=int, default=6, help="training shapes")
     ap.add_argument("--dev-objects", type=int, default=6, help="YCB development objects (0: none)")
     ap.add_argument("--static-plans", type=int, default=1, help="static plans per object")
+    ap.add_argument("--cem-iterations", type=int, default=3,
+                    help="CEM refinement rounds of our planner (params evaluate.cem_iterations; 0: the plain argmax)")
     ap.add_argument("--out", type=Path, default=None, help="also write the figures to this JSON file")
     args = ap.parse_args(argv)
     for k in ("plans", "objects", "static_plans"):
         if getattr(args, k) < 1:
             ap.error(f"--{k.replace('_', '-')} must be a positive integer")
+    if args.cem_iterations < 0:
+        ap.error("--cem-iterations must be a non-negative integer")
     if not 0 <= args.dev_objects <= len(testsets.test_set_names(testsets.DEVELOPMENT_SET)):
         ap.error(f"--dev-objects must be between 0 and {len(testsets.test_set_names(testsets.DEVELOPMENT_SET))}")
-    pl, what = load_planner()
-    cem = planner.Planner(pl.gsnn, pl.dgqnn, config=planner.PlannerConfig(cem_iterations=3))
-    print(f"planner with {what}; {pl.config.n_candidates} candidates; torch threads {pl.config.threads}")
+    argmax, what = load_planner()  # the paper's sample-filter-argmax with our networks (ours_argmax)
+    pl = planner.Planner(argmax.gsnn, argmax.dgqnn, config=replace(argmax.config, cem_iterations=args.cem_iterations))
+    print(f"planner with {what}; {pl.config.n_candidates} candidates, {args.cem_iterations} CEM rounds; "
+          f"torch threads {pl.config.threads}")
     sc = scenes(args.objects)
     dev = dev_scenes(args.dev_objects)
     res = {"training shapes": summary(plan_times(pl, sc, args.plans))}
+    base = {"training shapes": summary(plan_times(argmax, sc, args.plans))}
     if dev:
         res["YCB development"] = summary(plan_times(pl, dev, args.plans))
-    cem_s = summary(plan_times(cem, sc, args.plans))
+        base["YCB development"] = summary(plan_times(argmax, dev, args.plans))
     static_t = []
     for k, (p, obj, depth) in enumerate(sc):
         sp = baselines.StaticGraspPlanner(p.scene, p.state, obj)
@@ -141,7 +149,7 @@ def main(argv=None) -> None:
             t0 = time.perf_counter()
             sp.plan(np.random.default_rng([k, i]))
             static_t.append(time.perf_counter() - t0)
-    for name, r in list(res.items()) + [("CEM, training shapes", cem_s)]:
+    for name, r in list(res.items()) + [(f"argmax, {k}", r) for k, r in base.items()]:
         b = r["breakdown"]
         print(f"{name:22s} over {r['n_plans']} plans: median {1000 * r['median_s']:.2f} ms (image processing "
               f"{1000 * b['image_processing']:.2f}, gesture selection {1000 * b['gesture_selection']:.2f}, action "
@@ -161,7 +169,9 @@ def main(argv=None) -> None:
         write_timings(args.out, {
             "median_s": r["median_s"], "p95_s": r["p95_s"], "breakdown": r["breakdown"],
             "dev": ({**d, "objects": [o.name for _, o, _ in dev]} if d else None),
-            "cem_median_s": cem_s["median_s"],
+            "cem_iterations": args.cem_iterations,
+            "argmax": {"median_s": base["training shapes"]["median_s"], "p95_s": base["training shapes"]["p95_s"],
+                       "breakdown": base["training shapes"]["breakdown"], "dev": base.get("YCB development")},
             "static_median_s": st, "static_over_ours": st / ours, "target_s": TARGET_S, "target_p95_s": TARGET_P95_S,
             "paper_s": PAPER_S, "target_met": bool(ok), "n_plans": r["n_plans"], "n_static_plans": len(static_t),
             "n_candidates": pl.config.n_candidates, "networks": what, "torch_threads": pl.config.threads,

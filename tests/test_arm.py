@@ -66,6 +66,11 @@ def test_wrist_force_is_bounded_and_the_guard_stops_on_contact():
     late = guarded.force_n.iloc[-50:].mean()
     assert 0.3 * cfg.guard_force < late <= 1.1 * cfg.guard_force
     assert guarded.t_s[stop] < free.t_s.iloc[-1]
+    summary = hand_study.arm_summary(guarded, free, cfg)  # the hand stage's metrics["arm"]
+    assert summary["guard_stop_t_s"] == guarded.t_s[stop]
+    assert summary["guarded_final_force_n"] == pytest.approx(late)  # the last 0.1 s = 50 steps of 2 ms
+    assert summary["max_speed_m_s"] == guarded.speed_m_s.max() <= summary["speed_limit_m_s"] * 1.05
+    assert summary["unguarded_max_force_n"] == free.force_n.max()
 
 
 def test_episode_moves_within_the_speed_limit():

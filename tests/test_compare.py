@@ -90,7 +90,8 @@ def test_the_published_rerun_on_another_machine_is_within_noise():
     assert ctx[1] == "code: the same in every stage" and ctx[2] == "parameters: the same in every stage"
     rows = compare.method_comparisons(base, other)
     flipped = {(r["method"], r["set"]) for r in rows if not r["same_sign"]}
-    assert ("centroid", "unseen") in flipped  # ours vs the centroid heuristic on unseen objects flips
+    # ours (read in today's names: the CEM planner, then ours_cem) against its argmax on unseen objects flips
+    assert ("ours_argmax", "unseen") in flipped
 
 
 def test_other_code_is_named(tmp_path):
@@ -114,7 +115,6 @@ def test_every_results_metric_is_compared():
     key the checker compares)."""
     alias = {("metrics/evaluation.json", f"{s}_success_rate"): f"methods.ours.{s}.success_rate"
              for s in ("unseen", "ycb", "thin")}
-    alias[("metrics/evaluation.json", "ours_cem_headline.ycb_success_rate")] = "methods.ours_cem.ycb.success_rate"
     alias |= {("metrics/evaluation.json", f"paper_headline.{s}_success_rate"): f"methods.paper.{s}.success_rate"
               for s in ("unseen", "ycb", "thin")}
     compared = {(c.file, c.key) for c in compare.claims(compare.Run(REPO), compare.Run(REPO))}
@@ -125,3 +125,22 @@ def test_every_results_metric_is_compared():
             if f.startswith("metrics/") and (f, alias.get((f, k), k)) not in compared:
                 missing.append(src)
     assert missing == []
+
+
+def test_a_run_from_before_the_refined_planner_is_read_in_todays_method_names():
+    """A run whose evaluation still names the CEM planner ``ours_cem`` (and the argmax ``ours``) is
+    compared in today's names: its CEM planner as ``ours``, its argmax as ``ours_argmax``, the top-level
+    headline that of the CEM planner; a run in today's names is left as it is."""
+    old = {"methods": {"ours": {"ycb": {"success_rate": 0.7}}, "ours_cem": {"ycb": {"success_rate": 0.8}},
+                       "static": {"ycb": {"success_rate": 0.6}}},
+           "ycb_success_rate": 0.7, "ycb_trials": 400, "ours_cem_headline": {"ycb_success_rate": 0.8, "ycb_trials": 400},
+           "static_headline": {"ycb_success_rate": 0.6}, "candidate_study": {"all": {}}}
+    new = compare.current_vocabulary(old)
+    assert new["methods"]["ours"]["ycb"]["success_rate"] == 0.8 == new["ycb_success_rate"]
+    assert new["methods"]["ours_argmax"]["ycb"]["success_rate"] == 0.7 == new["ours_argmax_headline"]["ycb_success_rate"]
+    assert "ours_cem" not in new["methods"] and "ours_cem_headline" not in new
+    assert new["static_headline"] == old["static_headline"] and new["candidate_study"] == old["candidate_study"]
+    today = {"methods": {"ours": {}, "ours_argmax": {}}, "ycb_success_rate": 0.8}
+    assert compare.current_vocabulary(today) is today and compare.current_vocabulary(None) is None
+    rerun = compare.Run(REPO / "reruns" / "amd-epyc-2026-12-17" / "rerun")
+    assert "ours_argmax" in rerun.get("metrics/evaluation.json", "methods")

@@ -136,6 +136,24 @@ def test_lever_ablation_executes_each_variant_first_choice(cfg, checkpoints, tmp
     assert evaluation.ablation_study(srcs, cfg, {}, progress=False).empty
 
 
+def test_planner_selection_compares_the_refinement_with_the_argmax_on_the_same_development_placements(
+        cfg, checkpoints):
+    """The development set's choice of planner: ours (CEM) and ours_argmax on the same placements of
+    the YCB development objects (never a test object), paired by placement; bad input is refused."""
+    from dyngrasp.sim import testsets
+
+    with pytest.raises(ValueError, match="selection trials"):
+        evaluation.planner_selection(cfg, 0)
+    rows, sel = evaluation.planner_selection(cfg, 1, max_objects=2, progress=False)
+    assert set(rows["object"]) <= set(testsets.test_set_names(testsets.DEVELOPMENT_SET))
+    assert not set(rows["object"]) & set(testsets.test_set_names("ycb"))
+    assert sel["n_placements"] == sel["ours"]["n_trials"] == sel["ours_argmax"]["n_trials"] == 2
+    a = rows[rows.method == "ours_argmax"].set_index(["object", "trial"])["success"]
+    b = rows[rows.method == "ours"].set_index(["object", "trial"])["success"]
+    assert sel["lost"] == int((a & ~b).sum()) and sel["gained"] == int((~a & b).sum())
+    assert sel["refinement_supported"] == (sel["gained"] > sel["lost"] and sel["p_paired"] < evaluation.SELECTION_ALPHA)
+
+
 def test_the_paper_method_plans_with_its_own_networks_and_planners_load_lazily(cfg, checkpoints, tmp_path):
     """`paper` reads the networks trained as published; a stage that plans with `ours` only never
     reads the other methods' checkpoints."""
@@ -146,7 +164,10 @@ def test_the_paper_method_plans_with_its_own_networks_and_planners_load_lazily(c
     missing = replace(cfg, methods=("paper", "ours"), paper_gsnn_checkpoint=str(tmp_path / "none.pt"),
                       paper_dgqnn_checkpoint=str(tmp_path / "none.pt"))
     pls = evaluation.Planners(missing)
-    assert pls["ours"] is pls["ours"] and set(pls) == {"ours"}
+    assert pls["ours"] is pls["ours"] and set(pls) == {"ours", "ours_argmax"}
+    # ours refines by CEM; ours_argmax is the same networks without it
+    assert pls["ours"].config.cem_iterations == cfg.cem_iterations > 0 == pls["ours_argmax"].config.cem_iterations
+    assert pls["ours"].dgqnn is pls["ours_argmax"].dgqnn and pls["ours"].gsnn is pls["ours_argmax"].gsnn
     with pytest.raises(FileNotFoundError):
         pls["paper"]
     with pytest.raises(KeyError, match="no planner"):
@@ -162,10 +183,19 @@ def test_the_paper_method_plans_with_its_own_networks_and_planners_load_lazily(c
     assert [r["method"] for r in rows] == ["paper", "ours"] and len({(r["x0"], r["yaw0"]) for r in rows}) == 1
 
 
-def test_the_method_vocabulary_only_grows_at_its_end():
-    """A method's candidate draws come from the stream keyed by its index in ``METHODS``
-    (``run_trial``): inserting a method anywhere but at the end would re-draw every later method's
-    candidates and move their results. The committed evaluation was drawn with this order."""
-    from dyngrasp.evaluate.methods import METHODS
+def test_each_method_plans_from_its_own_stream_whatever_the_vocabulary_order(monkeypatch):
+    """A method's candidate draws come from the stream numbered by ``PLAN_STREAM_IDS[method]``
+    (``run_trial``): the numbers the committed evaluation was drawn with, fixed per name, unique, and
+    independent of the order (or the length) of ``METHODS``; an unknown name is refused."""
+    from dyngrasp.evaluate import methods
 
-    assert METHODS[:7] == ("paper", "ours", "ours_cem", "ours_round0", "random", "centroid", "static")
+    assert methods.PLAN_STREAM_IDS == {"paper": 0, "ours_argmax": 1, "ours": 2, "ours_round0": 3, "random": 4,
+                                       "centroid": 5, "static": 6}
+    assert set(methods.PLAN_STREAM_IDS) == set(methods.METHODS)
+    assert len(set(methods.PLAN_STREAM_IDS.values())) == len(methods.PLAN_STREAM_IDS)
+    assert set(methods.PLANNER_METHODS) <= set(methods.METHODS)
+    before = {m: methods.plan_stream_id(m) for m in methods.METHODS}
+    monkeypatch.setattr(methods, "METHODS", ("static",) + tuple(reversed(methods.METHODS[:-1])))
+    assert {m: methods.plan_stream_id(m) for m in methods.METHODS} == before
+    with pytest.raises(ValueError, match="unknown evaluation method 'magic'"):
+        methods.plan_stream_id("magic")

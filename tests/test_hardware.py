@@ -13,6 +13,7 @@ from dyngrasp import config
 from dyngrasp.evaluate.evaluation import planners
 from dyngrasp.hardware import calibration as cb
 from dyngrasp.hardware import interfaces, kortex, realsense, reprojection, rig, robustness, serial_hand
+from dyngrasp.infra import metrics
 from dyngrasp.hardware import transforms as tf
 from dyngrasp.hardware.protocol import RunLog, grasp_poses, run_grasp
 from dyngrasp.hardware.safety import SafetyConfig, SafetyError, SafetyGuard
@@ -367,11 +368,11 @@ def test_a_tolerance_needs_a_significant_paired_loss_and_an_inert_perturbation_i
 
     nominal = pd.DataFrame({"object_index": [0] * 20, "placement": range(20), "held": [True] * 16 + [False] * 4})
     worse = nominal.assign(held=[False] * 14 + [True] * 2 + [False] * 4)  # 14 lost, none gained
-    r = robustness.paired_change(nominal, worse)
+    r = metrics.paired_change(nominal, worse)
     assert r["lost"] == 14 and r["gained"] == 0 and r["p_paired"] < 0.001
-    same = robustness.paired_change(nominal, nominal)
+    same = metrics.paired_change(nominal, nominal)
     assert same == {"lost": 0, "gained": 0, "p_paired": 1.0}
-    noisy = robustness.paired_change(nominal, nominal.assign(held=[False] + [True] * 15 + [True] + [False] * 3))
+    noisy = metrics.paired_change(nominal, nominal.assign(held=[False] + [True] * 15 + [True] + [False] * 3))
     assert noisy["lost"] == 1 and noisy["gained"] == 1 and noisy["p_paired"] == 1.0
     summary = {"robustness": {
         "x": {"0": same, "1": noisy, "2": r, "3": noisy},   # level 2 costs grasps: tolerated up to 1
@@ -685,3 +686,8 @@ def test_two_evaluations_compare_trial_by_trial():
     t = mod.paired_table(old, pd.concat([new, new.assign(method="static")]))
     assert len(t) == 1 and t.iloc[0][["n", "lost", "gained"]].tolist() == [10, 0, 8]
     assert t.iloc[0]["old"] == 0.0 and t.iloc[0]["new"] == 0.8 and t.iloc[0]["p_paired"] < 0.01
+    # a file from before the CEM planner became ours: its ours_cem is today's ours, its ours the argmax
+    before = pd.concat([old.assign(method="ours_cem"), new.assign(method="ours")])
+    renamed = mod.current_names(before)
+    assert renamed.groupby("method")["success"].sum().to_dict() == {"ours": 0, "ours_argmax": 8}
+    assert mod.current_names(new) is new

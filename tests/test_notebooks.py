@@ -119,7 +119,8 @@ def _tiny_models(tmp):
 def _eval_params(tmp):
     m = _tiny_models(tmp)
     tiny = {"evaluate": {"trials": 1, "n_workers": 0, "max_objects": 1,
-                         "methods": ["paper", "ours", "ours_cem", "ours_round0", "random", "centroid", "static"],
+                         "methods": ["paper", "ours", "ours_argmax", "ours_round0", "random", "centroid", "static"],
+                         "selection_trials": 1,
                          "static_samples": 20, "static_anneal": 10, "gsnn_checkpoint": str(m / "gsnn.pt"),
                          "dgqnn_checkpoint": str(m / "dgqnn.pt"),
                          "dgqnn_round0_checkpoint": str(m / "dgqnn_paper_input.pt"), "study_top": 2,
@@ -329,6 +330,9 @@ def test_notebook_executes(nb, tmp_path):
     if nb.name == "04_evaluate.ipynb":
         m = json.loads((tmp_path / "metrics" / "evaluation.json").read_text())
         assert "gesture_rule_agreement" in m and "lever_ablation" in m
+        sel = m["planner_selection"]  # the development set's ours against ours_argmax, the same placements
+        assert sel["n_placements"] == sel["ours"]["n_trials"] == sel["ours_argmax"]["n_trials"] == 1
+        assert sel["lost"] + sel["gained"] <= 1 and isinstance(sel["refinement_supported"], bool)
         assert (tmp_path / "plots" / "fig7" / "index.json").is_file()
         assert "planning_time_s" not in m
     if nb.name == "05_q1_comparison.ipynb":

@@ -268,7 +268,7 @@ def test_every_method_on_every_set_and_the_shortfalls(tmp_path):
                  "thin": _rate(20, 80), "gesture_rule_agreement": {"unseen": 0.7, "thin": 0.8}},
         "centroid": {"unseen": _rate(57, 100), "thin": _rate(8, 80)},
         "static": {"unseen": _rate(20, 100), "thin": _rate(1, 80)},
-        "ours_cem": {"unseen": _rate(80, 100), "thin": _rate(30, 80)},
+        "ours_argmax": {"unseen": _rate(80, 100), "thin": _rate(30, 80)},
     }
     (tmp_path / "metrics").mkdir()
     (tmp_path / "metrics/evaluation.json").write_text(json.dumps(
@@ -278,14 +278,14 @@ def test_every_method_on_every_set_and_the_shortfalls(tmp_path):
     sec = results.comparison_section(tmp_path)
     rows = _table(sec)
     assert {(r["set"], r["method"]) for r in rows} == {
-        (w, results.METHOD_LABELS[m]) for w in ("unseen", "thin") for m in ("ours", "centroid", "static", "ours_cem")}
+        (w, results.METHOD_LABELS[m]) for w in ("unseen", "thin") for m in ("ours", "centroid", "static", "ours_argmax")}
     by = {(r["set"], r["method"]): r for r in rows}
     assert by[("unseen", results.METHOD_LABELS["static"])]["ours against it"] == "above, intervals apart"
     assert by[("unseen", results.METHOD_LABELS["centroid"])]["ours against it"] == "intervals overlap"
-    assert by[("unseen", results.METHOD_LABELS["ours_cem"])]["ours against it"] == "below, intervals apart"
+    assert by[("unseen", results.METHOD_LABELS["ours_argmax"])]["ours against it"] == "below, intervals apart"
     assert by[("unseen", results.METHOD_LABELS["static"])]["ours minus it"] == "+40.0 points"
     sentence = sec.split("\n\n")[1]
-    assert "below, with the intervals apart: ours + CEM on unseen" in sentence
+    assert "below, with the intervals apart: ours without CEM (argmax) on unseen" in sentence
     assert "centroid heuristic on unseen" in sentence.split("overlap):")[1]
     short = sec.split("## Where the method falls short")[1]
     assert "ours, precision gesture chosen, unseen | 8.3 % (1 of 12)" in short
@@ -310,6 +310,11 @@ def test_deviations_from_the_paper_come_from_the_metric_files(tmp_path):
     lever = {"all": 0.5, "placements": 80.0}
     ev = {"unseen_success_rate": 0.6, "unseen_trials": 160, "ycb_success_rate": 0.7, "ycb_trials": 400,
           "paper_headline": {"ycb_success_rate": 0.55, "ycb_trials": 400},
+          "ours_argmax_headline": {"ycb_success_rate": 0.66, "ycb_trials": 400},
+          "planner_selection": {"n_placements": 448, "cem_iterations": 3, "lost": 23, "gained": 56, "p_paired": 0.00026,
+                                "refinement_supported": True,
+                                "ours_argmax": {"success_rate": 0.654, "ci95": [0.609, 0.697]},
+                                "ours": {"success_rate": 0.728, "ci95": [0.685, 0.767]}},
           "lever_ablation": {"canonical view": lever, "+ balanced loss": {"all": 0.65, "placements": 80.0}}}
     (tmp_path / "metrics" / "evaluation.json").write_text(json.dumps(ev))
     (tmp_path / "metrics" / "gsnn.json").write_text(json.dumps({
@@ -326,7 +331,19 @@ def test_deviations_from_the_paper_come_from_the_metric_files(tmp_path):
                                      "weighted 65.0 % [54.1, 74.5] % (n = 80)")
     assert rows["DGQNN schedule"][3].startswith("first choice: Table 2 not measured")
     assert rows["DGQNN ensemble"][2] == "3 networks scored by mean - 0.5 std"
+    assert rows["GSNN schedule"][1] == "lr 0.01, batch 64, 30 epochs, momentum 0.5 (Table 2)"  # schedule.GSNN_TABLE2
+    assert rows["DGQNN schedule"][1] == "lr 1e-4, batch 100, 100 epochs (Table 2)"
+    assert rows["planning"][2] == "the same, then 3 rounds of cross-entropy refinement (GQ-CNN's CEM)"
+    assert rows["planning"][3] == (
+        "success without the refinement (`ours_argmax`): YCB test50 66.0 % (n = 400); on the YCB development objects "
+        "(448 placements, the same for both) the argmax holds 65.4 % [60.9, 69.7] % and the refinement 72.8 % "
+        "[68.5, 76.7] %; the refinement gains 56 placements and loses 23 (sign test p = 0.00026): the development "
+        "set supports the refinement")
+    unsupported = dict(ev["planner_selection"], refinement_supported=False)
+    assert results.planner_selection_sentence(unsupported).endswith(
+        "does not support the refinement at this significance, so the configured planner is not the development "
+        "set's choice")
     section = results.deviations_section(tmp_path)
-    assert section.startswith(results.DEVIATIONS_HEADING) and section.count("\n| ") == 11  # the header and 10 rows
+    assert section.startswith(results.DEVIATIONS_HEADING) and section.count("\n| ") == 12  # the header and 11 rows
     md = "| a | b | c | d | e | f |\n|---|---|---|---|---|---|\n\n" + section
     assert "| DGQNN loss |" in results.readme_summary(md)

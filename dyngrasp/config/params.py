@@ -193,7 +193,7 @@ def _validate_evaluate(ev, src: str) -> None:
     if not isinstance(ev, dict):
         raise ParamsError(f"{src}: evaluate must be a section")
     for k in ("trials", "n_candidates", "static_samples", "static_anneal", "study_top", "study_random",
-              "study_trials"):
+              "study_trials", "selection_trials"):
         check_count(ev.get(k), f"evaluate.{k}", 1, src=src)
     for k in ("seed", "cem_iterations", "n_workers", "max_objects"):
         check_count(ev.get(k), f"evaluate.{k}", 0, src=src)

@@ -18,9 +18,11 @@ Methods:
 * ``paper``: the paper's method as published: its GSNN and one DGQNN trained with Table 2's
   schedules on the pooled 32 x 24 depth image and the uniform data (``train.gsnn_paper``,
   ``train.dgqnn_paper``), planning by sample, filter, argmax (the reproduction proper);
-* ``ours``: GSNN gesture + DGQNN argmax over 1000 candidates in the constraint set C
-  (:class:`dyngrasp.plan.planner.Planner`);
-* ``ours_cem``: the same plus a cross-entropy refinement of the best candidates;
+* ``ours``: GSNN gesture, the DGQNN ensemble's scores of 1000 candidates in the constraint set C,
+  then a cross-entropy refinement of the best ones (``cem_iterations`` rounds; chosen over the
+  plain argmax on the development set, :func:`planner_selection`;
+  :class:`dyngrasp.plan.planner.Planner`);
+* ``ours_argmax``: the same networks without the refinement (sample, filter, argmax);
 * ``ours_round0``: ``ours`` with the DGQNN trained on the uniform data alone, before the
   on-policy rounds (:mod:`dyngrasp.datasets.onpolicy`): what the hard examples add;
 * ``random``: the GSNN gesture and a uniformly random action in C;
@@ -57,7 +59,7 @@ from dyngrasp.plan.planner import Planner, PlannerConfig, PlanningError
 from dyngrasp.infra.metrics import wilson_interval
 from dyngrasp.datasets.dataset import Placed
 from dyngrasp.infra.checks import ParamsError
-from dyngrasp.evaluate.methods import METHODS, SETS
+from dyngrasp.evaluate.methods import METHODS, PLANNER_METHODS, SETS, plan_stream_id
 from dyngrasp.sim.episode import schedule as sch
 
 # --------------------------------------------------------------------------- objects
@@ -213,7 +215,7 @@ class EvalConfig:
     paper_gsnn_checkpoint: str = "models/paper_gsnn.pt"  # of paper: the networks as published
     paper_dgqnn_checkpoint: str = "models/paper_dgqnn.pt"
     planner: PlannerConfig = field(default_factory=PlannerConfig)
-    cem_iterations: int = 3  # of the ours_cem method
+    cem_iterations: int = 3  # CEM refinement rounds of ours (and ours_round0); ours_argmax has none
     static_samples: int = 200
     static_anneal: int = 200
     gen: GenConfig = field(default_factory=lambda: GenConfig(kind="grasp", n_objects=1))
@@ -263,20 +265,20 @@ class Planners(dict):
         self.cfg = cfg
 
     def __missing__(self, method: str) -> Planner:
+        if method not in PLANNER_METHODS:
+            raise KeyError(f"no planner for method {method!r}; the planners are {', '.join(PLANNER_METHODS)}")
         cfg, cam = self.cfg, self.cfg.gen.scene.camera
-        if method == "ours":
+        refined = replace(cfg.planner, cem_iterations=cfg.cem_iterations)
+        if method == "ours_argmax":
             p = Planner.from_checkpoints(cfg.gsnn_checkpoint, cfg.dgqnn_checkpoint, camera=cam, config=cfg.planner)
-        elif method == "ours_cem":
-            p = Planner(self["ours"].gsnn, self["ours"].dgqnn, camera=cam,
-                        config=replace(cfg.planner, cem_iterations=cfg.cem_iterations))
+        elif method == "ours":
+            p = Planner(self["ours_argmax"].gsnn, self["ours_argmax"].dgqnn, camera=cam, config=refined)
         elif method == "ours_round0":
-            r0 = Planner.from_checkpoints(None, cfg.dgqnn_round0_checkpoint, camera=cam, config=cfg.planner)
-            p = Planner(self["ours"].gsnn, r0.dgqnn, camera=cam, config=cfg.planner)
-        elif method == "paper":
+            r0 = Planner.from_checkpoints(None, cfg.dgqnn_round0_checkpoint, camera=cam, config=refined)
+            p = Planner(self["ours"].gsnn, r0.dgqnn, camera=cam, config=refined)
+        else:  # "paper"
             p = Planner.from_checkpoints(cfg.paper_gsnn_checkpoint, cfg.paper_dgqnn_checkpoint, camera=cam,
                                          config=cfg.planner)
-        else:
-            raise KeyError(f"no planner for method {method!r}")
         self[method] = p
         return p
 
@@ -359,7 +361,7 @@ def static_planner(sc, state, obj, cfg: EvalConfig):
 def _plan(method, cfg, planners, sc, d, state, obj, depth, rng):
     """(gesture, action, centroid, predicted, plan_time, timings, extra) of one method."""
     extra = {}
-    if method in ("paper", "ours", "ours_cem", "ours_round0"):
+    if method in PLANNER_METHODS:
         p = planners[method].plan(depth, rng)
         return p.gesture, p.action, p.centroid, p.predicted_quality, p.timings["total"], p.timings, extra
     if method == "random":
@@ -386,7 +388,7 @@ def run_trial(args) -> list[dict]:
             "longest_m": float(obj.extents.max()), "label_gesture": gesture_label(obj.extents)}
     rows = []
     for method in cfg.methods:
-        plan_rng = stream(cfg.seed, set_index, k, t, PLAN, METHODS.index(method))
+        plan_rng = stream(cfg.seed, set_index, k, t, PLAN, plan_stream_id(method))
         push_rng = stream(cfg.seed, set_index, k, t, PUSH)
         row = {**base, "method": method}
         try:
@@ -444,6 +446,45 @@ def evaluate(sources_by_set: dict[str, list[ObjectSource]], cfg: EvalConfig, n_w
     """
     jobs, skipped, _ = trial_jobs(sources_by_set, cfg)
     return pd.DataFrame(run_trials(jobs, n_workers, progress, executor, client)), skipped
+
+
+SELECTION_ALPHA = 0.05  # the refinement is kept when it gains significantly more placements than it loses
+
+
+def planner_selection(cfg: EvalConfig, trials: int, max_objects: int = 0, n_workers: int = 0, progress: bool = True,
+                      executor: ExecutorConfig | None = None) -> tuple[pd.DataFrame, dict]:
+    """The planner chosen on the development set: ``ours`` (CEM refinement, ``cfg.cem_iterations``
+    rounds) against ``ours_argmax`` (the same networks, sample-filter-argmax) on ``trials``
+    placements of each YCB development object (outside test50, never reported as a result; the
+    first ``max_objects`` of them, 0: all), the same placements and pushes for both.
+
+    Returns the trial rows and ``{"n_placements", "cem_iterations", "<method>": {"successes",
+    "n_trials", "success_rate", "ci95"}, "lost", "gained", "p_paired", "refinement_supported"}``:
+    ``lost`` / ``gained`` count the placements the refinement loses / gains, ``p_paired`` is the
+    exact sign test, and the refinement is supported when it gains more than it loses with
+    ``p_paired`` below :data:`SELECTION_ALPHA`.
+    """
+    from dyngrasp.infra.metrics import paired_change
+    from dyngrasp.sim import testsets
+
+    if isinstance(trials, bool) or not isinstance(trials, (int, np.integer)) or trials < 1:
+        raise ValueError(f"planner selection trials must be a positive integer, got {trials!r}")
+    dev = {testsets.DEVELOPMENT_SET: set_sources(testsets.DEVELOPMENT_SET)}
+    if max_objects:
+        dev = {k: v[:max_objects] for k, v in dev.items()}
+    df, _ = evaluate(dev, replace(cfg, methods=("ours_argmax", "ours"), trials=int(trials)), n_workers=n_workers,
+                     progress=progress, executor=executor)
+    out = {"n_placements": int((df["method"] == "ours").sum()), "cem_iterations": int(cfg.cem_iterations)}
+    for method in ("ours_argmax", "ours"):
+        d = df[df["method"] == method]
+        k, n = int(d["success"].sum()), int(len(d))
+        out[method] = {"successes": k, "n_trials": n, "success_rate": k / n if n else math.nan,
+                       "ci95": list(wilson_interval(k, n))}
+    by = {m: d.rename(columns={"trial": "placement"}) for m, d in df.groupby("method")}
+    pc = paired_change(by["ours_argmax"], by["ours"], key=("object", "placement"), outcome="success")
+    out.update(pc)
+    out["refinement_supported"] = bool(pc["gained"] > pc["lost"] and pc["p_paired"] < SELECTION_ALPHA)
+    return df, out
 
 
 def trial_jobs(sources_by_set: dict[str, list[ObjectSource]], cfg: EvalConfig):
@@ -705,7 +746,7 @@ def replay(source: ObjectSource, cfg: EvalConfig, set_index: int, k: int, t: int
     obj = source.build(cfg.seed)
     sc, d, depth, _, _ = place_trial(obj, cfg, set_index, k, t)
     state = physics_state(sc, d)
-    plan_rng = stream(cfg.seed, set_index, k, t, PLAN, METHODS.index(method))
+    plan_rng = stream(cfg.seed, set_index, k, t, PLAN, plan_stream_id(method))
     g, u, centroid, *_ = _plan(method, cfg, planners(cfg), sc, d, state, obj, depth, plan_rng)
     placed = Placed(sc, state, np.asarray(centroid), 0.0, g)
     return placed, g, u, stream(cfg.seed, set_index, k, t, PUSH)

@@ -1,4 +1,29 @@
-"""The evaluation's vocabulary: its methods and its test sets (what params ``evaluate`` may name)."""
+"""The evaluation's vocabulary: its methods and its test sets (what params ``evaluate`` may name).
 
-METHODS = ("paper", "ours", "ours_cem", "ours_round0", "random", "centroid", "static")  # evaluation methods
+``ours`` is this artifact's planner: the GSNN's gesture, the DGQNN ensemble's scores of the
+1000 sampled candidates, then the cross-entropy refinement of the best ones (GQ-CNN's CEM,
+``evaluate.cem_iterations`` rounds), chosen over the plain argmax on the development set
+(``evaluation.planner_selection``). ``ours_argmax`` is the same networks without the refinement:
+the paper's sample-filter-argmax.
+"""
+
+METHODS = ("paper", "ours", "ours_argmax", "ours_round0", "random", "centroid", "static")  # evaluation methods
 SETS = ("unseen", "ycb", "thin")  # evaluation sets
+
+# The learned planners among METHODS: each plans with a GSNN and a DGQNN (``evaluation.Planners``).
+PLANNER_METHODS = ("paper", "ours", "ours_argmax", "ours_round0")
+
+# Each method's own random stream for planning a trial: a number fixed once per method, never reused
+# for another, so that adding, removing or reordering methods draws no other method's candidates
+# anew. A new method takes the next unused number (7). The refined planner (``ours``) has drawn
+# from stream 2 and the plain argmax (``ours_argmax``) from stream 1 since both were first evaluated.
+PLAN_STREAM_IDS = {"paper": 0, "ours_argmax": 1, "ours": 2, "ours_round0": 3, "random": 4, "centroid": 5,
+                   "static": 6}
+
+
+def plan_stream_id(method: str) -> int:
+    """The number of ``method``'s planning stream (``infra.rng.stream(..., PLAN, id)``)."""
+    try:
+        return PLAN_STREAM_IDS[method]
+    except KeyError:
+        raise ValueError(f"unknown evaluation method {method!r}; expected one of {', '.join(METHODS)}") from None

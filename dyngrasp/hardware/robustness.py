@@ -298,7 +298,7 @@ def summarize(df: pd.DataFrame, study: TwinStudyConfig) -> dict:
                 rob[axis][f"{float(v):g}"] = rate(nom) | {"lost": 0, "gained": 0, "p_paired": 1.0}
             else:
                 sub = df[(df["axis"] == axis) & (df["level"] == float(v))]
-                rob[axis][f"{float(v):g}"] = rate(sub) | paired_change(nom, sub)
+                rob[axis][f"{float(v):g}"] = rate(sub) | metrics.paired_change(nom, sub)
     out["robustness"] = rob
     out["units"] = {a: AXES[a][2] for a in study.levels}
     return metrics.clean(out, 4)
@@ -306,20 +306,6 @@ def summarize(df: pd.DataFrame, study: TwinStudyConfig) -> dict:
 
 def nominal_level(axis: str) -> float:
     return 1.0 if axis == "hand_strength" else 0.0
-
-
-def paired_change(nominal: pd.DataFrame, perturbed: pd.DataFrame) -> dict:
-    """The same placements held under nominal and under a perturbation: ``lost`` (held nominal,
-    not perturbed), ``gained`` (the reverse) and ``p_paired``, the two-sided exact sign test of
-    lost against gained (1 when no trial changed)."""
-    from scipy.stats import binomtest
-
-    key = ["object_index", "placement"]
-    m = nominal[key + ["held"]].merge(perturbed[key + ["held"]], on=key, suffixes=("_nominal", "_perturbed"))
-    a, b = m["held_nominal"].astype(bool), m["held_perturbed"].astype(bool)
-    lost, gained = int((a & ~b).sum()), int((~a & b).sum())
-    p = float(binomtest(lost, lost + gained).pvalue) if lost + gained else 1.0
-    return {"lost": lost, "gained": gained, "p_paired": p}
 
 
 def _costs_grasps(r: dict, alpha: float) -> bool:

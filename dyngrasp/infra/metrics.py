@@ -46,3 +46,17 @@ def wilson_interval(successes: int, n: int, z: float = 1.959964) -> tuple[float,
     centre = (p + z * z / (2 * n)) / den
     half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
     return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+def paired_change(before, after, key=("object_index", "placement"), outcome: str = "held") -> dict:
+    """The same trials (matched on ``key``) under two conditions: ``lost`` (``outcome`` true
+    before, false after), ``gained`` (the reverse) and ``p_paired``, the two-sided exact sign test
+    of lost against gained (1 when no trial changed). ``before`` and ``after`` are DataFrames."""
+    from scipy.stats import binomtest
+
+    key = list(key)
+    m = before[key + [outcome]].merge(after[key + [outcome]], on=key, suffixes=("_before", "_after"))
+    a, b = m[f"{outcome}_before"].astype(bool), m[f"{outcome}_after"].astype(bool)
+    lost, gained = int((a & ~b).sum()), int((~a & b).sum())
+    p = float(binomtest(lost, lost + gained).pvalue) if lost + gained else 1.0
+    return {"lost": lost, "gained": gained, "p_paired": p}

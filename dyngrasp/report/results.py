@@ -17,6 +17,7 @@ from pathlib import Path
 import pandas as pd
 
 from dyngrasp.sim import gestures
+from dyngrasp.learn.schedule import DGQNN_TABLE2, GSNN_TABLE2, TrainConfig
 from dyngrasp.report import published
 from dyngrasp.infra import provenance, timings
 from dyngrasp.infra.metrics import wilson_interval
@@ -154,37 +155,31 @@ def _time_verdict(v, paper: float, cpu: str) -> tuple[str, str]:
                             f"a GPU in the paper) and on idle training shapes" if v > 0 else "")
 
 
+PAPER_METHOD = "Table 2's networks on the pooled image, one DGQNN, uniform data"  # the `paper` method, in words
+SET_LABELS = {"unseen": "unseen", "ycb": "YCB test50", "thin": "thin"}  # the evaluation sets, in tables
+SET_ROW_LABELS = {w: label + (" objects" if w != "ycb" else "") for w, label in SET_LABELS.items()}  # in a claim
+
+
+def _success_row(s: Sources, w: str, prefix: str = "", what: str = "", note: str = "") -> Row | None:
+    """The paper's success claim on set ``w`` against ``{prefix}{w}_success_rate`` of the evaluation
+    (``prefix`` "" is ours; ``"paper_headline."`` the paper's method as published); None if unmeasured."""
+    key = f"{prefix}{w}_success_rate"
+    v = s.get("metrics/evaluation.json", key)
+    if prefix and v is None:
+        return None
+    ci = s.get("metrics/evaluation.json", f"{prefix}{w}_ci95")
+    n = s.get("metrics/evaluation.json", f"{prefix}{w}_trials")
+    paper = published.value(f"{w}_success_rate")
+    kind, verdict = _rate_verdict(v, ci, paper)
+    return Row(f"Grasp success, {SET_ROW_LABELS[w]}{what}", _pct(paper), _pct(v) + (f" (n={n})" if n else ""), _ci(ci),
+               kind, verdict + few(n) + note, f"metrics/evaluation.json: {key}", "dvc repro evaluate")
+
+
 def success_rows(s: Sources) -> list[Row]:
-    rows = []
-    names = {"unseen": "unseen objects", "ycb": "YCB test50", "thin": "thin objects"}
-    for w, label in names.items():
-        v = s.get("metrics/evaluation.json", f"{w}_success_rate")
-        ci = s.get("metrics/evaluation.json", f"{w}_ci95")
-        n = s.get("metrics/evaluation.json", f"{w}_trials")
-        paper = published.value(f"{w}_success_rate")
-        kind, verdict = _rate_verdict(v, ci, paper)
-        rows.append(Row(f"Grasp success, {label}", _pct(paper), _pct(v) + (f" (n={n})" if n else ""), _ci(ci),
-                        kind, verdict + few(n), f"metrics/evaluation.json: {w}_success_rate", "dvc repro evaluate"))
-    for w, label in names.items():  # the reproduction proper: the paper's method as published, on the same trials
-        key = f"paper_headline.{w}_success_rate"
-        v = s.get("metrics/evaluation.json", key)
-        if v is None:
-            continue
-        ci = s.get("metrics/evaluation.json", f"paper_headline.{w}_ci95")
-        n = s.get("metrics/evaluation.json", f"paper_headline.{w}_trials")
-        kind, verdict = _rate_verdict(v, ci, published.value(f"{w}_success_rate"))
-        rows.append(Row(f"Grasp success, {label}, the paper's method as published", _pct(published.value(f"{w}_success_rate")),
-                        _pct(v) + (f" (n={n})" if n else ""), _ci(ci), kind,
-                        verdict + few(n) + "; Table 2's networks on the pooled image, one DGQNN, uniform data",
-                        f"metrics/evaluation.json: {key}", "dvc repro evaluate"))
-    v = s.get("metrics/evaluation.json", "ours_cem_headline.ycb_success_rate")
-    ci = s.get("metrics/evaluation.json", "ours_cem_headline.ycb_ci95")
-    if v is not None:
-        n = s.get("metrics/evaluation.json", "ycb_trials")
-        rows.append(Row("Grasp success, YCB test50, ours + CEM refinement", "not in the paper",
-                        _pct(v) + (f" (n={n})" if n else ""), _ci(ci), BEYOND,
-                        "GQ-CNN's cross-entropy method on our DGQNN",
-                        "metrics/evaluation.json: ours_cem_headline.ycb_success_rate", "dvc repro evaluate"))
+    rows = [_success_row(s, w) for w in SET_ROW_LABELS]
+    # the reproduction proper: the paper's method as published, on the same trials
+    rows += [r for w in SET_ROW_LABELS
+             if (r := _success_row(s, w, "paper_headline.", ", the paper's method as published", f"; {PAPER_METHOD}"))]
     return rows
 
 
@@ -309,10 +304,10 @@ def _has_interval(*cis) -> bool:
 
 
 def _separated(a_ci, b_ci) -> str:
-    """How interval ``a`` lies against interval ``b``: "above", "below" or "not separated" (also
-    when either is missing)."""
+    """How interval ``a`` lies against interval ``b``: "above", "below", "not separated", or "no
+    interval" when either is missing."""
     if not _has_interval(a_ci, b_ci):
-        return "not separated"
+        return "no interval"
     return "above" if a_ci[0] > b_ci[1] else "below" if a_ci[1] < b_ci[0] else "not separated"
 
 
@@ -344,7 +339,8 @@ def q1_rows(s: Sources) -> list[Row]:
                         REPRODUCED if side == "above" else NOT_REPRODUCED,
                         {"above": "ours above static, intervals apart: the paper's ordering",
                          "below": "ours below static, intervals apart: the paper's ordering reversed",
-                         "not separated": "ours and static not separated by their intervals"}[side],
+                         "not separated": "ours and static not separated by their intervals",
+                         "no interval": "ours and static without intervals to compare"}[side],
                         f"{f}: ycb_q1_static_executed_mean", "dvc repro q1_comparison"))
     sv, sci = s.get(f, "ycb_q1_static_mean"), s.get(f, "ycb_q1_static_ci95")
     liu = "; ".join(f"{r['method'].removesuffix(', published')}: {r['q1']:.2f}" for r in published.table3_rows()
@@ -532,13 +528,12 @@ def verdict_legend() -> str:
             f"paper*: this artifact's own claims. Rows resting on fewer than {FEW_TRIALS} trials say so.\n\n")
 
 
-SET_LABELS = {"unseen": "unseen", "ycb": "YCB test50", "thin": "thin"}
-BASELINES = ("paper", "ours_cem", "centroid", "static", "random")
+BASELINES = ("paper", "ours_argmax", "ours_round0", "centroid", "static", "random")
 """The methods every set compares ours with (in this order)."""
 
 
 RELATION_WORDS = {"above": "above, intervals apart", "below": "below, intervals apart",
-                  "not separated": "intervals overlap"}
+                  "not separated": "intervals overlap", "no interval": "no interval"}
 """:func:`_separated`'s answers as the method table words them."""
 
 
@@ -557,8 +552,7 @@ def methods_table(s: Sources) -> tuple[str, list[tuple[str, str, str]]]:
             diff, how = "", ""
             if name != "ours" and ours:
                 diff = f"{100 * (ours['success_rate'] - r['success_rate']):+.1f} points"
-                how = (RELATION_WORDS[_separated(ours["ci95"], r["ci95"])] if _has_interval(ours["ci95"], r["ci95"])
-                       else "no interval")
+                how = RELATION_WORDS[_separated(ours["ci95"], r["ci95"])]
                 rel.append((w, name, how))
             lines.append(f"| {label} | {METHOD_LABELS.get(name, name)} | {_pct(r['success_rate'])} | {r['n_trials']} | "
                          f"{_ci(r['ci95'])} | {diff} | {how} |")
@@ -620,6 +614,13 @@ def _lever(s: Sources, name: str) -> str:
     return f"{_pct(r['all'])} {_ci(wilson_interval(round(r['all'] * n), n))} (n = {n})"
 
 
+def _schedule_text(c: TrainConfig, momentum: bool = False) -> str:
+    """A training schedule in words: ``lr 0.01, batch 64, 30 epochs, momentum 0.5`` (``lr 1e-4`` below 0.001)."""
+    lr = f"{c.lr:g}" if c.lr >= 1e-3 else f"{c.lr:.0e}".replace("e-0", "e-")
+    text = f"lr {lr}, batch {c.batch_size}, {c.epochs} epochs"
+    return text + (f", momentum {c.momentum:g}" if momentum else "")
+
+
 def deviation_rows(s: Sources) -> list[list[str]]:
     """Every change of this artifact's ``ours`` from the paper's method and protocol: (what, the
     paper, ours, what the pipeline measures of it); the values come from the metric files."""
@@ -632,7 +633,7 @@ def deviation_rows(s: Sources) -> list[list[str]]:
         return " / ".join(parts) if parts else "not measured"
 
     if _ok(s.get(ev, "paper_headline.ycb_success_rate")):
-        rows.append(["the whole method", "Table 2's networks on the pooled image, one DGQNN, uniform data",
+        rows.append(["the whole method", PAPER_METHOD,
                      "every change below", f"success, the paper's method as published: {per_set('paper_headline.')}; "
                      f"ours: {per_set('')} (the same trials; `methods.paper` and `methods.ours` in {ev})"])
     gv, dv = s.get(g, "view_cell_m"), s.get(d, "view_cell_m")
@@ -643,7 +644,7 @@ def deviation_rows(s: Sources) -> list[list[str]]:
                  f"test accuracy {_pct(pool)} pooled, {_pct(s.get(g, 'input_ablation_test_accuracy.canonical'))} canonical "
                  f"(the same schedule; {g})" if _ok(pool) else "not measured"])
     pa = s.get(g, "paper_method_test_accuracy")
-    rows.append(["GSNN schedule", "lr 0.01, batch 64, 30 epochs, momentum 0.5 (Table 2)",
+    rows.append(["GSNN schedule", _schedule_text(GSNN_TABLE2, momentum=True) + " (Table 2)",
                  f"{s.get(g, 'epochs')} epochs, momentum {s.get(g, 'momentum')}, "
                  f"{'random flips' if s.get(g, 'flip_augment') else 'no flips'}",
                  f"test accuracy of the paper's GSNN as published {_pct(pa)}, ours {_pct(s.get(g, 'test_accuracy'))} "
@@ -664,18 +665,41 @@ def deviation_rows(s: Sources) -> list[list[str]]:
                  f"{_lever(s, 'canonical view')}"])
     rows.append(["DGQNN loss", "cross-entropy", f"cross-entropy, {s.get(d, 'class_weight')} class weights",
                  f"first choice: unweighted {_lever(s, 'canonical view')}, weighted {_lever(s, '+ balanced loss')}"])
-    rows.append(["DGQNN schedule", "lr 1e-4, 100 epochs (Table 2)", f"lr {s.get(d, 'lr')}, {s.get(d, 'epochs')} epochs",
+    rows.append(["DGQNN schedule", _schedule_text(DGQNN_TABLE2) + " (Table 2)", f"lr {s.get(d, 'lr')}, {s.get(d, 'epochs')} epochs",
                  f"first choice: Table 2 {_lever(s, 'canonical, Table 2 schedule')}, ours {_lever(s, '+ balanced loss')}"])
     members, kappa = s.get(d, "members"), s.get(d, "kappa")
     rows.append(["DGQNN ensemble", "one network", f"{members} networks scored by mean - {kappa} std"
                  if members and members > 1 else "one network",
                  f"first choice: one {_lever(s, '+ balanced loss')}, ensemble {_lever(s, '+ ensemble (uniform data only)')}"])
     rounds = sorted(k for k in (s.get(ev, "lever_ablation") or {}) if k.startswith("+ on-policy round"))
+    r0 = (f"; success without them (`ours_round0`): {per_set('ours_round0_headline.')}"
+          if _ok(s.get(ev, "ours_round0_headline.ycb_success_rate")) else "")
     rows.append(["on-policy data", "none", f"{s.get(d, 'n_train_onpolicy'):,} grasps from the model's own choices"
                  if s.get(d, "n_train_onpolicy") else "none",
-                 f"first choice: before {_lever(s, '+ ensemble (uniform data only)')}, after "
-                 f"{_lever(s, rounds[-1])}" if rounds else "not measured"])
+                 (f"first choice: before {_lever(s, '+ ensemble (uniform data only)')}, after "
+                  f"{_lever(s, rounds[-1])}" if rounds else "not measured") + r0])
+    sel = s.get(ev, "planner_selection")
+    rows.append(["planning", "1000 sampled actions, filtered by C, argmax",
+                 f"the same, then {sel['cem_iterations']} rounds of cross-entropy refinement (GQ-CNN's CEM)"
+                 if sel and sel.get("cem_iterations") else "the same",
+                 (f"success without the refinement (`ours_argmax`): {per_set('ours_argmax_headline.')}; "
+                  if _ok(s.get(ev, "ours_argmax_headline.ycb_success_rate")) else "")
+                 + (planner_selection_sentence(sel) if sel else "development-set comparison not measured")])
     return rows
+
+
+def planner_selection_sentence(sel: dict) -> str:
+    """The development set's verdict on the CEM refinement (:func:`evaluation.planner_selection`), in words."""
+    a, c = sel["ours_argmax"], sel["ours"]
+    text = (f"on the YCB development objects ({sel['n_placements']} placements, the same for both) the argmax "
+            f"holds {_pct(a['success_rate'])} {_ci(a['ci95'])} and the refinement {_pct(c['success_rate'])} "
+            f"{_ci(c['ci95'])}; the refinement gains {sel['gained']} placements and loses {sel['lost']} "
+            f"(sign test p = {sel['p_paired']:.2g}): ")
+    if sel["refinement_supported"]:
+        return text + "the development set supports the refinement"
+    return text + ("the development set does not support the refinement at this significance, so the "
+                   "configured planner is not the development set's choice" if sel["cem_iterations"] else
+                   "the development set does not support the refinement")
 
 
 DEVIATIONS_HEADING = "## Deviations from the paper"
@@ -774,7 +798,8 @@ def update_readme(readme: str | Path = "README.md", results: str | Path = "RESUL
 
 # --------------------------------------------------------------------------- Table 3
 
-METHOD_LABELS = {"paper": "the paper's method as published", "ours": "ours (GSNN + DGQNN)", "ours_cem": "ours + CEM", "ours_round0": "ours before on-policy data",
+METHOD_LABELS = {"paper": "the paper's method as published", "ours": "ours (GSNN + DGQNN + CEM)",
+                 "ours_argmax": "ours without CEM (argmax)", "ours_round0": "ours before on-policy data",
                  "random": "random in C", "centroid": "centroid heuristic", "static": "static (GraspIt!-style)"}
 
 

@@ -50,6 +50,30 @@ PROVENANCE_RECORDS = ("timings/stages/generate_data.json", "timings/data.json")
 CODE_PREFIXES = ("dyngrasp", "notebooks", "assets", "benchmarks")
 
 
+EVALUATION = "metrics/evaluation.json"
+OLD_METHOD_NAMES = {"ours": "ours_argmax", "ours_cem": "ours"}
+"""A run made before the refined planner became ``ours`` names it ``ours_cem`` and the argmax ``ours``."""
+
+
+def current_vocabulary(ev: dict | None) -> dict | None:
+    """An evaluation's metrics in today's method names: a run that still has ``ours_cem`` (the CEM
+    planner, now ``ours``) has its methods, their ``<method>_headline`` blocks and its top-level
+    headline (then the argmax planner's) renamed, so that every claim compares like with like."""
+    if not ev or "ours_cem" not in (ev.get("methods") or {}):
+        return ev
+    out = {k: v for k, v in ev.items() if not k.endswith("_headline")}
+    out["methods"] = {OLD_METHOD_NAMES.get(m, m): v for m, v in ev["methods"].items()}
+    top = {k: v for k, v in ev.items() if k.startswith(tuple(f"{w}_" for w in ("unseen", "ycb", "thin")))}
+    for k in top:
+        del out[k]
+    out.update(ev.get("ours_cem_headline") or {})
+    out["ours_argmax_headline"] = top
+    for k, v in ev.items():
+        if k.endswith("_headline") and k != "ours_cem_headline":
+            out[k] = v
+    return out
+
+
 class Run:
     """The files of one run: a directory, or a git revision of this repository (``rev``)."""
 
@@ -78,7 +102,8 @@ class Run:
     def json(self, rel: str) -> dict | None:
         if rel not in self._json:
             t = self.text(rel)
-            self._json[rel] = json.loads(t) if t is not None else None
+            d = json.loads(t) if t is not None else None
+            self._json[rel] = current_vocabulary(d) if rel == EVALUATION else d
         return self._json[rel]
 
     def get(self, rel: str, key: str):
@@ -339,8 +364,8 @@ def report(base: Run, other: Run, outcomes: list[Outcome], alpha: float = ALPHA)
 
 
 HEADLINE = ("success, paper, unseen", "success, paper, ycb", "success, paper, thin",
-            "success, ours, unseen", "success, ours, ycb", "success, ours, thin", "success, ours_cem, unseen",
-            "success, ours_cem, ycb", "success, ours_cem, thin", "success, centroid, unseen", "success, centroid, ycb",
+            "success, ours, unseen", "success, ours, ycb", "success, ours, thin", "success, ours_argmax, unseen",
+            "success, ours_argmax, ycb", "success, ours_argmax, thin", "success, centroid, unseen", "success, centroid, ycb",
             "success, centroid, thin", "success, static, unseen", "success, static, ycb", "success, static, thin",
             "GSNN test accuracy", "DGQNN test ROC AUC", "twin: held", "prism held by ours")
 """The claims whose machine-to-machine shift RESULTS.md states."""

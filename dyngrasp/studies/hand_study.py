@@ -24,6 +24,7 @@ number of workers. SI units.
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 
 import mujoco
@@ -711,6 +712,19 @@ def guarded_descent_trace(target_below_table: float = 0.03, guard: bool = True) 
                      "force_n": float(np.linalg.norm(f)), "speed_m_s": float(np.linalg.norm(v)),
                      "stopped": stopped})
     return pd.DataFrame(rows)
+
+
+def arm_summary(guarded: pd.DataFrame, unguarded: pd.DataFrame, arm_cfg, press_s: float = 0.1) -> dict:
+    """What the two :func:`guarded_descent_trace` runs show of the arm: its peak Cartesian speed
+    against the limit, when the guard stopped the descent, the mean wrist force over the last
+    ``press_s`` of the guarded press, and the peak force without the guard [SI units]."""
+    dt = float(guarded.t_s.iloc[1] - guarded.t_s.iloc[0])
+    last = max(1, int(round(press_s / dt)))
+    stops = guarded.loc[guarded.stopped, "t_s"]
+    return {"max_speed_m_s": float(guarded.speed_m_s.max()), "speed_limit_m_s": arm_cfg.max_speed,
+            "guard_stop_t_s": float(stops.min()) if len(stops) else math.nan,
+            "guarded_final_force_n": float(guarded.force_n.iloc[-last:].mean()),
+            "unguarded_max_force_n": float(unguarded.force_n.max()), "force_limit_n": arm_cfg.force_limit}
 
 
 def _prism(cfg: GenConfig, k: int, seed: int):
