@@ -119,7 +119,7 @@ evaluate:                    # simulated evaluation on unseen objects (paper 4.1
   n_candidates: 1000         # the paper's 1000 sampled actions
   cem_iterations: 3          # ours refines its best candidates by GQ-CNN's cross-entropy method (beyond the paper;
                              # ours_argmax: none); kept because the development set supports it (selection_trials)
-  selection_trials: 16       # placements per YCB development object on which ours and ours_argmax are compared
+  selection_trials: 16       # placements per development object (YCB outside test50, thin_dev) for ours, ours_argmax, ours_round0
   gsnn_checkpoint: models/gsnn.pt
   dgqnn_checkpoint: models/dgqnn.pt   # the planner's DGQNN ensemble (uniform and on-policy rows; schedule: train_dgqnn)
   dgqnn_round0_checkpoint: models/dgqnn_round0.pt  # of ours_round0: before the on-policy rounds
@@ -132,6 +132,9 @@ evaluate:                    # simulated evaluation on unseen objects (paper 4.1
   study_top: 10              # candidate study: execute the DGQNN's 10 best candidates and
   study_random: 20           # 20 random ones of C, on the first
   study_trials: 1            # placement of every object
+  spread_draws: 4            # the candidate draw's spread: spread_methods re-planned with 4 further, independent
+  spread_sets: [thin]        # draws on the same placements and pushes of spread_sets (thin: where a draw moves
+  spread_methods: [paper, ours, ours_argmax, ours_round0]  # the first choice most; 1280 more trials)
 
 planner_benchmark:           # benchmarks/planner.py: time per plan on this CPU (timings/planner_benchmark.json)
   plans: 30                  # plans per object for our planner (and for its CEM variant)

@@ -13,9 +13,12 @@ Trains each candidate design on the training split of the uniform grasp dataset
 The test split and the unseen, YCB test50 and thin sets are not touched. The GSNN of
 ``models/gsnn.pt`` gives the gestures (run ``dvc repro train_gsnn`` first).
 
-With ``--planners`` it instead compares the committed planner (``models/``) with and without
-the CEM refinement on the same development placements (whole episodes, GSNN gestures): the
-evaluate stage's ``evaluation.planner_selection`` with ``--dev-trials`` placements per object.
+With ``--planners`` it instead compares the committed planner (``models/``) with the same
+networks without the CEM refinement and with the DGQNN from before the on-policy round, on the
+same placements of the development sets (the YCB objects outside test50 and the thin
+development set; whole episodes, GSNN gestures): the evaluate stage's
+``evaluation.planner_selection`` with ``--dev-trials`` placements per object; ``--cem-sweep 1,5``
+adds ours with 1 and 5 CEM rounds, paired with the configured ones on the same placements.
 """
 from __future__ import annotations
 
@@ -36,6 +39,7 @@ from dyngrasp import config
 from dyngrasp.datasets import dataset
 from dyngrasp.evaluate import evaluation
 from dyngrasp.evaluate.evaluation import EvalConfig
+from dyngrasp.infra.metrics import paired_change
 from dyngrasp.infra.paths import REPO_ROOT
 from dyngrasp.learn import checkpoints
 from dyngrasp.learn import inputs as learn_inputs
@@ -72,20 +76,39 @@ def main(argv=None) -> None:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--only", default="", help="comma-separated design names (default: all)")
     ap.add_argument("--out", type=Path, default=None, help="write the table as CSV")
-    ap.add_argument("--planners", action="store_true", help="ours (CEM) vs ours_argmax on the development objects")
+    ap.add_argument("--planners", action="store_true", help="ours against ours_argmax and ours_round0 on the development sets")
+    ap.add_argument("--cem-sweep", default="", metavar="N,N,...",
+                    help="with --planners: also ours with each of these CEM round counts, paired with the configured ours")
     args = ap.parse_args(argv)
     params = config.load_params()
     if args.planners:  # what the evaluate stage runs (evaluation.planner_selection), with --dev-trials placements
         ecfg = EvalConfig.from_params(params)
         df, sel = evaluation.planner_selection(ecfg, args.dev_trials, n_workers=args.workers)
-        for method in ("ours_argmax", "ours"):
-            r = sel[method]
-            lo, hi = r["ci95"]
-            print(f"{method}: {r['successes']}/{r['n_trials']} = {r['success_rate']:.3f} [{lo:.3f}, {hi:.3f}] "
-                  "on the YCB development objects")
-        print(f"ours (CEM, {sel['cem_iterations']} rounds) against ours_argmax on the same {sel['n_placements']} "
-              f"placements: {sel['gained']} gained, {sel['lost']} lost, paired sign test p = {sel['p_paired']:.3g}; "
-              f"refinement supported: {sel['refinement_supported']}")
+        for which, by in sel["sets"].items():
+            for method in evaluation.SELECTION_METHODS:
+                r = by[method]
+                lo, hi = r["ci95"]
+                print(f"{which}: {method}: {r['successes']}/{r['n_trials']} = {r['success_rate']:.3f} "
+                      f"[{lo:.3f}, {hi:.3f}]")
+        for name, c in sel["comparisons"].items():
+            per = ", ".join(f"{w} +{b['gained']}/-{b['lost']}" for w, b in c["by_set"].items())
+            print(f"{name}: ours against {c['without']} on the same {sel['n_placements']} placements: "
+                  f"{c['gained']} gained, {c['lost']} lost ({per}), paired sign test p = {c['p_paired']:.3g}; "
+                  f"supported: {c['supported']}, rejected: {c['rejected']}")
+        key = ("test_set", "object", "placement")
+        ours = df[df["method"] == "ours"].rename(columns={"trial": "placement"})
+        for n in [int(x) for x in args.cem_sweep.split(",") if x.strip()]:
+            if n < 0:
+                ap.error("--cem-sweep takes non-negative round counts")
+            dev = {w: evaluation.set_sources(w) for w in testsets.DEVELOPMENT_SETS}
+            alt, _ = evaluation.evaluate(dev, replace(ecfg, methods=("ours",), cem_iterations=n, trials=args.dev_trials),
+                                         n_workers=args.workers)
+            alt = alt.rename(columns={"trial": "placement"})
+            pc = paired_change(ours, alt, key=key, outcome="success")
+            rates = ", ".join(f"{w} {int(d['success'].sum())}/{len(d)}" for w, d in alt.groupby("test_set", sort=False))
+            print(f"ours with {n} CEM rounds: {rates}; against the configured {sel['cem_iterations']} rounds on the same "
+                  f"placements: {pc['gained']} gained, {pc['lost']} lost, paired sign test p = {pc['p_paired']:.3g}; "
+                  f"median plan {1000 * alt['plan_time_s'].median():.1f} ms")
         if args.out:
             df.to_csv(args.out, index=False)
         return

@@ -137,11 +137,10 @@ def main(argv=None) -> None:
           f"torch threads {pl.config.threads}")
     sc = scenes(args.objects)
     dev = dev_scenes(args.dev_objects)
-    res = {"training shapes": summary(plan_times(pl, sc, args.plans))}
-    base = {"training shapes": summary(plan_times(argmax, sc, args.plans))}
-    if dev:
-        res["YCB development"] = summary(plan_times(pl, dev, args.plans))
-        base["YCB development"] = summary(plan_times(argmax, dev, args.plans))
+    workloads = {"training shapes": sc, **({"YCB development": dev} if dev else {})}
+    # every plan time by (planner, workload), each workload timed with both planners in turn
+    res = {(who, work): summary(plan_times(p, scenes_, args.plans))
+           for work, scenes_ in workloads.items() for who, p in (("ours", pl), ("argmax", argmax))}
     static_t = []
     for k, (p, obj, depth) in enumerate(sc):
         sp = baselines.StaticGraspPlanner(p.scene, p.state, obj)
@@ -149,29 +148,31 @@ def main(argv=None) -> None:
             t0 = time.perf_counter()
             sp.plan(np.random.default_rng([k, i]))
             static_t.append(time.perf_counter() - t0)
-    for name, r in list(res.items()) + [(f"argmax, {k}", r) for k, r in base.items()]:
+    for (who, work), r in sorted(res.items(), key=lambda kv: kv[0][0] != "ours"):
         b = r["breakdown"]
+        name = work if who == "ours" else f"argmax, {work}"
         print(f"{name:22s} over {r['n_plans']} plans: median {1000 * r['median_s']:.2f} ms (image processing "
               f"{1000 * b['image_processing']:.2f}, gesture selection {1000 * b['gesture_selection']:.2f}, action "
               f"selection {1000 * b['action_selection']:.2f}); p95 {1000 * r['p95_s']:.2f} ms")
-    ok = all(met(r) for r in res.values())
-    ours = res["training shapes"]["median_s"]
+    ours_res = {work: r for (who, work), r in res.items() if who == "ours"}
+    ok = all(met(r) for r in ours_res.values())
+    ours = ours_res["training shapes"]["median_s"]
     st = float(np.median(static_t))
     print(f"targets median {1000 * TARGET_S:.0f} ms and p95 {1000 * TARGET_P95_S:.0f} ms on every workload: "
           f"{'met' if ok else 'NOT met'} ("
           + ", ".join(f"{k}: median / target {r['median_s'] / TARGET_S:.2f}, p95 / target {r['p95_s'] / TARGET_P95_S:.2f}"
-                      for k, r in res.items()) + ")")
+                      for k, r in ours_res.items()) + ")")
     print(f"static baseline median per plan over {len(static_t)} plans: {st:.3f} s; static / ours = {st / ours:.0f}x "
           f"(the paper's {PAPER_S:g} s was measured on other hardware: not comparable)")
     if args.out is not None:
-        r = res["training shapes"]
-        d = res.get("YCB development")
+        r, a = res[("ours", "training shapes")], res[("argmax", "training shapes")]
+        d = res.get(("ours", "YCB development"))
         write_timings(args.out, {
             "median_s": r["median_s"], "p95_s": r["p95_s"], "breakdown": r["breakdown"],
             "dev": ({**d, "objects": [o.name for _, o, _ in dev]} if d else None),
             "cem_iterations": args.cem_iterations,
-            "argmax": {"median_s": base["training shapes"]["median_s"], "p95_s": base["training shapes"]["p95_s"],
-                       "breakdown": base["training shapes"]["breakdown"], "dev": base.get("YCB development")},
+            "argmax": {"median_s": a["median_s"], "p95_s": a["p95_s"], "breakdown": a["breakdown"],
+                       "dev": res.get(("argmax", "YCB development"))},
             "static_median_s": st, "static_over_ours": st / ours, "target_s": TARGET_S, "target_p95_s": TARGET_P95_S,
             "paper_s": PAPER_S, "target_met": bool(ok), "n_plans": r["n_plans"], "n_static_plans": len(static_t),
             "n_candidates": pl.config.n_candidates, "networks": what, "torch_threads": pl.config.threads,

@@ -3,6 +3,7 @@ command line: tests/test_cli.py)."""
 from dataclasses import replace
 
 import numpy as np
+import pandas as pd
 import pytest
 import torch
 
@@ -136,22 +137,76 @@ def test_lever_ablation_executes_each_variant_first_choice(cfg, checkpoints, tmp
     assert evaluation.ablation_study(srcs, cfg, {}, progress=False).empty
 
 
-def test_planner_selection_compares_the_refinement_with_the_argmax_on_the_same_development_placements(
-        cfg, checkpoints):
-    """The development set's choice of planner: ours (CEM) and ours_argmax on the same placements of
-    the YCB development objects (never a test object), paired by placement; bad input is refused."""
+def test_planner_selection_judges_both_additions_on_the_same_development_placements(cfg, checkpoints):
+    """The development sets' verdict on the CEM refinement (against ours_argmax) and the on-policy
+    round (against ours_round0): the same placements of the YCB development objects and the thin
+    development set (never a test object), paired by placement; bad input is refused clearly."""
     from dyngrasp.sim import testsets
 
     with pytest.raises(ValueError, match="selection trials"):
         evaluation.planner_selection(cfg, 0)
     rows, sel = evaluation.planner_selection(cfg, 1, max_objects=2, progress=False)
-    assert set(rows["object"]) <= set(testsets.test_set_names(testsets.DEVELOPMENT_SET))
-    assert not set(rows["object"]) & set(testsets.test_set_names("ycb"))
-    assert sel["n_placements"] == sel["ours"]["n_trials"] == sel["ours_argmax"]["n_trials"] == 2
-    a = rows[rows.method == "ours_argmax"].set_index(["object", "trial"])["success"]
-    b = rows[rows.method == "ours"].set_index(["object", "trial"])["success"]
-    assert sel["lost"] == int((a & ~b).sum()) and sel["gained"] == int((~a & b).sum())
-    assert sel["refinement_supported"] == (sel["gained"] > sel["lost"] and sel["p_paired"] < evaluation.SELECTION_ALPHA)
+    dev = set(testsets.test_set_names(testsets.DEVELOPMENT_SET)) | set(testsets.test_set_names("thin_dev"))
+    assert set(rows["object"]) <= dev and set(rows["test_set"]) == set(testsets.DEVELOPMENT_SETS)
+    assert not set(rows["object"]) & (set(testsets.test_set_names("ycb")) | set(testsets.test_set_names("thin")))
+    assert sel["n_placements"] == 4 and all(sel[m]["n_trials"] == 4 for m in evaluation.SELECTION_METHODS)
+    assert {w: v["n_placements"] for w, v in sel["sets"].items()} == {"ycb_dev": 2, "thin_dev": 2}
+    ours = rows[rows.method == "ours"].set_index(["test_set", "object", "trial"])["success"]
+    for name, without in evaluation.SELECTION_COMPARISONS.items():
+        c = sel["comparisons"][name]
+        a = rows[rows.method == without].set_index(["test_set", "object", "trial"])["success"]
+        assert c["without"] == without
+        assert c["lost"] == int((a & ~ours).sum()) and c["gained"] == int((~a & ours).sum())
+        assert c["supported"] == (c["gained"] > c["lost"] and c["p_paired"] < evaluation.SELECTION_ALPHA)
+        assert c["rejected"] == (c["lost"] > c["gained"] and c["p_paired"] < evaluation.SELECTION_ALPHA)
+        assert sum(b["lost"] for b in c["by_set"].values()) == c["lost"]
+        assert sum(b["gained"] for b in c["by_set"].values()) == c["gained"]
+    assert sel["ours"]["successes"] == sum(v["ours"]["successes"] for v in sel["sets"].values())
+
+
+def test_draw_spread_replans_the_same_placements_with_independent_draws(cfg, checkpoints):
+    """Further candidate draws: the same placements and pushes, other candidates; draw 0 is the
+    reported evaluation itself; the summary is computed from the rows; bad input is refused."""
+    srcs = {"thin": evaluation.set_sources("thin")[:2]}
+    reported, _ = evaluation.evaluate(srcs, cfg, progress=False)
+    rows, sp = evaluation.draw_spread(srcs, cfg, reported, 2, ("ours", "random"), progress=False)
+    assert sp["draws"] == 3 and sorted(set(rows["draw"])) == [0, 1, 2]
+    keep = ["object", "trial", "x0", "y0", "yaw0"]
+    for d in (1, 2):
+        a = rows[rows["draw"] == 0].sort_values(["method", "object", "trial"]).reset_index(drop=True)
+        b = rows[rows["draw"] == d].sort_values(["method", "object", "trial"]).reset_index(drop=True)
+        assert a[keep].equals(b[keep])  # the same placements
+        planned = a["u_x"].notna() & b["u_x"].notna()
+        assert (a.loc[planned, "u_x"] != b.loc[planned, "u_x"]).all()  # other candidates
+    again, _ = evaluation.evaluate(srcs, replace(cfg, methods=("ours", "random"), draw=1), progress=False)
+    d1 = rows[rows["draw"] == 1].drop(columns="draw").reset_index(drop=True)
+    untimed = [c for c in again.columns if "time" not in c]
+    pd.testing.assert_frame_equal(d1[untimed], again[untimed])  # a draw is reproducible
+    for m in ("ours", "random"):
+        v = sp["methods"][m]["thin"]
+        want = [rows[(rows.method == m) & (rows.draw == d)]["success"].mean() for d in range(3)]
+        assert v["rates"] == pytest.approx(want) and v["n_trials"] == 2
+        assert v["min"] == min(want) and v["max"] == max(want) and v["mean"] == pytest.approx(sum(want) / 3)
+    c = sp["pairs"]["thin"]["random"]
+    diff = [a - b for a, b in zip(sp["methods"]["ours"]["thin"]["rates"], sp["methods"]["random"]["thin"]["rates"])]
+    assert c["ours_above"] == sum(x > 0 for x in diff) and c["ours_below"] == sum(x < 0 for x in diff)
+    with pytest.raises(ValueError, match="spread draws"):
+        evaluation.draw_spread(srcs, cfg, reported, 0, ("ours",))
+    with pytest.raises(ValueError, match="draws random numbers"):
+        evaluation.draw_spread(srcs, cfg, reported, 1, ("centroid",))
+    with pytest.raises(ValueError, match="not in the reported"):
+        evaluation.draw_spread(srcs, cfg, reported, 1, ("static",))
+    with pytest.raises(ValueError, match="draw must be"):
+        replace(cfg, draw=-1)
+
+
+def test_planner_selection_says_clearly_when_no_development_object_builds(cfg, monkeypatch):
+    def broken(self, seed=0):
+        raise ValueError("broken mesh")
+
+    monkeypatch.setattr(evaluation.ObjectSource, "build", broken)
+    with pytest.raises(ValueError, match="no development object could be built.*broken mesh"):
+        evaluation.planner_selection(cfg, 1, max_objects=1, progress=False)
 
 
 def test_the_paper_method_plans_with_its_own_networks_and_planners_load_lazily(cfg, checkpoints, tmp_path):

@@ -259,3 +259,21 @@ def test_the_hand_selection_benchmark_edits_what_it_names():
     assert mod.edit_hand(xml, "kp=1") == xml  # the model as it is
     with pytest.raises(SystemExit, match="unknown edit"):
         mod.edit_hand(xml, "stiffness=2")
+
+
+def test_hand_spec_is_a_fresh_copy_of_the_file_parsed_again_when_it_changes(tmp_path, monkeypatch):
+    """hand_spec parses the hand's file once and hands out copies: a change to one copy reaches no
+    other, and a changed file is parsed anew."""
+    a = hand.hand_spec()
+    a.modelname = "changed"
+    a.worldbody.add_body(name="extra")
+    b = hand.hand_spec()
+    assert b.modelname != "changed" and b.body("extra") is None
+    assert b.compile().nbody == mujoco.MjSpec.from_file(str(hand.HAND_XML)).compile().nbody
+    copy = tmp_path / "hand.xml"
+    text = hand.HAND_XML.read_text()
+    copy.write_text(text)
+    monkeypatch.setattr(hand, "HAND_XML", copy)
+    n = hand.hand_spec().compile().nbody
+    copy.write_text(text.replace("<worldbody>", '<worldbody>\n    <body name="added"/>', 1))
+    assert hand.hand_spec().compile().nbody == n + 1

@@ -120,7 +120,7 @@ def _eval_params(tmp):
     m = _tiny_models(tmp)
     tiny = {"evaluate": {"trials": 1, "n_workers": 0, "max_objects": 1,
                          "methods": ["paper", "ours", "ours_argmax", "ours_round0", "random", "centroid", "static"],
-                         "selection_trials": 1,
+                         "selection_trials": 1, "spread_draws": 1, "spread_methods": ["ours", "random"],
                          "static_samples": 20, "static_anneal": 10, "gsnn_checkpoint": str(m / "gsnn.pt"),
                          "dgqnn_checkpoint": str(m / "dgqnn.pt"),
                          "dgqnn_round0_checkpoint": str(m / "dgqnn_paper_input.pt"), "study_top": 2,
@@ -330,9 +330,13 @@ def test_notebook_executes(nb, tmp_path):
     if nb.name == "04_evaluate.ipynb":
         m = json.loads((tmp_path / "metrics" / "evaluation.json").read_text())
         assert "gesture_rule_agreement" in m and "lever_ablation" in m
-        sel = m["planner_selection"]  # the development set's ours against ours_argmax, the same placements
-        assert sel["n_placements"] == sel["ours"]["n_trials"] == sel["ours_argmax"]["n_trials"] == 1
-        assert sel["lost"] + sel["gained"] <= 1 and isinstance(sel["refinement_supported"], bool)
+        sel = m["planner_selection"]  # the development sets' ours against ours_argmax and ours_round0
+        assert sel["n_placements"] == sel["ours"]["n_trials"] == sel["ours_argmax"]["n_trials"] == 2  # ycb_dev, thin_dev
+        for c in sel["comparisons"].values():
+            assert c["lost"] + c["gained"] <= 2 and isinstance(c["supported"], bool)
+        sp = m["draw_spread"]  # the thin set re-planned with one further draw
+        assert sp["draws"] == 2 and set(sp["methods"]) == {"ours", "random"}
+        assert all(len(v["rates"]) == 2 for by in sp["methods"].values() for v in by.values())
         assert (tmp_path / "plots" / "fig7" / "index.json").is_file()
         assert "planning_time_s" not in m
     if nb.name == "05_q1_comparison.ipynb":

@@ -311,10 +311,19 @@ def test_deviations_from_the_paper_come_from_the_metric_files(tmp_path):
     ev = {"unseen_success_rate": 0.6, "unseen_trials": 160, "ycb_success_rate": 0.7, "ycb_trials": 400,
           "paper_headline": {"ycb_success_rate": 0.55, "ycb_trials": 400},
           "ours_argmax_headline": {"ycb_success_rate": 0.66, "ycb_trials": 400},
-          "planner_selection": {"n_placements": 448, "cem_iterations": 3, "lost": 23, "gained": 56, "p_paired": 0.00026,
-                                "refinement_supported": True,
-                                "ours_argmax": {"success_rate": 0.654, "ci95": [0.609, 0.697]},
-                                "ours": {"success_rate": 0.728, "ci95": [0.685, 0.767]}},
+          "planner_selection": {
+              "n_placements": 608, "cem_iterations": 3,
+              "sets": {"ycb_dev": {"n_placements": 448}, "thin_dev": {"n_placements": 160}},
+              "ours_argmax": {"success_rate": 0.654, "ci95": [0.609, 0.697]},
+              "ours": {"success_rate": 0.728, "ci95": [0.685, 0.767]},
+              "ours_round0": {"success_rate": 0.70, "ci95": [0.66, 0.74]},
+              "comparisons": {
+                  "refinement": {"without": "ours_argmax", "lost": 23, "gained": 56, "p_paired": 0.00026,
+                                 "supported": True, "by_set": {"ycb_dev": {"lost": 20, "gained": 50},
+                                                               "thin_dev": {"lost": 3, "gained": 6}}},
+                  "onpolicy": {"without": "ours_round0", "lost": 30, "gained": 35, "p_paired": 0.62,
+                               "supported": False, "by_set": {"ycb_dev": {"lost": 20, "gained": 30},
+                                                             "thin_dev": {"lost": 10, "gained": 5}}}}},
           "lever_ablation": {"canonical view": lever, "+ balanced loss": {"all": 0.65, "placements": 80.0}}}
     (tmp_path / "metrics" / "evaluation.json").write_text(json.dumps(ev))
     (tmp_path / "metrics" / "gsnn.json").write_text(json.dumps({
@@ -335,15 +344,80 @@ def test_deviations_from_the_paper_come_from_the_metric_files(tmp_path):
     assert rows["DGQNN schedule"][1] == "lr 1e-4, batch 100, 100 epochs (Table 2)"
     assert rows["planning"][2] == "the same, then 3 rounds of cross-entropy refinement (GQ-CNN's CEM)"
     assert rows["planning"][3] == (
-        "success without the refinement (`ours_argmax`): YCB test50 66.0 % (n = 400); on the YCB development objects "
-        "(448 placements, the same for both) the argmax holds 65.4 % [60.9, 69.7] % and the refinement 72.8 % "
-        "[68.5, 76.7] %; the refinement gains 56 placements and loses 23 (sign test p = 0.00026): the development "
-        "set supports the refinement")
-    unsupported = dict(ev["planner_selection"], refinement_supported=False)
-    assert results.planner_selection_sentence(unsupported).endswith(
-        "does not support the refinement at this significance, so the configured planner is not the development "
-        "set's choice")
+        "success without the refinement (`ours_argmax`): YCB test50 66.0 % (n = 400); on the development objects "
+        "(YCB outside test50, 448; thin development set, 160 placements, the same for every method) the argmax holds "
+        "65.4 % [60.9, 69.7] % and the refinement 72.8 % [68.5, 76.7] %; the refinement gains 56 placements and loses "
+        "23 (sign test p = 0.00026; YCB outside test50 +50 / -20; thin development set +6 / -3): the development set "
+        "supports the refinement")
+    refinement = ev["planner_selection"]["comparisons"]["refinement"]
+    neutral = {**ev["planner_selection"], "comparisons": {"refinement": dict(refinement, supported=False)}}
+    assert results.planner_selection_sentence(neutral).endswith(
+        "the development set does not separate the refinement from its absence at this significance; it is kept as "
+        "configured, with no measured benefit")
+    rejected = {**ev["planner_selection"], "comparisons": {"refinement": dict(refinement, supported=False,
+                                                                               rejected=True)}}
+    assert results.planner_selection_sentence(rejected).endswith(
+        "the development set rejects the refinement, so the configured planner is not the development set's choice")
+    off = dict(ev["planner_selection"], cem_iterations=0)
+    assert results.planner_selection_sentence(off).endswith(
+        "supports the refinement, so the configured planner is not the development set's choice")
+    onp = results.planner_selection_sentence(ev["planner_selection"], "onpolicy")
+    assert "the DGQNN before the on-policy round holds 70.0 % [66.0, 74.0] %" in onp
+    assert onp.endswith("gains 35 placements and loses 30 (sign test p = 0.62; YCB outside test50 +30 / -20; thin "
+                        "development set +5 / -10): the development set does not separate the on-policy round from "
+                        "its absence at this significance; it is kept as configured, with no measured benefit")
+    with pytest.raises(ValueError, match="unknown addition"):
+        results.planner_selection_sentence(ev["planner_selection"], "magic")
     section = results.deviations_section(tmp_path)
     assert section.startswith(results.DEVIATIONS_HEADING) and section.count("\n| ") == 12  # the header and 11 rows
     md = "| a | b | c | d | e | f |\n|---|---|---|---|---|---|\n\n" + section
     assert "| DGQNN loss |" in results.readme_summary(md)
+
+
+def test_the_evaluation_conclusion_is_worded_from_its_numbers(monkeypatch):
+    """04_evaluate's conclusion: each set's rate with RESULTS' verdict words, the baselines whose
+    intervals it clears (or falls below), and the candidate study's gap, all from the numbers."""
+    monkeypatch.setattr(published, "success_rates", lambda: {"unseen": 0.934, "ycb": 0.92, "thin": 1.0})
+    head = {"ycb_success_rate": 0.815, "ycb_ci95": [0.774, 0.85], "ycb_trials": 400,
+            "thin_success_rate": 0.35, "thin_ci95": [0.255, 0.459], "thin_trials": 80}
+    methods = {"static": {"ycb": {"ci95": [0.617, 0.709]}, "thin": {"ci95": [0.02, 0.122]}},
+               "ours_round0": {"ycb": {"ci95": [0.78, 0.86]}, "thin": {"ci95": [0.47, 0.65]}}}
+    study = {"all": {"top1_success": 0.675, "oracle_any_executed": 0.925}}
+    text = results.evaluation_conclusion(head, methods, study, 10, 20)
+    assert text.startswith("### Conclusion")
+    ycb = next(ln for ln in text.splitlines() if ln.startswith("* **YCB test50**"))
+    assert "81.5 % [77.4, 85.0] % over 400 trials against the paper's 92.0 %: 10.5 points short" in ycb
+    assert "above those of: " + results.METHOD_LABELS["static"] + "; below those of: none" in ycb
+    thin = next(ln for ln in text.splitlines() if ln.startswith("* **thin**"))
+    assert "below those of: " + results.METHOD_LABELS["ours_round0"] in thin
+    assert "unseen" not in text.split("\n\n")[2]  # a set that was not evaluated has no line
+    assert "succeeds on 67.5 % of the placements" in text and "on 92.5 %: the ranking loses most" in text
+    head_in = dict(head, ycb_success_rate=0.9, ycb_ci95=[0.88, 0.93])
+    assert "the paper's value lies in the interval" in results.evaluation_conclusion(head_in, methods, study, 10, 20)
+    assert "The candidate study was not measured." in results.evaluation_conclusion(head, methods, {}, 10, 20)
+
+
+def test_the_draw_spread_is_reported_from_its_numbers(tmp_path):
+    """RESULTS' section on the candidate draws: every draw's rate, and each comparison of ours
+    worded by whether it holds in every draw; no section where nothing was measured."""
+    (tmp_path / "metrics").mkdir()
+    spread = {"draws": 3, "methods": {
+        "ours": {"thin": {"rates": [0.35, 0.40, 0.30], "n_trials": 80, "mean": 0.35, "min": 0.30, "max": 0.40,
+                          "sd": 0.05}},
+        "ours_round0": {"thin": {"rates": [0.55, 0.45, 0.50], "n_trials": 80, "mean": 0.50, "min": 0.45, "max": 0.55,
+                                 "sd": 0.05}},
+        "paper": {"thin": {"rates": [0.125, 0.5, 0.1], "n_trials": 80, "mean": 0.242, "min": 0.1, "max": 0.5,
+                           "sd": 0.22}}},
+        "pairs": {"thin": {"ours_round0": {"ours_above": 0, "ours_below": 3, "mean_difference": -0.15},
+                           "paper": {"ours_above": 2, "ours_below": 1, "mean_difference": 0.108}}}}
+    (tmp_path / "metrics" / "evaluation.json").write_text(json.dumps({"draw_spread": spread}))
+    text = results.draw_spread_section(tmp_path)
+    assert text.startswith(results.DRAW_SPREAD_HEADING)
+    assert "| thin | " + results.METHOD_LABELS["ours"] + " | 35.0 % | 35.0, 40.0, 30.0 % | 35.0 % | 5.0 |" in text
+    assert ("ours against " + results.METHOD_LABELS["ours_round0"] + ": below it in every draw (mean difference "
+            "-15.0 points)") in text
+    assert ("ours against " + results.METHOD_LABELS["paper"] + ": above it in 2 and below in 1 of the 3 draws "
+            "(mean difference +10.8 points)") in text
+    assert "On the thin objects, over 3 candidate draws of the same placements: " in text
+    (tmp_path / "metrics" / "evaluation.json").write_text(json.dumps({}))
+    assert results.draw_spread_section(tmp_path) == ""

@@ -41,3 +41,25 @@ def test_wrist_follows_command():
 def test_bad_timestep():
     with pytest.raises(ValueError, match="timestep"):
         scene.build_scene(None, config=scene.SceneConfig(timestep=0.1))
+
+
+def test_the_sky_texture_changes_no_physics_and_no_visible_pixel():
+    """The skybox's gradient is built at SKY_TEXTURE_PX per face (cheap to compile): the physics
+    never reads it (the same steps, bit for bit) and a GL render is within 1/255 of a 256 px sky."""
+    sc = scene.build_scene(objects.make_shape("box", {"x": 0.05, "y": 0.04, "z": 0.06}, np.random.default_rng(0)))
+    big = sc.spec.copy()
+    big.texture("sky").width = big.texture("sky").height = 256
+    m_big = big.compile()
+    assert sc.model.tex_width[0] == scene.SKY_TEXTURE_PX < m_big.tex_width[0] == 256
+    d, d_big = sc.new_data(), mujoco.MjData(m_big)
+    d_big.qpos[:], d_big.ctrl[:] = d.qpos, d.ctrl
+    for _ in range(200):
+        mujoco.mj_step(sc.model, d)
+        mujoco.mj_step(m_big, d_big)
+    assert d.qpos.tobytes() == d_big.qpos.tobytes() and d.qvel.tobytes() == d_big.qvel.tobytes()
+    images = []
+    for m, dd in ((sc.model, d), (m_big, d_big)):
+        with mujoco.Renderer(m, 240, 320) as r:
+            r.update_scene(dd, camera="side")
+            images.append(r.render().astype(int))
+    assert np.abs(images[0] - images[1]).max() <= 1

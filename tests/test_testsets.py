@@ -7,7 +7,8 @@ from dyngrasp.sim import objects, perception, scene, testsets
 from dyngrasp.studies import world
 
 SPECS = [("unseen", i, s) for i, s in enumerate(testsets.UNSEEN_SPECS)] + \
-        [("thin", i, s) for i, s in enumerate(testsets.THIN_SPECS)]
+        [("thin", i, s) for i, s in enumerate(testsets.THIN_SPECS)] + \
+        [("thin_dev", i, s) for i, s in enumerate(testsets.THIN_DEV_SPECS)]
 PRIMITIVES = {"box", "cylinder", "sphere", "capsule", "ellipsoid"}
 
 
@@ -65,7 +66,7 @@ def _geom_bounds(obj) -> np.ndarray:
 
 @pytest.fixture(scope="module")
 def built():
-    return {"unseen": testsets.test_set("unseen", seed=0), "thin": testsets.test_set("thin", seed=0)}
+    return {w: testsets.test_set(w, seed=0) for w in ("unseen", "thin", "thin_dev")}
 
 
 @pytest.mark.parametrize("which,i,spec", SPECS, ids=[s[0] for _, _, s in SPECS])
@@ -107,10 +108,10 @@ def test_object_builds_rests_and_settles(built, which, i, spec):
 
 
 def test_names_unique_and_listed_without_building(built):
-    names = testsets.test_set_names("unseen") + testsets.test_set_names("thin")
+    names = sum((testsets.test_set_names(w) for w in ("unseen", "thin", "thin_dev")), [])
     assert len(names) == len(set(names))
-    assert testsets.test_set_names("unseen") == [o.name for o in built["unseen"]]
-    assert testsets.test_set_names("thin") == [o.name for o in built["thin"]]
+    for w in ("unseen", "thin", "thin_dev"):
+        assert testsets.test_set_names(w) == [o.name for o in built[w]]
     assert set(testsets.SPEC_DENSITY) <= set(names)  # no density for a spec that does not exist
 
 
@@ -162,6 +163,24 @@ def test_thin_set(built):
     assert 0.005 <= coin.mass <= 0.008
     plate = next(o for o in thin if o.name.startswith("plate"))
     assert 0.13 <= plate.extents.max() <= 0.15
+
+
+def test_thin_development_set_mirrors_the_thin_set_with_other_objects():
+    """The thin set's development twin: the same kinds, thicknesses and materials, no shared name
+    or size, flat on the table; and a development set, not an evaluation set."""
+    test, dev = testsets.THIN_SPECS, testsets.THIN_DEV_SPECS
+    assert sorted(k for _, k, _ in dev) == sorted(k for _, k, _ in test)
+    assert {p["thickness"] for _, k, p in dev if k == "card"} == {p["thickness"] for _, k, p in test if k == "card"}
+    assert not {n for n, _, _ in dev} & {n for n, _, _ in test}
+    assert not [p for _, _, p in dev] == [p for _, _, p in test] and all(p not in [q for _, _, q in test]
+                                                                         for _, _, p in dev)
+    for name, kind, _ in dev:  # each material as its test-set counterpart
+        twin = next(n for n, k, _ in test if k == kind and n.split("_")[0] == name.split("_")[0])
+        assert testsets.spec_density(name) == testsets.spec_density(twin)
+    assert "thin_dev" in testsets.DEVELOPMENT_SETS and "thin_dev" not in testsets.SETS
+    for o in testsets.test_set("thin_dev"):
+        assert o.extents[2] == pytest.approx(o.extents.min()) and o.extents.min() <= 0.006 + 1e-9
+        assert o.params["test_set"] == "thin_dev"
 
 
 def test_same_seed_same_objects():

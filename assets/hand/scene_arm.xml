@@ -66,7 +66,7 @@
   </default>
 
   <asset>
-    <texture type="skybox" colorspace="auto" name="sky" builtin="gradient" rgb1="0.75 0.82 0.9" rgb2="0.3 0.35 0.42" width="256" height="1536"/>
+    <texture type="skybox" colorspace="auto" name="sky" builtin="gradient" rgb1="0.75 0.82 0.9" rgb2="0.3 0.35 0.42" width="32" height="192"/>
     <material name="shell" specular="0.3" rgba="0.82 0.82 0.85 1"/>
     <material name="palm" specular="0.2" rgba="0.3 0.3 0.33 1"/>
     <material name="nail" rgba="0.95 0.75 0.2 1"/>

@@ -15,7 +15,7 @@ from dyngrasp.infra.checks import ParamsError
 from dyngrasp.infra.checks import check_count
 from dyngrasp.infra.checks import check_number
 from dyngrasp.infra.checks import check_range
-from dyngrasp.evaluate.methods import METHODS, SETS
+from dyngrasp.evaluate.methods import DRAWN_METHODS, METHODS, SETS
 
 
 def load_params(path: str | Path | None = None) -> dict[str, Any]:
@@ -193,7 +193,7 @@ def _validate_evaluate(ev, src: str) -> None:
     if not isinstance(ev, dict):
         raise ParamsError(f"{src}: evaluate must be a section")
     for k in ("trials", "n_candidates", "static_samples", "static_anneal", "study_top", "study_random",
-              "study_trials", "selection_trials"):
+              "study_trials", "selection_trials", "spread_draws"):
         check_count(ev.get(k), f"evaluate.{k}", 1, src=src)
     for k in ("seed", "cem_iterations", "n_workers", "max_objects"):
         check_count(ev.get(k), f"evaluate.{k}", 0, src=src)
@@ -201,6 +201,12 @@ def _validate_evaluate(ev, src: str) -> None:
         v = ev.get(key)
         if not isinstance(v, list) or not v or any(m not in allowed for m in v):
             raise ParamsError(f"{src}: evaluate.{key} must be a non-empty list of {', '.join(allowed)}, got {v!r}")
+    for key, allowed in (("spread_methods", [m for m in ev["methods"] if m in DRAWN_METHODS]),
+                         ("spread_sets", ev["sets"])):
+        v = ev.get(key)
+        if not isinstance(v, list) or not v or any(m not in allowed for m in v):
+            raise ParamsError(f"{src}: evaluate.{key} must be a non-empty list of {', '.join(allowed)} (evaluated "
+                              f"{'methods that draw random numbers' if key == 'spread_methods' else 'sets'}), got {v!r}")
     for k in ("gsnn_checkpoint", "dgqnn_checkpoint", "dgqnn_round0_checkpoint"):
         if not isinstance(ev.get(k), str) or not ev[k]:
             raise ParamsError(f"{src}: evaluate.{k} must be a file path")

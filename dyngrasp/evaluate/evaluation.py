@@ -19,8 +19,8 @@ Methods:
   schedules on the pooled 32 x 24 depth image and the uniform data (``train.gsnn_paper``,
   ``train.dgqnn_paper``), planning by sample, filter, argmax (the reproduction proper);
 * ``ours``: GSNN gesture, the DGQNN ensemble's scores of 1000 candidates in the constraint set C,
-  then a cross-entropy refinement of the best ones (``cem_iterations`` rounds; chosen over the
-  plain argmax on the development set, :func:`planner_selection`;
+  then a cross-entropy refinement of the best ones (``cem_iterations`` rounds; judged against the
+  plain argmax on the development sets, :func:`planner_selection`;
   :class:`dyngrasp.plan.planner.Planner`);
 * ``ours_argmax``: the same networks without the refinement (sample, filter, argmax);
 * ``ours_round0``: ``ours`` with the DGQNN trained on the uniform data alone, before the
@@ -59,7 +59,7 @@ from dyngrasp.plan.planner import Planner, PlannerConfig, PlanningError
 from dyngrasp.infra.metrics import wilson_interval
 from dyngrasp.datasets.dataset import Placed
 from dyngrasp.infra.checks import ParamsError
-from dyngrasp.evaluate.methods import METHODS, PLANNER_METHODS, SETS, plan_stream_id
+from dyngrasp.evaluate.methods import DRAWN_METHODS, METHODS, PLANNER_METHODS, SETS, plan_stream_id
 from dyngrasp.sim.episode import schedule as sch
 
 # --------------------------------------------------------------------------- objects
@@ -219,10 +219,13 @@ class EvalConfig:
     static_samples: int = 200
     static_anneal: int = 200
     gen: GenConfig = field(default_factory=lambda: GenConfig(kind="grasp", n_objects=1))
+    draw: int = 0  # the candidate draw: 0 the reported one; d > 0 an independent draw (draw_spread)
 
     def __post_init__(self):
         if isinstance(self.trials, bool) or not isinstance(self.trials, (int, np.integer)) or self.trials < 1:
             raise ValueError(f"evaluation trials must be a positive integer, got {self.trials!r}")
+        if isinstance(self.draw, bool) or not isinstance(self.draw, (int, np.integer)) or self.draw < 0:
+            raise ValueError(f"evaluation draw must be a non-negative integer, got {self.draw!r}")
         for m in self.methods:
             if m not in METHODS:
                 raise ValueError(f"unknown evaluation method {m!r}; expected some of {', '.join(METHODS)}")
@@ -388,7 +391,7 @@ def run_trial(args) -> list[dict]:
             "longest_m": float(obj.extents.max()), "label_gesture": gesture_label(obj.extents)}
     rows = []
     for method in cfg.methods:
-        plan_rng = stream(cfg.seed, set_index, k, t, PLAN, plan_stream_id(method))
+        plan_rng = stream(cfg.seed, set_index, k, t, PLAN, plan_stream_id(method), *((cfg.draw,) if cfg.draw else ()))
         push_rng = stream(cfg.seed, set_index, k, t, PUSH)
         row = {**base, "method": method}
         try:
@@ -448,43 +451,139 @@ def evaluate(sources_by_set: dict[str, list[ObjectSource]], cfg: EvalConfig, n_w
     return pd.DataFrame(run_trials(jobs, n_workers, progress, executor, client)), skipped
 
 
-SELECTION_ALPHA = 0.05  # the refinement is kept when it gains significantly more placements than it loses
+SELECTION_ALPHA = 0.05  # an addition is kept when it gains significantly more placements than it loses
+
+SELECTION_METHODS = ("ours_argmax", "ours", "ours_round0")
+"""The methods the development set compares: ``ours`` and ``ours`` without each of its two
+planning-time additions (the CEM refinement, the on-policy round)."""
+
+SELECTION_COMPARISONS = {"refinement": "ours_argmax", "onpolicy": "ours_round0"}
+"""Each addition of ``ours`` the development set judges, and the method without it."""
+
+
+def _selection_rates(df: pd.DataFrame) -> dict:
+    out = {}
+    for method in SELECTION_METHODS:
+        d = df[df["method"] == method]
+        k, n = int(d["success"].sum()), int(len(d))
+        out[method] = {"successes": k, "n_trials": n, "success_rate": k / n if n else math.nan,
+                       "ci95": list(wilson_interval(k, n))}
+    return out
 
 
 def planner_selection(cfg: EvalConfig, trials: int, max_objects: int = 0, n_workers: int = 0, progress: bool = True,
                       executor: ExecutorConfig | None = None) -> tuple[pd.DataFrame, dict]:
-    """The planner chosen on the development set: ``ours`` (CEM refinement, ``cfg.cem_iterations``
-    rounds) against ``ours_argmax`` (the same networks, sample-filter-argmax) on ``trials``
-    placements of each YCB development object (outside test50, never reported as a result; the
-    first ``max_objects`` of them, 0: all), the same placements and pushes for both.
+    """The development set's verdict on ``ours``' two planning-time additions: ``ours`` (the
+    on-policy DGQNN, CEM refinement of ``cfg.cem_iterations`` rounds) against ``ours_argmax``
+    (the same networks, sample-filter-argmax) and against ``ours_round0`` (the same planner, the
+    DGQNN before the on-policy round), on ``trials`` placements of each development object
+    (:data:`dyngrasp.sim.testsets.DEVELOPMENT_SETS`: the YCB objects outside test50 and the thin
+    set's development twin; the first ``max_objects`` of each, 0: all; never reported as a
+    result), the same placements and pushes for every method.
 
-    Returns the trial rows and ``{"n_placements", "cem_iterations", "<method>": {"successes",
-    "n_trials", "success_rate", "ci95"}, "lost", "gained", "p_paired", "refinement_supported"}``:
-    ``lost`` / ``gained`` count the placements the refinement loses / gains, ``p_paired`` is the
-    exact sign test, and the refinement is supported when it gains more than it loses with
-    ``p_paired`` below :data:`SELECTION_ALPHA`.
+    Returns the trial rows and ``{"n_placements", "cem_iterations", "sets": {set: {"n_placements",
+    "<method>": rate}}, "<method>": rate, "comparisons": {"refinement" | "onpolicy": {"without",
+    "lost", "gained", "p_paired", "supported", "rejected", "by_set": {set: {"lost", "gained",
+    "p_paired"}}}}}`` with ``rate = {"successes", "n_trials", "success_rate", "ci95"}`` (the
+    top-level rates pool the sets): ``lost`` / ``gained`` count the placements the addition loses /
+    gains, ``p_paired`` is the exact sign test, and an addition is supported (rejected) when, over
+    all development placements, it gains more (fewer) than it loses with ``p_paired`` below
+    :data:`SELECTION_ALPHA`; neither: the development set does not separate it from its absence.
+
+    Raises:
+        ValueError: ``trials`` is not a positive integer, or no development object could be built.
     """
     from dyngrasp.infra.metrics import paired_change
     from dyngrasp.sim import testsets
 
     if isinstance(trials, bool) or not isinstance(trials, (int, np.integer)) or trials < 1:
         raise ValueError(f"planner selection trials must be a positive integer, got {trials!r}")
-    dev = {testsets.DEVELOPMENT_SET: set_sources(testsets.DEVELOPMENT_SET)}
+    dev = {which: set_sources(which) for which in testsets.DEVELOPMENT_SETS}
     if max_objects:
         dev = {k: v[:max_objects] for k, v in dev.items()}
-    df, _ = evaluate(dev, replace(cfg, methods=("ours_argmax", "ours"), trials=int(trials)), n_workers=n_workers,
-                     progress=progress, executor=executor)
-    out = {"n_placements": int((df["method"] == "ours").sum()), "cem_iterations": int(cfg.cem_iterations)}
-    for method in ("ours_argmax", "ours"):
-        d = df[df["method"] == method]
-        k, n = int(d["success"].sum()), int(len(d))
-        out[method] = {"successes": k, "n_trials": n, "success_rate": k / n if n else math.nan,
-                       "ci95": list(wilson_interval(k, n))}
+    df, skipped = evaluate(dev, replace(cfg, methods=SELECTION_METHODS, trials=int(trials)), n_workers=n_workers,
+                           progress=progress, executor=executor)
+    if df.empty:
+        raise ValueError("planner selection: no development object could be built ("
+                         + "; ".join(f"{s['object']}: {s['error']}" for s in skipped) + ")")
+    key = ("test_set", "object", "placement")
     by = {m: d.rename(columns={"trial": "placement"}) for m, d in df.groupby("method")}
-    pc = paired_change(by["ours_argmax"], by["ours"], key=("object", "placement"), outcome="success")
-    out.update(pc)
-    out["refinement_supported"] = bool(pc["gained"] > pc["lost"] and pc["p_paired"] < SELECTION_ALPHA)
+    out = {"n_placements": int((df["method"] == "ours").sum()), "cem_iterations": int(cfg.cem_iterations),
+           "sets": {which: {"n_placements": int(((df["method"] == "ours") & (df["test_set"] == which)).sum()),
+                            **_selection_rates(df[df["test_set"] == which])} for which in dev},
+           **_selection_rates(df), "comparisons": {}}
+    for name, without in SELECTION_COMPARISONS.items():
+        pc = paired_change(by[without], by["ours"], key=key, outcome="success")
+        per_set = {which: paired_change(by[without][by[without]["test_set"] == which],
+                                        by["ours"][by["ours"]["test_set"] == which], key=key, outcome="success")
+                   for which in dev}
+        out["comparisons"][name] = {"without": without, **pc,
+                                    "supported": bool(pc["gained"] > pc["lost"] and pc["p_paired"] < SELECTION_ALPHA),
+                                    "rejected": bool(pc["lost"] > pc["gained"] and pc["p_paired"] < SELECTION_ALPHA),
+                                    "by_set": per_set}
     return df, out
+
+
+def draw_spread(sources_by_set: dict[str, list[ObjectSource]], cfg: EvalConfig, reported: pd.DataFrame,
+                draws: int, methods: tuple[str, ...], n_workers: int = 0, progress: bool = True,
+                executor: ExecutorConfig | None = None) -> tuple[pd.DataFrame, dict]:
+    """How much the candidate draw moves each method's success: ``methods`` re-planned on the same
+    placements and pushes of ``sources_by_set`` with ``draws`` further, independent draws of their
+    random numbers (``EvalConfig.draw`` 1 .. ``draws``), beside the reported draw 0 (the rows of
+    ``reported``, the evaluation of ``cfg``).
+
+    Returns the rows of every draw (column ``draw``) and ``{"draws": draws + 1, "methods": {"<method>":
+    {"<set>": {"rates", "n_trials", "mean", "min", "max", "sd"}}}, "pairs": {"<set>": {"<method>":
+    {"ours_above", "ours_below", "mean_difference"}}}}``: each draw's success rate (draw 0 first), their
+    mean, range and sample standard deviation, and for each other method the draws in which ``ours``
+    is above / below it and the mean of ``ours`` minus it.
+
+    Raises:
+        ValueError: ``draws`` is not a positive integer, a method draws no random numbers
+            (``centroid``) or was not in the reported evaluation.
+    """
+    if isinstance(draws, bool) or not isinstance(draws, (int, np.integer)) or draws < 1:
+        raise ValueError(f"spread draws must be a positive integer, got {draws!r}")
+    methods = tuple(methods)
+    bad = [m for m in methods if m not in DRAWN_METHODS]
+    if bad or not methods:
+        raise ValueError(f"spread methods must be some of {', '.join(DRAWN_METHODS)} (a method that draws "
+                         f"random numbers), got {', '.join(bad) or 'none'}")
+    missing = [m for m in methods if m not in set(reported["method"])]
+    if missing:
+        raise ValueError(f"spread methods {', '.join(missing)} are not in the reported evaluation")
+    sets = list(sources_by_set)
+    parts = [reported[reported["method"].isin(methods) & reported["test_set"].isin(sets)].assign(draw=0)]
+    for d in range(1, int(draws) + 1):
+        df, _ = evaluate(sources_by_set, replace(cfg, methods=methods, draw=d), n_workers=n_workers,
+                         progress=progress, executor=executor)
+        parts.append(df.assign(draw=d))
+    rows = pd.concat(parts, ignore_index=True)
+    out: dict = {"draws": int(draws) + 1, "methods": {}, "pairs": {}}
+    rates = {}
+    for m in methods:
+        out["methods"][m] = {}
+        for w in sets:
+            d = rows[(rows["method"] == m) & (rows["test_set"] == w)]
+            if d.empty:
+                continue
+            r = d.groupby("draw")["success"].mean().reindex(range(int(draws) + 1))
+            rates[(m, w)] = r
+            out["methods"][m][w] = {"rates": [float(x) for x in r], "n_trials": int(len(d) // (int(draws) + 1)),
+                         "mean": float(r.mean()), "min": float(r.min()), "max": float(r.max()),
+                         "sd": float(r.std(ddof=1))}
+    if "ours" in methods:
+        for w in sets:
+            if ("ours", w) not in rates:
+                continue
+            out["pairs"][w] = {}
+            for m in methods:
+                if m == "ours" or (m, w) not in rates:
+                    continue
+                diff = rates[("ours", w)] - rates[(m, w)]
+                out["pairs"][w][m] = {"ours_above": int((diff > 0).sum()), "ours_below": int((diff < 0).sum()),
+                                      "mean_difference": float(diff.mean())}
+    return rows, out
 
 
 def trial_jobs(sources_by_set: dict[str, list[ObjectSource]], cfg: EvalConfig):
@@ -799,7 +898,7 @@ def _placed_candidates(source, cfg: EvalConfig, set_index: int, k: int, t: int, 
 def _study_trial(args) -> list[dict]:
     """Execute the DGQNN's ``n_top`` best and ``n_random`` random candidates of C on one placement."""
     source, cfg, set_index, k, t, n_top, n_random = args
-    pl = planners(cfg)["ours"]
+    pl = planners(cfg)["ours_argmax"]  # the study ranks by the DGQNN's argmax, without the refinement
     placed = _placed_candidates(source, cfg, set_index, k, t, pl)
     if placed is None:
         return []

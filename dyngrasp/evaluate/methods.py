@@ -13,6 +13,10 @@ SETS = ("unseen", "ycb", "thin")  # evaluation sets
 # The learned planners among METHODS: each plans with a GSNN and a DGQNN (``evaluation.Planners``).
 PLANNER_METHODS = ("paper", "ours", "ours_argmax", "ours_round0")
 
+# The methods whose plan draws random numbers (candidates, a random action, the static planner's
+# samples): a new candidate draw (``EvalConfig.draw``) changes their plans; ``centroid`` draws none.
+DRAWN_METHODS = tuple(m for m in METHODS if m != "centroid")
+
 # Each method's own random stream for planning a trial: a number fixed once per method, never reused
 # for another, so that adding, removing or reordering methods draws no other method's candidates
 # anew. A new method takes the next unused number (7). The refined planner (``ours``) has drawn
@@ -22,7 +26,8 @@ PLAN_STREAM_IDS = {"paper": 0, "ours_argmax": 1, "ours": 2, "ours_round0": 3, "r
 
 
 def plan_stream_id(method: str) -> int:
-    """The number of ``method``'s planning stream (``infra.rng.stream(..., PLAN, id)``)."""
+    """The number of ``method``'s planning stream (``infra.rng.stream(..., PLAN, id)``; a later
+    candidate draw ``d`` adds ``d`` to that key: ``stream(..., PLAN, id, d)``)."""
     try:
         return PLAN_STREAM_IDS[method]
     except KeyError:

@@ -158,6 +158,7 @@ def _time_verdict(v, paper: float, cpu: str) -> tuple[str, str]:
 PAPER_METHOD = "Table 2's networks on the pooled image, one DGQNN, uniform data"  # the `paper` method, in words
 SET_LABELS = {"unseen": "unseen", "ycb": "YCB test50", "thin": "thin"}  # the evaluation sets, in tables
 SET_ROW_LABELS = {w: label + (" objects" if w != "ycb" else "") for w, label in SET_LABELS.items()}  # in a claim
+DEV_SET_LABELS = {"ycb_dev": "YCB outside test50", "thin_dev": "thin development set"}  # testsets.DEVELOPMENT_SETS
 
 
 def _success_row(s: Sources, w: str, prefix: str = "", what: str = "", note: str = "") -> Row | None:
@@ -672,13 +673,14 @@ def deviation_rows(s: Sources) -> list[list[str]]:
                  if members and members > 1 else "one network",
                  f"first choice: one {_lever(s, '+ balanced loss')}, ensemble {_lever(s, '+ ensemble (uniform data only)')}"])
     rounds = sorted(k for k in (s.get(ev, "lever_ablation") or {}) if k.startswith("+ on-policy round"))
+    sel = s.get(ev, "planner_selection")
     r0 = (f"; success without them (`ours_round0`): {per_set('ours_round0_headline.')}"
           if _ok(s.get(ev, "ours_round0_headline.ycb_success_rate")) else "")
     rows.append(["on-policy data", "none", f"{s.get(d, 'n_train_onpolicy'):,} grasps from the model's own choices"
                  if s.get(d, "n_train_onpolicy") else "none",
                  (f"first choice: before {_lever(s, '+ ensemble (uniform data only)')}, after "
-                  f"{_lever(s, rounds[-1])}" if rounds else "not measured") + r0])
-    sel = s.get(ev, "planner_selection")
+                  f"{_lever(s, rounds[-1])}" if rounds else "not measured") + r0
+                 + (f"; {planner_selection_sentence(sel, 'onpolicy')}" if sel and s.get(d, "n_train_onpolicy") else "")])
     rows.append(["planning", "1000 sampled actions, filtered by C, argmax",
                  f"the same, then {sel['cem_iterations']} rounds of cross-entropy refinement (GQ-CNN's CEM)"
                  if sel and sel.get("cem_iterations") else "the same",
@@ -688,18 +690,108 @@ def deviation_rows(s: Sources) -> list[list[str]]:
     return rows
 
 
-def planner_selection_sentence(sel: dict) -> str:
-    """The development set's verdict on the CEM refinement (:func:`evaluation.planner_selection`), in words."""
-    a, c = sel["ours_argmax"], sel["ours"]
-    text = (f"on the YCB development objects ({sel['n_placements']} placements, the same for both) the argmax "
-            f"holds {_pct(a['success_rate'])} {_ci(a['ci95'])} and the refinement {_pct(c['success_rate'])} "
-            f"{_ci(c['ci95'])}; the refinement gains {sel['gained']} placements and loses {sel['lost']} "
-            f"(sign test p = {sel['p_paired']:.2g}): ")
-    if sel["refinement_supported"]:
-        return text + "the development set supports the refinement"
-    return text + ("the development set does not support the refinement at this significance, so the "
-                   "configured planner is not the development set's choice" if sel["cem_iterations"] else
-                   "the development set does not support the refinement")
+SELECTION_WORDS = {"refinement": ("the argmax", "the refinement"),
+                   "onpolicy": ("the DGQNN before the on-policy round", "the on-policy round")}
+"""How :func:`planner_selection_sentence` names each side of ``evaluation.SELECTION_COMPARISONS``."""
+
+
+def planner_selection_sentence(sel: dict, addition: str = "refinement") -> str:
+    """The development sets' verdict on one addition of ``ours`` (``"refinement"``: the CEM
+    refinement, ``"onpolicy"``: the on-policy round; :func:`evaluation.planner_selection`), in words."""
+    if addition not in SELECTION_WORDS:
+        raise ValueError(f"unknown addition {addition!r}; expected one of {', '.join(SELECTION_WORDS)}")
+    c = sel["comparisons"][addition]
+    a, o = sel[c["without"]], sel["ours"]
+    before, after = SELECTION_WORDS[addition]
+    sets = "; ".join(f"{DEV_SET_LABELS.get(w, w)}, {v['n_placements']}" for w, v in sel["sets"].items())
+    per = "; ".join(f"{DEV_SET_LABELS.get(w, w)} +{b['gained']} / -{b['lost']}" for w, b in c["by_set"].items())
+    text = (f"on the development objects ({sets} placements, the same for every method) {before} holds "
+            f"{_pct(a['success_rate'])} {_ci(a['ci95'])} and {after} {_pct(o['success_rate'])} {_ci(o['ci95'])}; "
+            f"{after} gains {c['gained']} placements and loses {c['lost']} (sign test p = {c['p_paired']:.2g}; {per}): ")
+    configured = bool(sel["cem_iterations"]) if addition == "refinement" else True
+    if c["supported"]:
+        return text + f"the development set supports {after}" + (
+            "" if configured else ", so the configured planner is not the development set's choice")
+    if c.get("rejected"):
+        return text + f"the development set rejects {after}" + (
+            ", so the configured planner is not the development set's choice" if configured else "")
+    return text + (f"the development set does not separate {after} from its absence at this significance"
+                   + ("; it is kept as configured, with no measured benefit" if configured else ""))
+
+
+def evaluation_conclusion(headline: dict, methods: dict, study: dict, study_top: int, study_random: int) -> str:
+    """``04_evaluate``'s conclusion, from its numbers: ``headline`` (``evaluation.headline`` of
+    ``ours``), ``methods`` (``summary["methods"]``: method -> set -> rate), ``study`` (the
+    candidate study's statistics) and the study's ``study_top`` / ``study_random`` candidates.
+    Each set's rate against the paper's (the verdict words of RESULTS.md) and against every
+    baseline's interval (:data:`BASELINES`)."""
+    paper = published.success_rates()
+    lines = []
+    for w in SET_LABELS:
+        v, ci = headline.get(f"{w}_success_rate"), headline.get(f"{w}_ci95")
+        if not _ok(v) or w not in paper:
+            continue
+        _, verdict = _rate_verdict(v, ci, paper[w])
+        rel = {m: _separated(ci, methods[m][w]["ci95"]) for m in BASELINES if w in methods.get(m, {})}
+        above = [METHOD_LABELS.get(m, m) for m, r in rel.items() if r == "above"]
+        below = [METHOD_LABELS.get(m, m) for m, r in rel.items() if r == "below"]
+        lines.append(f"* **{SET_LABELS[w]}**: {_pct(v)} {_ci(ci)} over {headline[f'{w}_trials']} trials against the "
+                     f"paper's {_pct(paper[w])}: {verdict}; its interval lies above those of: "
+                     f"{', '.join(above) or 'none of the baselines'}; below those of: {', '.join(below) or 'none'}")
+    top1 = (study.get("all") or {}).get("top1_success", math.nan)
+    oracle = (study.get("all") or {}).get("oracle_any_executed", math.nan)
+    paper_ycb = paper.get("ycb", math.nan)
+    where = ("the ranking loses most of the gap to the paper: some executed candidate of the same placement "
+             "succeeds far more often than the first choice" if oracle - top1 > 0.5 * max(paper_ycb - top1, 0) else
+             "the candidates themselves fall short: even the best executed candidate rarely reaches the paper's rate")
+    study_text = (f"In the candidate study the DGQNN's first choice among the sampled candidates (its argmax, before "
+                  f"any refinement) succeeds on {_pct(top1)} of the placements and some executed candidate (of "
+                  f"{study_top} best and {study_random} random) on {_pct(oracle)}: {where}."
+                  if _ok(top1) and _ok(oracle) else "The candidate study was not measured.")
+    return ("### Conclusion\n\nOur planner (GSNN + DGQNN ensemble, 1000 sampled actions, CEM refinement), on the "
+            "same placements as every baseline:\n\n" + "\n".join(lines) + "\n\n" + study_text)
+
+
+def draw_spread_sentence(spread: dict) -> str:
+    """What the candidate draw does to each rate and comparison (:func:`evaluation.draw_spread`), in words."""
+    n = spread["draws"]
+    parts = []
+    sets = list(dict.fromkeys(w for by in spread["methods"].values() for w in by))
+    for w in sets:
+        rates = [f"{METHOD_LABELS.get(m, m)} {_pct(by[w]['rates'][0])} (draws {_pct(by[w]['min'])} to "
+                 f"{_pct(by[w]['max'])}, sd {100 * by[w]['sd']:.1f} points)"
+                 for m, by in spread["methods"].items() if w in by]
+        text = f"On the {SET_ROW_LABELS.get(w, w)}, over {n} candidate draws of the same placements: " + "; ".join(rates)
+        pairs = []
+        for m, c in (spread.get("pairs") or {}).get(w, {}).items():
+            how = ("above it in every draw" if c["ours_above"] == n else "below it in every draw" if c["ours_below"] == n
+                   else f"above it in {c['ours_above']} and below in {c['ours_below']} of the {n} draws")
+            pairs.append(f"ours against {METHOD_LABELS.get(m, m)}: {how} (mean difference "
+                         f"{100 * c['mean_difference']:+.1f} points)")
+        parts.append(text + (". " + "; ".join(pairs) if pairs else "") + ".")
+    return " ".join(parts)
+
+
+def draw_spread_section(root: str | Path = ".") -> str:
+    """RESULTS.md's section on the candidate draw's spread (empty when it was not measured)."""
+    spread = Sources(root).get("metrics/evaluation.json", "draw_spread")
+    if not spread or not spread.get("methods"):
+        return ""
+    lines = ["| set | method | reported draw | every draw | mean | sd [points] |", "|---|---|---|---|---|---|"]
+    for m, by in spread["methods"].items():
+        for w, v in by.items():
+            lines.append(f"| {SET_LABELS.get(w, w)} | {METHOD_LABELS.get(m, m)} | {_pct(v['rates'][0])} | "
+                         + ", ".join(f"{100 * r:.1f}" for r in v["rates"]) + f" % | {_pct(v['mean'])} | "
+                         f"{100 * v['sd']:.1f} |")
+    return (DRAW_SPREAD_HEADING + "\n\n" + DRAW_SPREAD_INTRO + "\n\n" + "\n".join(lines) + "\n\n"
+            + draw_spread_sentence(spread) + "\n\n")
+
+
+DRAW_SPREAD_HEADING = "## Across candidate draws"
+DRAW_SPREAD_INTRO = ("A trial's planner draws its 1000 candidates from its own random stream, so each rate above is "
+                     "that of one draw. `04_evaluate` re-plans the same placements, with the same pushes, with "
+                     "further independent draws (`evaluate.spread_draws`, on `evaluate.spread_sets`): the spread "
+                     "of the rates is what the draw alone adds, beside the Wilson interval of the placements.")
 
 
 DEVIATIONS_HEADING = "## Deviations from the paper"
@@ -744,8 +836,8 @@ def write_results(path: str | Path = "RESULTS.md", root: str | Path = ".", extra
             "95 % Wilson intervals, Q1 means a normal-approximation 95 % interval. Each row names the file and key "
             "its number comes from and the command that regenerates it; `tests/test_results.py` checks every number "
             "against its key.\n\n" + run_header(root) + REPRODUCIBILITY + "\n\n" + verdict_legend()
-            + tally_sentence(rs) + "\n\n" + markdown_table(rs) + comparison_section(root) + deviations_section(root)
-            + hand_section(root)
+            + tally_sentence(rs) + "\n\n" + markdown_table(rs) + comparison_section(root) + draw_spread_section(root)
+            + deviations_section(root) + hand_section(root)
             + extra_sections)
     path = Path(path)
     path.write_text(text)

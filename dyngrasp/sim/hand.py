@@ -29,10 +29,17 @@ _COORD_DIGIT = {"index": "index", "middle": "middle", "ring": "ring", "little": 
 
 
 def hand_spec() -> mujoco.MjSpec:
-    """A fresh ``MjSpec`` of the hand alone (free-floating, no scene)."""
+    """A fresh ``MjSpec`` of the hand alone (free-floating, no scene): a copy of the file's
+    parsed spec, parsed again whenever the file changes (path, size or modification time)."""
     if not HAND_XML.is_file():
         raise FileNotFoundError(f"hand model not found: {HAND_XML}")
-    return mujoco.MjSpec.from_file(str(HAND_XML))
+    st = HAND_XML.stat()
+    return _parsed_hand_spec(str(HAND_XML), st.st_size, st.st_mtime_ns).copy()
+
+
+@functools.lru_cache(maxsize=4)
+def _parsed_hand_spec(path: str, size: int, mtime_ns: int) -> mujoco.MjSpec:
+    return mujoco.MjSpec.from_file(path)
 
 
 @functools.cache

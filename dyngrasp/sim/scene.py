@@ -25,6 +25,12 @@ HAND_PARK_POS = np.array([-0.32, 0.0, 0.25])
 SCENE_ARM_XML = HAND_XML.parent / "scene_arm.xml"
 """The exported scene as simulated, arm included (written by :func:`export_scene_xml`)."""
 
+SKY_TEXTURE_PX = 32
+"""Side of each face of the skybox's gradient texture [px]. Only GL renders show it (the depth
+camera casts rays; the physics never reads a texture). MuJoCo builds the texture on every
+compile: at 256 px a face that took 7 ms of each scene's 9 ms compile; the linear gradient
+sampled at 32 px renders within 1/255 of it in every pixel (tests/test_scene.py)."""
+
 # contype/conaffinity bits: the hand (2/1) collides with world and objects (1/3), not itself
 WORLD_CONTYPE, WORLD_CONAFFINITY = 1, 3
 
@@ -139,7 +145,7 @@ def build_scene(obj: ObjectModel | None = None, pos_xy=(0.0, 0.0), yaw: float = 
 
     spec.add_texture(name="sky", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
                      builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT, rgb1=[0.75, 0.82, 0.9],
-                     rgb2=[0.3, 0.35, 0.42], width=256, height=256)
+                     rgb2=[0.3, 0.35, 0.42], width=SKY_TEXTURE_PX, height=SKY_TEXTURE_PX)
     wb = spec.worldbody
     hx, hy = config.table_half_size
     wb.add_geom(name="table", type=mujoco.mjtGeom.mjGEOM_BOX, size=[hx, hy, 0.02], pos=[0, 0, -0.02],

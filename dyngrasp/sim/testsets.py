@@ -17,6 +17,10 @@ The grasp networks are trained only on the seven basic shape types of
     tiles are not training types; the cards are the training type ``card`` (sizes
     inside its range) and are unseen only as instances: this set measures picking
     flat things up off the table rather than generalisation to new shapes.
+``"thin_dev"`` (:data:`THIN_DEV_SPECS`)
+    The thin set's development twin: the same kinds (cards 1, 2 and 3 mm thick, a
+    coin, a plate, triangular tiles) at other sizes, for choosing designs on flat
+    objects without looking at the thin test set; never reported as a result.
 ``"ycb"``
     The 50 fixed YCB test objects (:func:`dyngrasp.sim.objects.ycb_test50`), scanned
     household objects loaded in their most probable resting pose; no YCB object is
@@ -112,6 +116,21 @@ THIN_SPECS: tuple[tuple[str, str, dict], ...] = (
 )
 """The thin set: ``(name, kind, params)`` with sizes in metres."""
 
+THIN_DEV_SPECS: tuple[tuple[str, str, dict], ...] = (
+    # the thin set's kinds and thicknesses, each at a size that no thin test object has
+    ("card_55x38x1mm", "card", {"length": 0.055, "width": 0.038, "thickness": 0.001}),
+    ("card_80x50x1mm", "card", {"length": 0.080, "width": 0.050, "thickness": 0.001}),
+    ("card_62x42x2mm", "card", {"length": 0.062, "width": 0.042, "thickness": 0.002}),
+    ("card_58x36x3mm", "card", {"length": 0.058, "width": 0.036, "thickness": 0.003}),
+    ("card_75x50x3mm", "card", {"length": 0.075, "width": 0.050, "thickness": 0.003}),
+    ("coin_26x2mm", "disc", {"radius": 0.013, "thickness": 0.002}),
+    ("plate_120x5mm", "disc", {"radius": 0.060, "thickness": 0.005}),
+    ("triangle_45x3mm", "tri_plate", {"side": 0.045, "thickness": 0.003}),
+    ("triangle_55x4mm", "tri_plate", {"side": 0.055, "thickness": 0.004}),
+    ("triangle_65x5mm", "tri_plate", {"side": 0.065, "thickness": 0.005}),
+)
+"""The thin development set (``"thin_dev"``): ``(name, kind, params)`` with sizes in metres."""
+
 SPEC_DENSITY: dict[str, float] = {
     # kg/m^3; every other spec uses DEFAULT_DENSITY (wood / plastic foam-like, 600)
     "mug_80x90mm": 1200.0,  # a plastic (melamine) mug, ~130 g
@@ -127,6 +146,12 @@ SPEC_DENSITY: dict[str, float] = {
     "triangle_50x3mm": 1200.0,  # acrylic tiles, 4-13 g
     "triangle_60x4mm": 1200.0,
     "triangle_70x5mm": 1200.0,
+    # the thin development set: the same materials
+    **{name: 900.0 for name in ("card_55x38x1mm", "card_80x50x1mm", "card_62x42x2mm", "card_58x36x3mm",
+                                "card_75x50x3mm")},
+    "coin_26x2mm": 7000.0,
+    "plate_120x5mm": 2000.0,
+    **{name: 1200.0 for name in ("triangle_45x3mm", "triangle_55x4mm", "triangle_65x5mm")},
 }
 """Per-spec densities [kg/m^3] that differ from :data:`DEFAULT_DENSITY`."""
 
@@ -363,7 +388,9 @@ def _specs(which: str) -> tuple[tuple[str, str, dict], ...]:
         return UNSEEN_SPECS
     if which == "thin":
         return THIN_SPECS
-    raise ValueError(f"unknown test set {which!r}; expected one of {', '.join(SETS)}")
+    if which == THIN_DEVELOPMENT_SET:
+        return THIN_DEV_SPECS
+    raise ValueError(f"unknown test set {which!r}; expected one of {', '.join(SETS + DEVELOPMENT_SETS)}")
 
 
 def spec_density(name: str) -> float:
@@ -387,6 +414,12 @@ def build_spec(which: str, name: str, kind: str, params: dict, rng: np.random.Ge
 
 DEVELOPMENT_SET = "ycb_dev"
 """The 28 YCB objects outside test50: for choosing designs, never for reporting."""
+
+THIN_DEVELOPMENT_SET = "thin_dev"
+"""The thin set's development twin (:data:`THIN_DEV_SPECS`): for choosing designs, never for reporting."""
+
+DEVELOPMENT_SETS: tuple[str, ...] = (DEVELOPMENT_SET, THIN_DEVELOPMENT_SET)
+"""The sets designs are chosen on, in the order their placements are drawn."""
 
 
 def test_set_names(which: str) -> list[str]:
