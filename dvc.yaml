@@ -331,11 +331,17 @@ stages:
           cache: false
       - figures/evaluation_levers.png:
           cache: false
+      - figures/evaluation_draw_spread.png:
+          cache: false
       - plots/fig7:
           cache: false
       - timings/evaluation.json:
           cache: false
       - timings/evaluation_plan_times.csv:
+          cache: false
+      - metrics/planner_selection_trials.csv:  # the development sets' trials (never a result)
+          cache: false
+      - metrics/draw_spread_trials.csv:  # the further candidate draws' trials, draw 0 the reported one
           cache: false
     metrics:
       - metrics/evaluation.json:

@@ -1,7 +1,8 @@
 """Where a stage's inner loop spends its time: a profile, per item and per worker, old code beside new.
 
     python benchmarks/profile_stage.py --stage gesture|grasp|plan|plan-dev [--n N] [--top 15]
-                                       [--workers 2] [--against PATH] [--json FILE]
+                                       [--workers 2] [--cem-iterations K] [--threads T]
+                                       [--against PATH] [--json FILE]
 
 Workloads (the pipeline's own code, parameters from the checkout's ``params.yaml``):
 
@@ -9,7 +10,10 @@ Workloads (the pipeline's own code, parameters from the checkout's ``params.yaml
   object, build and settle its scene, render the depth image, estimate the pose, make the maps;
 * ``grasp``: grasp-set objects, each with its ``grasps_per_object`` dynamic episodes;
 * ``plan`` / ``plan-dev``: ``Planner.plan`` with the trained checkpoints on the planner
-  benchmark's training shapes / YCB development objects (``benchmarks/planner.py``).
+  benchmark's training shapes / YCB development objects (``benchmarks/planner.py``), with
+  ``--cem-iterations`` CEM rounds (default: params ``evaluate.cem_iterations``, the evaluated
+  ``ours``; 0: the argmax planner) and ``--threads`` torch threads per process (default 1, as in
+  an evaluation worker).
 
 It reports, for the same items: the time per item in this process without the profiler; with
 ``--workers W`` (default 2) the time per item per worker when W worker processes run it together
@@ -70,7 +74,7 @@ def _gen(kind):
     return GenConfig.from_params(_params(), kind, n_objects=100_000)
 
 
-def prepare(stage: str, lo: int, hi: int):
+def prepare(stage: str, lo: int, hi: int, cem: int = 0, threads: int = 1):
     """The work of items ``lo`` to ``hi`` of ``stage``, as ``(run, count)``: ``run()`` computes them
     (what is timed and profiled); what a stage does once, not per item (the planner's networks,
     the planning scenes), is done here."""
@@ -93,7 +97,13 @@ def prepare(stage: str, lo: int, hi: int):
             os.environ.pop(k, None)
         else:
             os.environ[k] = v
-    pl, _ = bench.load_planner()
+    from dataclasses import replace
+
+    from dyngrasp.plan import planner
+
+    loaded, _ = bench.load_planner()
+    pl = planner.Planner(loaded.gsnn, loaded.dgqnn, config=replace(loaded.config, cem_iterations=int(cem),
+                                                                   threads=int(threads)))
     sc = (bench.scenes if stage == "plan" else bench.dev_scenes)(hi)[lo:hi]
 
     def run():
@@ -103,15 +113,15 @@ def prepare(stage: str, lo: int, hi: int):
     return run, (hi - lo) * PLANS_PER_SCENE
 
 
-def _warm(stage: str) -> None:
+def _warm(stage: str, cem: int = 0, threads: int = 1) -> None:
     """Imports, caches and the first item's set-up, outside the timed and profiled part."""
-    prepare(stage, 0, 1)[0]()
+    prepare(stage, 0, 1, cem, threads)[0]()
 
 
 def _worker(args):
-    stage, lo, hi = args
-    _warm(stage)
-    run, n = prepare(stage, lo, hi)
+    stage, lo, hi, cem, threads = args
+    _warm(stage, cem, threads)
+    run, n = prepare(stage, lo, hi, cem, threads)
     t = time.perf_counter()
     run()
     return n, time.perf_counter() - t
@@ -124,19 +134,19 @@ def _group(label: str) -> str:
     return "other Python"
 
 
-def measure(stage: str, n: int, workers: int, top: int) -> dict:
+def measure(stage: str, n: int, workers: int, top: int, cem: int = 0, threads: int = 1) -> dict:
     """The per-item times and the profile of ``n`` items of ``stage`` (see the module doc)."""
     import dyngrasp
     from dyngrasp.infra.parallel import pmap
 
-    _warm(stage)
-    run, items = prepare(stage, 1, 1 + n)
+    _warm(stage, cem, threads)
+    run, items = prepare(stage, 1, 1 + n, cem, threads)
     t = time.perf_counter()
     run()
     per_item = (time.perf_counter() - t) / items
     per_worker = None
     if workers > 1:  # every worker computes the same items, at the same time
-        res = pmap(_worker, [(stage, 1, 1 + n)] * workers, n_workers=workers, progress=False)
+        res = pmap(_worker, [(stage, 1, 1 + n, cem, threads)] * workers, n_workers=workers, progress=False)
         per_worker = max(r[1] / r[0] for r in res)  # the slower worker's time per item
     prof = cProfile.Profile()
     prof.enable()
@@ -153,6 +163,8 @@ def measure(stage: str, n: int, workers: int, top: int) -> dict:
         funcs.append((tt, nc, label))
     funcs.sort(reverse=True)
     return {"stage": stage, "library": str(Path(dyngrasp.__file__).resolve().parent), "items": items,
+            "cem_iterations": int(cem) if stage.startswith("plan") else None,
+            "threads": int(threads) if stage.startswith("plan") else None,
             "per_item_s": per_item, "per_item_per_worker_s": per_worker, "workers": workers,
             "profile_total_s": total,
             "groups": {k: v / items for k, v in sorted(groups.items(), key=lambda kv: -kv[1])},
@@ -168,7 +180,9 @@ def _ms(v):
 
 def report(new: dict, old: dict | None = None) -> str:
     unit = "plan" if new["stage"].startswith("plan") else "item"
-    out = [f"stage {new['stage']}: {new['items']} {unit}s; library {new['library']}"]
+    what = (f"; {new['cem_iterations']} CEM rounds, {new['threads']} torch thread(s) per process"
+            if new.get("cem_iterations") is not None else "")
+    out = [f"stage {new['stage']}: {new['items']} {unit}s{what}; library {new['library']}"]
     cols = ["", "this code"] + (["--against", "old / new"] if old else [])
     rows = [(f"ms per {unit}, one process", new["per_item_s"], old and old["per_item_s"]),
             (f"ms per {unit} per worker, {new['workers']} workers", new["per_item_per_worker_s"],
@@ -201,12 +215,18 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=2, help="worker processes for the per-worker time (1: skip)")
     ap.add_argument("--top", type=int, default=15)
     ap.add_argument("--against", type=Path, default=None, help="another checkout whose library to measure too")
+    ap.add_argument("--cem-iterations", type=int, default=None,
+                    help="plan stages: CEM rounds (default: params evaluate.cem_iterations; 0: argmax)")
+    ap.add_argument("--threads", type=int, default=1, help="plan stages: torch threads per process (default 1)")
     ap.add_argument("--json", type=Path, default=None, help="also write the numbers to this file")
     ap.add_argument("--quiet", action="store_true", help="no report (with --json)")
     args = ap.parse_args(argv)
     n = args.n if args.n is not None else DEFAULT_N[args.stage]
-    if n < 1 or args.workers < 1 or args.top < 1:
-        ap.error("--n, --workers and --top must be positive")
+    if n < 1 or args.workers < 1 or args.top < 1 or args.threads < 1:
+        ap.error("--n, --workers, --top and --threads must be positive")
+    cem = args.cem_iterations if args.cem_iterations is not None else int(_params()["evaluate"]["cem_iterations"])
+    if cem < 0:
+        ap.error("--cem-iterations must be a non-negative integer")
     if args.stage == "plan-dev":
         from dyngrasp.sim import testsets
 
@@ -220,13 +240,14 @@ def main(argv=None) -> int:
             ap.error(f"--against {root}: no dyngrasp library there")
         with_old = subprocess.run(
             [sys.executable, str(Path(__file__).resolve()), "--stage", args.stage, "--n", str(n), "--workers",
-             str(args.workers), "--top", str(args.top), "--json", "/dev/stdout", "--quiet"],
+             str(args.workers), "--top", str(args.top), "--cem-iterations", str(cem), "--threads", str(args.threads),
+             "--json", "/dev/stdout", "--quiet"],
             cwd=root, env=dict(os.environ, PYTHONPATH=str(root)), capture_output=True, text=True)
         if with_old.returncode:
             print(with_old.stderr, file=sys.stderr)
             return with_old.returncode
         old = json.loads(with_old.stdout.strip().splitlines()[-1])
-    new = measure(args.stage, n, args.workers, args.top)
+    new = measure(args.stage, n, args.workers, args.top, cem, args.threads)
     if args.json is not None:
         text = json.dumps(new)
         if str(args.json) == "/dev/stdout":

@@ -161,7 +161,7 @@ def test_planner_selection_judges_both_additions_on_the_same_development_placeme
         assert c["rejected"] == (c["lost"] > c["gained"] and c["p_paired"] < evaluation.SELECTION_ALPHA)
         assert sum(b["lost"] for b in c["by_set"].values()) == c["lost"]
         assert sum(b["gained"] for b in c["by_set"].values()) == c["gained"]
-    assert sel["ours"]["successes"] == sum(v["ours"]["successes"] for v in sel["sets"].values())
+    assert sel["ours"]["n_successes"] == sum(v["ours"]["n_successes"] for v in sel["sets"].values())
 
 
 def test_draw_spread_replans_the_same_placements_with_independent_draws(cfg, checkpoints):
@@ -254,3 +254,19 @@ def test_each_method_plans_from_its_own_stream_whatever_the_vocabulary_order(mon
     assert {m: methods.plan_stream_id(m) for m in methods.METHODS} == before
     with pytest.raises(ValueError, match="unknown evaluation method 'magic'"):
         methods.plan_stream_id("magic")
+
+
+def test_write_trials_keeps_the_wall_times_apart(tmp_path):
+    """The trial file holds no wall time (a re-run writes the same bytes); the times file holds
+    them with the columns that name each row."""
+    df = pd.DataFrame({"test_set": ["thin", "thin"], "object": ["a", "b"], "trial": [0, 1], "method": ["ours"] * 2,
+                       "draw": [0, 1], "success": [True, False], "Q": [0.1234567891, 0.5],
+                       "plan_time_s": [0.01, 0.02], "time_settle_s": [0.5, 0.6], "timeout": [1.0, 2.0]})
+    assert evaluation.time_columns(df) == ["plan_time_s", "time_settle_s"]
+    evaluation.write_trials(df, tmp_path / "t.csv", tmp_path / "times" / "t.csv")
+    rows, times = pd.read_csv(tmp_path / "t.csv"), pd.read_csv(tmp_path / "times" / "t.csv")
+    assert list(rows.columns) == ["test_set", "object", "trial", "method", "draw", "success", "Q", "timeout"]
+    assert rows["Q"].tolist() == [0.123457, 0.5]
+    assert list(times.columns) == ["test_set", "object", "trial", "method", "draw", "plan_time_s", "time_settle_s"]
+    evaluation.write_trials(df, tmp_path / "u.csv")
+    assert (tmp_path / "u.csv").read_bytes() == (tmp_path / "t.csv").read_bytes()

@@ -273,3 +273,23 @@ def test_the_paper_method_trains_as_published():
         cfg = TrainConfig.from_params(p, key)
         assert replace(cfg, seed=table2.seed, threads=table2.threads) == table2, key
         assert cfg.view_cell_m == 0.0 and cfg.class_weight == "none" and cfg.members == 1 and not cfg.flip_augment
+
+
+def test_image_features_score_exactly_as_a_fresh_image_pass():
+    """A DGQNN (or an ensemble) given an image's features scores to the bit what it scores from the
+    image itself: the CEM rounds reuse one image pass per plan without changing any plan."""
+    torch.manual_seed(3)
+    rng = np.random.default_rng(3)
+    depth = rng.uniform(0.4, 0.6, (24, 32)).astype(np.float32)
+    acts = rng.normal(size=(50, 7)).astype(np.float32)
+    for net in (nets.DGQNN(), nets.DGQNNEnsemble(3)):
+        f = net.image_features(depth)
+        for g in range(3):
+            assert np.array_equal(net.predict(depth, acts, g), net.predict(None, acts, g, features=f))
+    d = nets.DGQNN()
+    with pytest.raises(ValueError, match="one depth image"):
+        d.image_features(np.zeros((2, 24, 32), np.float32))
+    with pytest.raises(ValueError, match="image_features"):
+        d.predict(None, acts, 0, features=torch.zeros(1, 10))
+    with pytest.raises(ValueError, match="one tensor per member"):
+        nets.DGQNNEnsemble(3).predict(None, acts, 0, features=(d.image_features(depth),))

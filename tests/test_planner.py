@@ -73,6 +73,21 @@ def test_plan_picks_the_argmax_of_its_own_scores(pl, box_scene):
     np.testing.assert_allclose(pl.plan(depth, np.random.default_rng(5)).action, action)
 
 
+def test_cem_plan_scores_each_round_from_one_image_pass(nets, box_scene, monkeypatch):
+    """The CEM planner passes the image through the DGQNN's image stream once per plan, and its
+    plan is the one it makes when every round re-reads the image."""
+    _, depth = box_scene
+    pl = planner.Planner(*nets, config=planner.PlannerConfig(cem_iterations=3), seed=0)
+    calls = []
+    real = nets[1].image_features
+    monkeypatch.setattr(nets[1], "image_features", lambda d: calls.append(1) or real(d))
+    plan = pl.plan(depth, np.random.default_rng(7))
+    assert len(calls) == 1
+    monkeypatch.setattr(pl, "image_features", lambda images: None)  # every score from the image
+    again = pl.plan(depth, np.random.default_rng(7))
+    assert np.array_equal(plan.action, again.action) and plan.predicted_quality == again.predicted_quality
+
+
 def test_aligned_gestures_keep_phi0(pl):
     u = pl.sample(np.random.default_rng(0), 0.7, "precision", 50)
     assert np.all(u[:, 5] == 0.7)
@@ -140,3 +155,27 @@ def test_config_rejects_bad_values():
         planner.PlannerConfig(aligned_gestures=("fist",))
     with pytest.raises(ValueError, match="reach"):
         planner.ArmReach(reach=0.1, min_reach=0.2)
+
+
+def test_profile_stage_profiles_the_planner_with_its_cem_rounds(tmp_path):
+    """benchmarks/profile_stage.py --stage plan: the planner with the requested CEM rounds and
+    threads, its per-plan time and profile; bad options refused."""
+    import importlib.util
+    import json
+    from pathlib import Path
+
+    path = Path(__file__).parents[1] / "benchmarks" / "profile_stage.py"
+    spec = importlib.util.spec_from_file_location("profile_stage", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    r = mod.measure("plan", 1, 1, 5, cem=2, threads=1)
+    assert r["items"] == mod.PLANS_PER_SCENE and r["cem_iterations"] == 2 and r["threads"] == 1
+    assert r["per_item_s"] > 0 and len(r["top"]) == 5 and r["per_item_per_worker_s"] is None
+    assert "2 CEM rounds, 1 torch thread(s)" in mod.report(r)
+    out = tmp_path / "p.json"
+    assert mod.main(["--stage", "plan", "--n", "1", "--workers", "1", "--cem-iterations", "0", "--json", str(out),
+                     "--quiet"]) == 0
+    assert json.loads(out.read_text())["cem_iterations"] == 0
+    for bad in (["--cem-iterations", "-1"], ["--threads", "0"]):
+        with pytest.raises(SystemExit):
+            mod.main(["--stage", "plan", *bad])

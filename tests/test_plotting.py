@@ -41,3 +41,36 @@ def test_crowded_tick_labels_overlap_but_ticks_out_of_view_do_not_count():
     ax.set_xlim(0.9e6, 1.1e6)  # one tick left in view
     assert plotting.text_overlaps(fig) == []
     plt.close(fig)
+
+
+def test_draw_spread_figure_shows_every_draw_of_every_method():
+    spread = {"draws": 3, "methods": {"ours": {"thin": {"rates": [0.5, 0.4, 0.45]}},
+                                      "paper": {"thin": {"rates": [0.1, 0.2, 0.15]}}}}
+    fig = plotting.draw_spread_figure(spread, {"ours": "ours (DGQNN)"})
+    ax = fig.axes[0]
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["ours (DGQNN)", "paper"]
+    ys = sorted(float(y) for line in ax.get_lines() for y in line.get_ydata())
+    assert ys == sorted([0.5, 0.4, 0.45, 0.1, 0.2, 0.15])
+    assert plotting.text_overlaps(fig) == []
+    plotting.close(fig)
+
+
+def test_fig7_q1_panel_counts_held_trials_by_outcome_not_by_q1():
+    """A held grasp whose Q1 is 0 is held (its label says so); a gesture that held nothing says so."""
+    import numpy as np
+    import pandas as pd
+
+    from dyngrasp.report import figures
+
+    rows = [("ycb", "ours", "power", True, 0.3), ("ycb", "ours", "power", False, 0.0),
+            ("ycb", "ours", "precision", True, 0.0), ("ycb", "ours", "medium_wrap", False, 0.0),
+            ("ycb", "static", None, True, 0.2)]
+    trials = pd.DataFrame(rows, columns=["test_set", "method", "gesture", "success", "q1_after_lift"])
+    trials["static_q1"] = np.where(trials["method"] == "static", 0.25, np.nan)
+    fig = figures.fig7({}, trials)
+    labels = [t.get_text() for ax in fig.axes for t in ax.get_xticklabels()]
+    assert "ours\nmedium wrap\n(n=1)\nnone held" in labels or "ours\nmedium_wrap\n(n=1)\nnone held" in labels
+    assert any(t.startswith("ours\npower\n(n=2)\n1 held") and "Q1 0" not in t for t in labels)
+    assert any(t.startswith("ours\nprecision\n(n=1)\n1 held, Q1 0") for t in labels)
+    assert "static\nexecuted\n(n=1)\n1 held" in labels and "static\nplanned\n(n=1)" in labels
+    plotting.close(fig)

@@ -113,6 +113,8 @@ def test_names_unique_and_listed_without_building(built):
     for w in ("unseen", "thin", "thin_dev"):
         assert testsets.test_set_names(w) == [o.name for o in built[w]]
     assert set(testsets.SPEC_DENSITY) <= set(names)  # no density for a spec that does not exist
+    assert set(testsets.SPEC_MATERIAL.values()) == set(testsets.MATERIAL_DENSITY)  # each material used, known
+    assert all(testsets.spec_density(n) == testsets.MATERIAL_DENSITY[m] for n, m in testsets.SPEC_MATERIAL.items())
 
 
 def test_unseen_set_composition():
@@ -307,3 +309,12 @@ def test_flat_pieces_are_flat():
     assert block.mesh.volume == pytest.approx((0.08 * 0.02 + 0.02 * 0.03) * 0.02)
     lo = np.r_[block.mesh.bounds[0, :2], 0.0]
     assert list(_contains(block.mesh, [lo + [0.05, 0.04, 0.01], lo + [0.05, 0.01, 0.01]])) == [False, True]
+
+
+def test_absurd_sizes_are_refused_with_the_units_named():
+    rng = np.random.default_rng(0)
+    with pytest.raises(ValueError, match=r"largest extent 2 m > 0.6 m \(sizes are in metres, not millimetres\)"):
+        testsets.unseen_shape("cone", {"radius": 1.0, "height": 0.05}, rng)
+    with pytest.raises(ValueError, match=r"largest extent .* m < 0.003 m \(sizes are in metres\)"):
+        testsets.thin_shape("disc", {"radius": 0.001, "thickness": 0.001}, rng)
+    assert objects.extent_problem([0.05, 0.04, 0.01]) is None

@@ -461,14 +461,10 @@ SELECTION_COMPARISONS = {"refinement": "ours_argmax", "onpolicy": "ours_round0"}
 """Each addition of ``ours`` the development set judges, and the method without it."""
 
 
-def _selection_rates(df: pd.DataFrame) -> dict:
-    out = {}
-    for method in SELECTION_METHODS:
-        d = df[df["method"] == method]
-        k, n = int(d["success"].sum()), int(len(d))
-        out[method] = {"successes": k, "n_trials": n, "success_rate": k / n if n else math.nan,
-                       "ci95": list(wilson_interval(k, n))}
-    return out
+def _method_rates(df: pd.DataFrame, methods) -> dict:
+    """Each method's :func:`_rate` over the rows of ``df``."""
+    by = dict(tuple(df.groupby("method")))
+    return {m: _rate(by.get(m, df.iloc[:0])) for m in methods}
 
 
 def planner_selection(cfg: EvalConfig, trials: int, max_objects: int = 0, n_workers: int = 0, progress: bool = True,
@@ -484,9 +480,9 @@ def planner_selection(cfg: EvalConfig, trials: int, max_objects: int = 0, n_work
     Returns the trial rows and ``{"n_placements", "cem_iterations", "sets": {set: {"n_placements",
     "<method>": rate}}, "<method>": rate, "comparisons": {"refinement" | "onpolicy": {"without",
     "lost", "gained", "p_paired", "supported", "rejected", "by_set": {set: {"lost", "gained",
-    "p_paired"}}}}}`` with ``rate = {"successes", "n_trials", "success_rate", "ci95"}`` (the
-    top-level rates pool the sets): ``lost`` / ``gained`` count the placements the addition loses /
-    gains, ``p_paired`` is the exact sign test, and an addition is supported (rejected) when, over
+    "p_paired"}}}}}`` with ``rate`` as in the evaluation's summary (``{"success_rate", "n_trials",
+    "n_successes", "ci95"}``; the top-level rates pool the sets): ``lost`` / ``gained`` count the
+    placements the addition loses / gains, ``p_paired`` is the exact sign test, and an addition is supported (rejected) when, over
     all development placements, it gains more (fewer) than it loses with ``p_paired`` below
     :data:`SELECTION_ALPHA`; neither: the development set does not separate it from its absence.
 
@@ -507,15 +503,18 @@ def planner_selection(cfg: EvalConfig, trials: int, max_objects: int = 0, n_work
         raise ValueError("planner selection: no development object could be built ("
                          + "; ".join(f"{s['object']}: {s['error']}" for s in skipped) + ")")
     key = ("test_set", "object", "placement")
-    by = {m: d.rename(columns={"trial": "placement"}) for m, d in df.groupby("method")}
-    out = {"n_placements": int((df["method"] == "ours").sum()), "cem_iterations": int(cfg.cem_iterations),
-           "sets": {which: {"n_placements": int(((df["method"] == "ours") & (df["test_set"] == which)).sum()),
-                            **_selection_rates(df[df["test_set"] == which])} for which in dev},
-           **_selection_rates(df), "comparisons": {}}
+    df_p = df.rename(columns={"trial": "placement"})
+    per = {which: dict(tuple(d.groupby("method"))) for which, d in df_p.groupby("test_set")}  # split once
+    by = dict(tuple(df_p.groupby("method")))
+    empty = df_p.iloc[:0]
+    out = {"n_placements": int(len(by.get("ours", empty))), "cem_iterations": int(cfg.cem_iterations),
+           "sets": {which: {"n_placements": int(len(per.get(which, {}).get("ours", empty))),
+                            **_method_rates(df_p[df_p["test_set"] == which], SELECTION_METHODS)} for which in dev},
+           **_method_rates(df_p, SELECTION_METHODS), "comparisons": {}}
     for name, without in SELECTION_COMPARISONS.items():
         pc = paired_change(by[without], by["ours"], key=key, outcome="success")
-        per_set = {which: paired_change(by[without][by[without]["test_set"] == which],
-                                        by["ours"][by["ours"]["test_set"] == which], key=key, outcome="success")
+        per_set = {which: paired_change(per.get(which, {}).get(without, empty), per.get(which, {}).get("ours", empty),
+                                        key=key, outcome="success")
                    for which in dev}
         out["comparisons"][name] = {"without": without, **pc,
                                     "supported": bool(pc["gained"] > pc["lost"] and pc["p_paired"] < SELECTION_ALPHA),
@@ -611,6 +610,28 @@ def run_trials(jobs: list, n_workers: int = 0, progress: bool = True, executor: 
     executor = executor or ExecutorConfig("local", int(n_workers))
     return [r for trial in run_shards(run_trial, jobs, executor, desc="evaluation", progress=progress, unit="trial",
                                       client=client) for r in trial]
+
+
+TRIAL_KEY = ("test_set", "object", "trial", "method")
+"""The columns that name a trial row of :func:`evaluate` (with ``draw`` in :func:`draw_spread`'s rows)."""
+
+
+def time_columns(df: pd.DataFrame) -> list[str]:
+    """The wall-time columns of trial rows (``plan_time_s``, ``time_*_s``)."""
+    return [c for c in df.columns if c == "plan_time_s" or (c.startswith("time_") and c.endswith("_s"))]
+
+
+def write_trials(df: pd.DataFrame, path: str | Path, times_path: str | Path | None = None) -> None:
+    """Trial rows to ``path`` (CSV, values rounded to 1e-6) without their wall times, which change
+    with the machine's load, so that a re-run with the same parameters writes the same file; the
+    times, with the columns that name each row, to ``times_path`` (under ``timings/``) if given."""
+    tc = time_columns(df)
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    df.drop(columns=tc).round(6).to_csv(path, index=False)
+    if times_path is not None:
+        key = [c for c in (*TRIAL_KEY, "draw") if c in df.columns]
+        Path(times_path).parent.mkdir(parents=True, exist_ok=True)
+        df[[*key, *tc]].round(6).to_csv(times_path, index=False)
 
 
 def _rate(df: pd.DataFrame) -> dict:

@@ -386,13 +386,21 @@ class Planner:
         ok &= R[:, 2, 2] >= np.cos(arm.max_tilt)  # the back of the hand faces up
         return ok
 
-    def score(self, images: Images, actions: np.ndarray, phi0: float, gesture: str) -> np.ndarray:
-        """DGQNN success probabilities (N,) of absolute actions (one batched pass)."""
+    def score(self, images: Images, actions: np.ndarray, phi0: float, gesture: str, features=None) -> np.ndarray:
+        """DGQNN success probabilities (N,) of absolute actions (one batched pass). ``features``:
+        :meth:`image_features` of ``images``, when the same images are scored again (CEM rounds)."""
         net = self.dgqnn
         a = action_input(actions, phi0, canonical=bool(net.view))
+        if features is not None:
+            return net.predict(None, a, gestures.GESTURES.index(gesture), features=features)
         return net.predict(image_for(net, images.pooled, images.canonical), a, gestures.GESTURES.index(gesture))
 
-    def _refine(self, rng, images, occ, est, gesture, best_u, best_s, cand, scores):
+    def image_features(self, images: Images):
+        """The DGQNN's image-stream output for ``images`` (per member for an ensemble): computed
+        once per plan, it makes every further :meth:`score` of the plan an action-stream pass."""
+        return self.dgqnn.image_features(image_for(self.dgqnn, images.pooled, images.canonical))
+
+    def _refine(self, rng, images, occ, est, gesture, best_u, best_s, cand, scores, features=None):
         cfg = self.config
         lo, hi = self._bounds[:, 0].copy(), self._bounds[:, 1].copy()
         lo[5] += est.phi0
@@ -409,7 +417,7 @@ class Planner:
             if not ok.any():
                 break
             u = u[ok]
-            s = self.score(images, u, est.phi0, gesture)
+            s = self.score(images, u, est.phi0, gesture, features)
             k = int(np.argmax(s))
             if s[k] > best_s:
                 best_u, best_s = u[k], float(s[k])
@@ -466,11 +474,12 @@ class Planner:
         torch.set_num_threads(self.config.threads)
         images, est, gesture, probs, occ, (t0, t1, t2) = self.observe(depth)
         cand, n_drawn = self.candidates(rng, est, gesture, occ)
-        scores = self.score(images, cand, est.phi0, gesture)
+        features = self.image_features(images)  # one image pass per plan, whatever the rounds
+        scores = self.score(images, cand, est.phi0, gesture, features)
         k = int(np.argmax(scores))
         best_u, best_s = cand[k], float(scores[k])
         if self.config.cem_iterations:
-            best_u, best_s = self._refine(rng, images, occ, est, gesture, best_u, best_s, cand, scores)
+            best_u, best_s = self._refine(rng, images, occ, est, gesture, best_u, best_s, cand, scores, features)
         t3 = time.perf_counter()
         timings = {"image_processing": t1 - t0, "gesture_selection": t2 - t1, "action_selection": t3 - t2,
                    "total": t3 - t0}

@@ -218,20 +218,24 @@ def fig7(panels: dict, trials: pd.DataFrame):
     ycb = trials[trials["test_set"] == "ycb"] if "test_set" in trials else trials
     ours = ycb[(ycb["method"] == "ours") & ycb["gesture"].notna()]
     static = ycb[ycb["method"] == "static"]
-    data, labels = [], []
+    data, labels, held = [], [], []
     for g in GESTURE_ORDER:
-        d = ours.loc[ours["gesture"] == g, "q1_after_lift"].dropna()
+        dg = ours[ours["gesture"] == g]
+        d = dg["q1_after_lift"].dropna()
         if len(d):
             data.append(d.to_numpy()); labels.append(f"ours\n{_label(g)}\n(n={len(d)})")
+            held.append(int(dg.loc[d.index, "success"].astype(bool).sum()) if "success" in dg else None)
     n_executed = len(data)
     if len(static):  # executed like ours (after the lift), and as planned: the two apart
         for col, what in (("q1_after_lift", "executed"), ("static_q1", "planned")):
             d = static[col].dropna() if col in static else pd.Series(dtype=float)
             if len(d):
-                data.append(d.to_numpy()); labels.append(f"static\n{what}\n(n={len(d)})")
-    for i, d in enumerate(data[:n_executed]):
-        if len(d) and not np.any(d > 0):
-            labels[i] += "\nnone held"
+                k = (f"\n{int(static.loc[d.index, 'success'].astype(bool).sum())} held"
+                     if what == "executed" and "success" in static else "")
+                data.append(d.to_numpy()); labels.append(f"static\n{what}\n(n={len(d)}){k}")
+    for i, (d, k) in enumerate(zip(data[:n_executed], held)):  # held: the trial's outcome, not Q1 > 0
+        if k is not None:
+            labels[i] += "\nnone held" if k == 0 else f"\n{k} held" + (", Q1 0" if not np.any(d > 0) else "")
     if data:
         ax.boxplot(data, tick_labels=labels, showmeans=True)
         if len(data) > n_executed + 1:

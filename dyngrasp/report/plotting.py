@@ -158,3 +158,24 @@ def reliability(curves: dict, title: str = ""):
     if title:
         ax.set_title(title, fontsize=9)
     return fig
+
+
+def draw_spread_figure(spread: dict, labels: dict | None = None):
+    """Each method's success rate in every candidate draw (``evaluation.draw_spread``'s summary):
+    the reported draw as a black diamond, the further draws as dots, one colour per set;
+    ``labels`` maps method names to the axis labels."""
+    labels = labels or {}
+    methods = list(spread["methods"])
+    fig, ax = plt.subplots(figsize=(6, 2.8))
+    for i, m in enumerate(methods):
+        for j, (w, v) in enumerate(spread["methods"][m].items()):
+            r = np.asarray(v["rates"], float)
+            ax.plot(np.full(len(r) - 1, i + 0.2 * j), r[1:], "o", color=f"C{j}", alpha=0.6,
+                    label=f"{w}, further draws" if i == 0 else None)
+            ax.plot([i + 0.2 * j], r[:1], "D", color="k", label="reported draw" if i == j == 0 else None)
+    ax.set_xticks(range(len(methods)), [labels.get(m, m) for m in methods], rotation=15, fontsize=8)
+    ax.set_ylabel("success rate")
+    ax.set_ylim(0, 1)
+    ax.legend(fontsize=8)
+    ax.set_title(f"{spread['draws']} candidate draws on the same placements and pushes", fontsize=9)
+    return fig

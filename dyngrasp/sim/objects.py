@@ -338,13 +338,22 @@ def _load_trimesh(path: Path, scale: float) -> trimesh.Trimesh:
             hull_volume = 0.0
     if not hull_volume >= 1e-12 or ext.min() < 1e-6:
         raise MeshError(f"{path}: the mesh has zero volume (flat or degenerate: extents {ext} m)")
-    if ext.max() > MAX_EXTENT_M:
-        raise MeshError(f"{path}: absurd size, largest extent {ext.max():.3g} m > {MAX_EXTENT_M} m "
-                        "(is it in millimetres? pass a scale such as 0.001)")
-    if ext.max() < MIN_EXTENT_M:
-        raise MeshError(f"{path}: absurd size, largest extent {ext.max():.3g} m < {MIN_EXTENT_M} m "
-                        "(is the scale right?)")
+    problem = extent_problem(ext)
+    if problem:
+        raise MeshError(f"{path}: absurd size, {problem}" + (" (is it in millimetres? pass a scale such as 0.001)"
+                                                            if ext.max() > MAX_EXTENT_M else " (is the scale right?)"))
     return loaded
+
+
+def extent_problem(extents) -> str | None:
+    """What is wrong with an object of axis-aligned size ``extents`` [m] (its largest extent
+    outside [:data:`MIN_EXTENT_M`, :data:`MAX_EXTENT_M`]), or ``None``."""
+    e = float(np.max(extents))
+    if e > MAX_EXTENT_M:
+        return f"largest extent {e:.3g} m > {MAX_EXTENT_M} m"
+    if e < MIN_EXTENT_M:
+        return f"largest extent {e:.3g} m < {MIN_EXTENT_M} m"
+    return None
 
 
 def _load_hulls(paths: list[Path], scale: float, owner: Path) -> list[trimesh.Trimesh]:

@@ -42,7 +42,7 @@ import trimesh
 from dyngrasp.infra.rng import sample_rng
 from dyngrasp.sim import objects
 from dyngrasp.sim.geometry import quat_z_to, yaw_quat
-from dyngrasp.sim.objects import (MAX_EXTENT_M, MIN_EXTENT_M, MIN_THICKNESS_M, CollisionGeom, ObjectModel,
+from dyngrasp.sim.objects import (MAX_EXTENT_M, MIN_THICKNESS_M, CollisionGeom, ObjectModel, extent_problem,
                                   finish_object, make_shape, stable_rest)
 
 UNSEEN_KINDS: tuple[str, ...] = ("torus", "cone", "hex_prism", "l_block", "mug")
@@ -131,29 +131,33 @@ THIN_DEV_SPECS: tuple[tuple[str, str, dict], ...] = (
 )
 """The thin development set (``"thin_dev"``): ``(name, kind, params)`` with sizes in metres."""
 
-SPEC_DENSITY: dict[str, float] = {
-    # kg/m^3; every other spec uses DEFAULT_DENSITY (wood / plastic foam-like, 600)
-    "mug_80x90mm": 1200.0,  # a plastic (melamine) mug, ~130 g
-    "mug_60x60mm": 1200.0,
-    "card_60x40x1mm": 900.0,  # plastic cards, 2-13 g
-    "card_90x55x1mm": 900.0,
-    "card_70x45x2mm": 900.0,
-    "card_50x35x3mm": 900.0,
-    "card_85x54x3mm": 900.0,
-    "card_large_110mm": 900.0,
-    "coin_24x2mm": 7000.0,  # brass / steel coin, ~6 g
-    "plate_140x6mm": 2000.0,  # ceramic side plate, ~185 g
-    "triangle_50x3mm": 1200.0,  # acrylic tiles, 4-13 g
-    "triangle_60x4mm": 1200.0,
-    "triangle_70x5mm": 1200.0,
-    # the thin development set: the same materials
-    **{name: 900.0 for name in ("card_55x38x1mm", "card_80x50x1mm", "card_62x42x2mm", "card_58x36x3mm",
-                                "card_75x50x3mm")},
-    "coin_26x2mm": 7000.0,
-    "plate_120x5mm": 2000.0,
-    **{name: 1200.0 for name in ("triangle_45x3mm", "triangle_55x4mm", "triangle_65x5mm")},
+MATERIAL_DENSITY: dict[str, float] = {
+    # kg/m^3
+    "melamine": 1200.0,  # plastic mugs, ~130 g
+    "pvc": 900.0,  # plastic cards (ISO/IEC 7810 cards are PVC), 2-13 g
+    "coin_metal": 7000.0,  # brass / steel coins, ~6 g
+    "ceramic": 2000.0,  # a side plate, ~185 g
+    "acrylic": 1200.0,  # acrylic tiles, 4-13 g
 }
-"""Per-spec densities [kg/m^3] that differ from :data:`DEFAULT_DENSITY`."""
+"""The materials of the unseen and thin objects that are not :data:`DEFAULT_DENSITY`'s
+(wood / plastic foam-like, 600 kg/m^3)."""
+
+SPEC_MATERIAL: dict[str, str] = {
+    **{name: "melamine" for name in ("mug_80x90mm", "mug_60x60mm")},
+    **{name: "pvc" for name in ("card_60x40x1mm", "card_90x55x1mm", "card_70x45x2mm", "card_50x35x3mm",
+                                "card_85x54x3mm", "card_large_110mm",
+                                # the thin development set: the same materials
+                                "card_55x38x1mm", "card_80x50x1mm", "card_62x42x2mm", "card_58x36x3mm",
+                                "card_75x50x3mm")},
+    **{name: "coin_metal" for name in ("coin_24x2mm", "coin_26x2mm")},
+    **{name: "ceramic" for name in ("plate_140x6mm", "plate_120x5mm")},
+    **{name: "acrylic" for name in ("triangle_50x3mm", "triangle_60x4mm", "triangle_70x5mm",
+                                    "triangle_45x3mm", "triangle_55x4mm", "triangle_65x5mm")},
+}
+"""The material of each spec that is not made of the default material."""
+
+SPEC_DENSITY: dict[str, float] = {name: MATERIAL_DENSITY[m] for name, m in SPEC_MATERIAL.items()}
+"""Per-spec densities [kg/m^3] that differ from :data:`DEFAULT_DENSITY` (from their material)."""
 
 
 # --------------------------------------------------------------------------- validation
@@ -185,13 +189,10 @@ def _check_density(density: float) -> float:
 
 
 def _check_extent(kind: str, obj: ObjectModel) -> ObjectModel:
-    ext = obj.extents
-    if ext.max() > MAX_EXTENT_M:
-        raise ValueError(f"{kind} {obj.name!r}: largest extent {ext.max():.3g} m > {MAX_EXTENT_M} m "
-                         "(sizes are in metres, not millimetres)")
-    if ext.max() < MIN_EXTENT_M:
-        raise ValueError(f"{kind} {obj.name!r}: largest extent {ext.max():.3g} m < {MIN_EXTENT_M} m "
-                         "(sizes are in metres)")
+    problem = extent_problem(obj.extents)
+    if problem:
+        raise ValueError(f"{kind} {obj.name!r}: {problem} (sizes are in metres"
+                         + (", not millimetres)" if obj.extents.max() > MAX_EXTENT_M else ")"))
     return obj
 
 
