@@ -13,12 +13,36 @@ stages:
       -p params_file params.yaml
     deps:
       - notebooks/00_world.ipynb
-      - dyngrasp/config
-      - dyngrasp/evaluate
-      - dyngrasp/infra
-      - dyngrasp/report
-      - dyngrasp/sim
-      - dyngrasp/studies
+      - dyngrasp/__init__.py
+      - dyngrasp/config/__init__.py
+      - dyngrasp/config/params.py
+      - dyngrasp/evaluate/__init__.py
+      - dyngrasp/evaluate/methods.py
+      - dyngrasp/infra/__init__.py
+      - dyngrasp/infra/checks.py
+      - dyngrasp/infra/executors.py
+      - dyngrasp/infra/io.py
+      - dyngrasp/infra/metrics.py
+      - dyngrasp/infra/parallel.py
+      - dyngrasp/infra/paths.py
+      - dyngrasp/infra/progress.py
+      - dyngrasp/infra/provenance.py
+      - dyngrasp/infra/rng.py
+      - dyngrasp/infra/stagerun.py
+      - dyngrasp/infra/timings.py
+      - dyngrasp/report/__init__.py
+      - dyngrasp/report/plotting.py
+      - dyngrasp/sim/__init__.py
+      - dyngrasp/sim/arm.py
+      - dyngrasp/sim/geometry.py
+      - dyngrasp/sim/gestures.py
+      - dyngrasp/sim/hand.py
+      - dyngrasp/sim/objects.py
+      - dyngrasp/sim/perception.py
+      - dyngrasp/sim/render.py
+      - dyngrasp/sim/scene.py
+      - dyngrasp/studies/__init__.py
+      - dyngrasp/studies/world.py
       - assets/hand
       - assets/ycb/mustard_bottle
     params:
@@ -52,15 +76,56 @@ stages:
       -p params_file params.yaml
     deps:
       - notebooks/00b_hand.ipynb
-      - dyngrasp/config
-      - dyngrasp/datasets
-      - dyngrasp/evaluate
-      - dyngrasp/infra
-      - dyngrasp/learn
-      - dyngrasp/plan
-      - dyngrasp/report
-      - dyngrasp/sim
-      - dyngrasp/studies
+      - dyngrasp/__init__.py
+      - dyngrasp/config/__init__.py
+      - dyngrasp/config/params.py
+      - dyngrasp/datasets/__init__.py
+      - dyngrasp/datasets/dataset.py
+      - dyngrasp/evaluate/__init__.py
+      - dyngrasp/evaluate/evaluation.py
+      - dyngrasp/evaluate/methods.py
+      - dyngrasp/infra/__init__.py
+      - dyngrasp/infra/checks.py
+      - dyngrasp/infra/executors.py
+      - dyngrasp/infra/io.py
+      - dyngrasp/infra/layers.py
+      - dyngrasp/infra/metrics.py
+      - dyngrasp/infra/parallel.py
+      - dyngrasp/infra/paths.py
+      - dyngrasp/infra/progress.py
+      - dyngrasp/infra/provenance.py
+      - dyngrasp/infra/rng.py
+      - dyngrasp/infra/stagerun.py
+      - dyngrasp/infra/timings.py
+      - dyngrasp/learn/__init__.py
+      - dyngrasp/learn/checkpoints.py
+      - dyngrasp/learn/nets.py
+      - dyngrasp/learn/schedule.py
+      - dyngrasp/learn/scores.py
+      - dyngrasp/plan/__init__.py
+      - dyngrasp/plan/baselines.py
+      - dyngrasp/plan/planner.py
+      - dyngrasp/report/__init__.py
+      - dyngrasp/report/plotting.py
+      - dyngrasp/sim/__init__.py
+      - dyngrasp/sim/actions.py
+      - dyngrasp/sim/arm.py
+      - dyngrasp/sim/episode/__init__.py
+      - dyngrasp/sim/episode/cpu.py
+      - dyngrasp/sim/episode/recorders.py
+      - dyngrasp/sim/episode/schedule.py
+      - dyngrasp/sim/geometry.py
+      - dyngrasp/sim/gestures.py
+      - dyngrasp/sim/hand.py
+      - dyngrasp/sim/objects.py
+      - dyngrasp/sim/perception.py
+      - dyngrasp/sim/quality.py
+      - dyngrasp/sim/render.py
+      - dyngrasp/sim/scene.py
+      - dyngrasp/sim/testsets.py
+      - dyngrasp/studies/__init__.py
+      - dyngrasp/studies/hand_study.py
+      - dyngrasp/studies/probes.py
       - assets/hand
       - assets/ycb
     params:
@@ -100,16 +165,51 @@ stages:
     cmd: >-
       python -m dyngrasp.infra.stagerun generate_data -- papermill notebooks/01_generate_data.ipynb reports/01_generate_data.ipynb -k python3 --no-progress-bar
       -p params_file params.yaml
-    deps:  # the layer folders this stage runs (tests/test_layers.py follows every import)
+    deps:  # the library files this stage runs (tests/test_layers.py follows every import)
       - notebooks/01_generate_data.ipynb
-      - dyngrasp/config
-      - dyngrasp/datasets
-      - dyngrasp/evaluate
-      - dyngrasp/infra
-      - dyngrasp/learn
-      - dyngrasp/report
-      - dyngrasp/sim
-      - dyngrasp/studies
+      - dyngrasp/__init__.py
+      - dyngrasp/config/__init__.py
+      - dyngrasp/config/params.py
+      - dyngrasp/datasets/__init__.py
+      - dyngrasp/datasets/dataset.py
+      - dyngrasp/evaluate/__init__.py
+      - dyngrasp/evaluate/methods.py
+      - dyngrasp/infra/__init__.py
+      - dyngrasp/infra/checks.py
+      - dyngrasp/infra/executors.py
+      - dyngrasp/infra/io.py
+      - dyngrasp/infra/layers.py
+      - dyngrasp/infra/metrics.py
+      - dyngrasp/infra/parallel.py
+      - dyngrasp/infra/paths.py
+      - dyngrasp/infra/progress.py
+      - dyngrasp/infra/provenance.py
+      - dyngrasp/infra/rng.py
+      - dyngrasp/infra/stagerun.py
+      - dyngrasp/infra/timings.py
+      - dyngrasp/learn/__init__.py
+      - dyngrasp/learn/inputs.py
+      - dyngrasp/learn/nets.py
+      - dyngrasp/report/__init__.py
+      - dyngrasp/report/plotting.py
+      - dyngrasp/report/published.py
+      - dyngrasp/report/published.yaml
+      - dyngrasp/sim/__init__.py
+      - dyngrasp/sim/actions.py
+      - dyngrasp/sim/arm.py
+      - dyngrasp/sim/episode/__init__.py
+      - dyngrasp/sim/episode/cpu.py
+      - dyngrasp/sim/episode/recorders.py
+      - dyngrasp/sim/episode/schedule.py
+      - dyngrasp/sim/geometry.py
+      - dyngrasp/sim/gestures.py
+      - dyngrasp/sim/hand.py
+      - dyngrasp/sim/objects.py
+      - dyngrasp/sim/perception.py
+      - dyngrasp/sim/render.py
+      - dyngrasp/sim/scene.py
+      - dyngrasp/studies/__init__.py
+      - dyngrasp/studies/probes.py
       - assets/hand
     params:
       - seed
@@ -155,13 +255,49 @@ stages:
       -p params_file params.yaml
     deps:
       - notebooks/02_train_gsnn.ipynb
-      - dyngrasp/config
-      - dyngrasp/datasets
-      - dyngrasp/evaluate
-      - dyngrasp/infra
-      - dyngrasp/learn
-      - dyngrasp/report
-      - dyngrasp/sim
+      - dyngrasp/__init__.py
+      - dyngrasp/config/__init__.py
+      - dyngrasp/config/params.py
+      - dyngrasp/datasets/__init__.py
+      - dyngrasp/datasets/dataset.py
+      - dyngrasp/evaluate/__init__.py
+      - dyngrasp/evaluate/methods.py
+      - dyngrasp/infra/__init__.py
+      - dyngrasp/infra/checks.py
+      - dyngrasp/infra/executors.py
+      - dyngrasp/infra/io.py
+      - dyngrasp/infra/layers.py
+      - dyngrasp/infra/metrics.py
+      - dyngrasp/infra/parallel.py
+      - dyngrasp/infra/paths.py
+      - dyngrasp/infra/progress.py
+      - dyngrasp/infra/provenance.py
+      - dyngrasp/infra/rng.py
+      - dyngrasp/infra/stagerun.py
+      - dyngrasp/infra/timings.py
+      - dyngrasp/learn/__init__.py
+      - dyngrasp/learn/checkpoints.py
+      - dyngrasp/learn/inputs.py
+      - dyngrasp/learn/nets.py
+      - dyngrasp/learn/schedule.py
+      - dyngrasp/learn/scores.py
+      - dyngrasp/learn/training.py
+      - dyngrasp/report/__init__.py
+      - dyngrasp/report/plotting.py
+      - dyngrasp/report/published.py
+      - dyngrasp/report/published.yaml
+      - dyngrasp/sim/__init__.py
+      - dyngrasp/sim/actions.py
+      - dyngrasp/sim/arm.py
+      - dyngrasp/sim/episode/__init__.py
+      - dyngrasp/sim/episode/cpu.py
+      - dyngrasp/sim/episode/schedule.py
+      - dyngrasp/sim/geometry.py
+      - dyngrasp/sim/gestures.py
+      - dyngrasp/sim/hand.py
+      - dyngrasp/sim/objects.py
+      - dyngrasp/sim/perception.py
+      - dyngrasp/sim/scene.py
       - data/gestures
     params:
       - train.split
@@ -197,14 +333,52 @@ stages:
       -p params_file params.yaml
     deps:
       - notebooks/03_train_dgqnn.ipynb
-      - dyngrasp/config
-      - dyngrasp/datasets
-      - dyngrasp/evaluate
-      - dyngrasp/infra
-      - dyngrasp/learn
-      - dyngrasp/plan
-      - dyngrasp/report
-      - dyngrasp/sim
+      - dyngrasp/__init__.py
+      - dyngrasp/config/__init__.py
+      - dyngrasp/config/params.py
+      - dyngrasp/datasets/__init__.py
+      - dyngrasp/datasets/dataset.py
+      - dyngrasp/datasets/onpolicy.py
+      - dyngrasp/evaluate/__init__.py
+      - dyngrasp/evaluate/methods.py
+      - dyngrasp/infra/__init__.py
+      - dyngrasp/infra/checks.py
+      - dyngrasp/infra/executors.py
+      - dyngrasp/infra/io.py
+      - dyngrasp/infra/layers.py
+      - dyngrasp/infra/metrics.py
+      - dyngrasp/infra/parallel.py
+      - dyngrasp/infra/paths.py
+      - dyngrasp/infra/progress.py
+      - dyngrasp/infra/provenance.py
+      - dyngrasp/infra/rng.py
+      - dyngrasp/infra/stagerun.py
+      - dyngrasp/infra/timings.py
+      - dyngrasp/learn/__init__.py
+      - dyngrasp/learn/checkpoints.py
+      - dyngrasp/learn/inputs.py
+      - dyngrasp/learn/nets.py
+      - dyngrasp/learn/schedule.py
+      - dyngrasp/learn/scores.py
+      - dyngrasp/learn/training.py
+      - dyngrasp/plan/__init__.py
+      - dyngrasp/plan/planner.py
+      - dyngrasp/report/__init__.py
+      - dyngrasp/report/plotting.py
+      - dyngrasp/report/published.py
+      - dyngrasp/report/published.yaml
+      - dyngrasp/sim/__init__.py
+      - dyngrasp/sim/actions.py
+      - dyngrasp/sim/arm.py
+      - dyngrasp/sim/episode/__init__.py
+      - dyngrasp/sim/episode/cpu.py
+      - dyngrasp/sim/episode/schedule.py
+      - dyngrasp/sim/geometry.py
+      - dyngrasp/sim/gestures.py
+      - dyngrasp/sim/hand.py
+      - dyngrasp/sim/objects.py
+      - dyngrasp/sim/perception.py
+      - dyngrasp/sim/scene.py
       - data/grasps
       - assets/hand
     params:
@@ -269,13 +443,50 @@ stages:
     cmd: python -m dyngrasp.infra.stagerun planner_benchmark -- python benchmarks/planner.py --plans ${planner_benchmark.plans} --objects ${planner_benchmark.objects} --dev-objects ${planner_benchmark.dev_objects} --static-plans ${planner_benchmark.static_plans} --cem-iterations ${evaluate.cem_iterations} --out timings/planner_benchmark.json
     deps:
       - benchmarks/planner.py
-      - dyngrasp/datasets
-      - dyngrasp/infra
-      - dyngrasp/learn
-      - dyngrasp/plan
-      - dyngrasp/report
-      - dyngrasp/sim
-      - dyngrasp/studies
+      - dyngrasp/__init__.py
+      - dyngrasp/datasets/__init__.py
+      - dyngrasp/datasets/dataset.py
+      - dyngrasp/infra/__init__.py
+      - dyngrasp/infra/checks.py
+      - dyngrasp/infra/executors.py
+      - dyngrasp/infra/io.py
+      - dyngrasp/infra/layers.py
+      - dyngrasp/infra/metrics.py
+      - dyngrasp/infra/parallel.py
+      - dyngrasp/infra/paths.py
+      - dyngrasp/infra/progress.py
+      - dyngrasp/infra/provenance.py
+      - dyngrasp/infra/rng.py
+      - dyngrasp/infra/stagerun.py
+      - dyngrasp/infra/timings.py
+      - dyngrasp/learn/__init__.py
+      - dyngrasp/learn/checkpoints.py
+      - dyngrasp/learn/nets.py
+      - dyngrasp/learn/schedule.py
+      - dyngrasp/plan/__init__.py
+      - dyngrasp/plan/baselines.py
+      - dyngrasp/plan/planner.py
+      - dyngrasp/report/__init__.py
+      - dyngrasp/report/published.py
+      - dyngrasp/report/published.yaml
+      - dyngrasp/sim/__init__.py
+      - dyngrasp/sim/actions.py
+      - dyngrasp/sim/arm.py
+      - dyngrasp/sim/episode/__init__.py
+      - dyngrasp/sim/episode/cpu.py
+      - dyngrasp/sim/episode/recorders.py
+      - dyngrasp/sim/episode/schedule.py
+      - dyngrasp/sim/geometry.py
+      - dyngrasp/sim/gestures.py
+      - dyngrasp/sim/hand.py
+      - dyngrasp/sim/objects.py
+      - dyngrasp/sim/perception.py
+      - dyngrasp/sim/quality.py
+      - dyngrasp/sim/render.py
+      - dyngrasp/sim/scene.py
+      - dyngrasp/sim/testsets.py
+      - dyngrasp/studies/__init__.py
+      - dyngrasp/studies/probes.py
       - models/gsnn.pt
       - models/dgqnn.pt
       - assets/hand
@@ -294,14 +505,56 @@ stages:
       -p params_file params.yaml
     deps:
       - notebooks/04_evaluate.ipynb
-      - dyngrasp/config
-      - dyngrasp/datasets
-      - dyngrasp/evaluate
-      - dyngrasp/infra
-      - dyngrasp/learn
-      - dyngrasp/plan
-      - dyngrasp/report
-      - dyngrasp/sim
+      - dyngrasp/__init__.py
+      - dyngrasp/config/__init__.py
+      - dyngrasp/config/params.py
+      - dyngrasp/datasets/__init__.py
+      - dyngrasp/datasets/dataset.py
+      - dyngrasp/evaluate/__init__.py
+      - dyngrasp/evaluate/evaluation.py
+      - dyngrasp/evaluate/methods.py
+      - dyngrasp/infra/__init__.py
+      - dyngrasp/infra/checks.py
+      - dyngrasp/infra/executors.py
+      - dyngrasp/infra/io.py
+      - dyngrasp/infra/layers.py
+      - dyngrasp/infra/metrics.py
+      - dyngrasp/infra/parallel.py
+      - dyngrasp/infra/paths.py
+      - dyngrasp/infra/progress.py
+      - dyngrasp/infra/provenance.py
+      - dyngrasp/infra/rng.py
+      - dyngrasp/infra/stagerun.py
+      - dyngrasp/infra/timings.py
+      - dyngrasp/learn/__init__.py
+      - dyngrasp/learn/checkpoints.py
+      - dyngrasp/learn/nets.py
+      - dyngrasp/learn/schedule.py
+      - dyngrasp/learn/scores.py
+      - dyngrasp/plan/__init__.py
+      - dyngrasp/plan/baselines.py
+      - dyngrasp/plan/planner.py
+      - dyngrasp/report/__init__.py
+      - dyngrasp/report/plotting.py
+      - dyngrasp/report/published.py
+      - dyngrasp/report/published.yaml
+      - dyngrasp/report/results.py
+      - dyngrasp/sim/__init__.py
+      - dyngrasp/sim/actions.py
+      - dyngrasp/sim/arm.py
+      - dyngrasp/sim/episode/__init__.py
+      - dyngrasp/sim/episode/cpu.py
+      - dyngrasp/sim/episode/recorders.py
+      - dyngrasp/sim/episode/schedule.py
+      - dyngrasp/sim/geometry.py
+      - dyngrasp/sim/gestures.py
+      - dyngrasp/sim/hand.py
+      - dyngrasp/sim/objects.py
+      - dyngrasp/sim/perception.py
+      - dyngrasp/sim/quality.py
+      - dyngrasp/sim/render.py
+      - dyngrasp/sim/scene.py
+      - dyngrasp/sim/testsets.py
       - models/gsnn.pt
       - models/dgqnn.pt
       - models/dgqnn_round0.pt
@@ -358,15 +611,58 @@ stages:
       -p params_file params.yaml
     deps:
       - notebooks/05_q1_comparison.ipynb
-      - dyngrasp/config
-      - dyngrasp/datasets
-      - dyngrasp/evaluate
-      - dyngrasp/infra
-      - dyngrasp/learn
-      - dyngrasp/plan
-      - dyngrasp/report
-      - dyngrasp/sim
-      - dyngrasp/studies
+      - dyngrasp/__init__.py
+      - dyngrasp/config/__init__.py
+      - dyngrasp/config/params.py
+      - dyngrasp/datasets/__init__.py
+      - dyngrasp/datasets/dataset.py
+      - dyngrasp/evaluate/__init__.py
+      - dyngrasp/evaluate/evaluation.py
+      - dyngrasp/evaluate/methods.py
+      - dyngrasp/infra/__init__.py
+      - dyngrasp/infra/checks.py
+      - dyngrasp/infra/executors.py
+      - dyngrasp/infra/io.py
+      - dyngrasp/infra/layers.py
+      - dyngrasp/infra/metrics.py
+      - dyngrasp/infra/parallel.py
+      - dyngrasp/infra/paths.py
+      - dyngrasp/infra/progress.py
+      - dyngrasp/infra/provenance.py
+      - dyngrasp/infra/rng.py
+      - dyngrasp/infra/stagerun.py
+      - dyngrasp/infra/timings.py
+      - dyngrasp/learn/__init__.py
+      - dyngrasp/learn/checkpoints.py
+      - dyngrasp/learn/nets.py
+      - dyngrasp/learn/schedule.py
+      - dyngrasp/learn/scores.py
+      - dyngrasp/plan/__init__.py
+      - dyngrasp/plan/baselines.py
+      - dyngrasp/plan/planner.py
+      - dyngrasp/report/__init__.py
+      - dyngrasp/report/plotting.py
+      - dyngrasp/report/published.py
+      - dyngrasp/report/published.yaml
+      - dyngrasp/sim/__init__.py
+      - dyngrasp/sim/actions.py
+      - dyngrasp/sim/arm.py
+      - dyngrasp/sim/episode/__init__.py
+      - dyngrasp/sim/episode/cpu.py
+      - dyngrasp/sim/episode/recorders.py
+      - dyngrasp/sim/episode/schedule.py
+      - dyngrasp/sim/geometry.py
+      - dyngrasp/sim/gestures.py
+      - dyngrasp/sim/hand.py
+      - dyngrasp/sim/objects.py
+      - dyngrasp/sim/perception.py
+      - dyngrasp/sim/quality.py
+      - dyngrasp/sim/render.py
+      - dyngrasp/sim/scene.py
+      - dyngrasp/sim/testsets.py
+      - dyngrasp/studies/__init__.py
+      - dyngrasp/studies/comparison.py
+      - dyngrasp/studies/probes.py
       - metrics/evaluation_trials.csv
       - models/gsnn.pt
       - models/dgqnn.pt
@@ -408,15 +704,69 @@ stages:
       -p params_file params.yaml
     deps:
       - notebooks/07_hardware.ipynb
-      - dyngrasp/config
-      - dyngrasp/datasets
-      - dyngrasp/evaluate
-      - dyngrasp/hardware
-      - dyngrasp/infra
-      - dyngrasp/learn
-      - dyngrasp/plan
-      - dyngrasp/report
-      - dyngrasp/sim
+      - dyngrasp/__init__.py
+      - dyngrasp/config/__init__.py
+      - dyngrasp/config/params.py
+      - dyngrasp/datasets/__init__.py
+      - dyngrasp/datasets/dataset.py
+      - dyngrasp/evaluate/__init__.py
+      - dyngrasp/evaluate/evaluation.py
+      - dyngrasp/evaluate/methods.py
+      - dyngrasp/hardware/__init__.py
+      - dyngrasp/hardware/calibration.py
+      - dyngrasp/hardware/interfaces.py
+      - dyngrasp/hardware/kortex.py
+      - dyngrasp/hardware/plots.py
+      - dyngrasp/hardware/protocol.py
+      - dyngrasp/hardware/realsense.py
+      - dyngrasp/hardware/reprojection.py
+      - dyngrasp/hardware/rig.py
+      - dyngrasp/hardware/robustness.py
+      - dyngrasp/hardware/safety.py
+      - dyngrasp/hardware/serial_hand.py
+      - dyngrasp/hardware/transforms.py
+      - dyngrasp/hardware/twin.py
+      - dyngrasp/infra/__init__.py
+      - dyngrasp/infra/checks.py
+      - dyngrasp/infra/executors.py
+      - dyngrasp/infra/io.py
+      - dyngrasp/infra/layers.py
+      - dyngrasp/infra/metrics.py
+      - dyngrasp/infra/parallel.py
+      - dyngrasp/infra/paths.py
+      - dyngrasp/infra/progress.py
+      - dyngrasp/infra/provenance.py
+      - dyngrasp/infra/rng.py
+      - dyngrasp/infra/stagerun.py
+      - dyngrasp/infra/timings.py
+      - dyngrasp/learn/__init__.py
+      - dyngrasp/learn/checkpoints.py
+      - dyngrasp/learn/nets.py
+      - dyngrasp/learn/schedule.py
+      - dyngrasp/learn/scores.py
+      - dyngrasp/plan/__init__.py
+      - dyngrasp/plan/baselines.py
+      - dyngrasp/plan/planner.py
+      - dyngrasp/report/__init__.py
+      - dyngrasp/report/plotting.py
+      - dyngrasp/report/published.py
+      - dyngrasp/report/published.yaml
+      - dyngrasp/sim/__init__.py
+      - dyngrasp/sim/actions.py
+      - dyngrasp/sim/arm.py
+      - dyngrasp/sim/episode/__init__.py
+      - dyngrasp/sim/episode/cpu.py
+      - dyngrasp/sim/episode/recorders.py
+      - dyngrasp/sim/episode/schedule.py
+      - dyngrasp/sim/geometry.py
+      - dyngrasp/sim/gestures.py
+      - dyngrasp/sim/hand.py
+      - dyngrasp/sim/objects.py
+      - dyngrasp/sim/perception.py
+      - dyngrasp/sim/quality.py
+      - dyngrasp/sim/render.py
+      - dyngrasp/sim/scene.py
+      - dyngrasp/sim/testsets.py
       - models/gsnn.pt
       - models/dgqnn.pt
       - metrics/evaluation.json
@@ -455,13 +805,42 @@ stages:
       -p params_file params.yaml
     deps:
       - notebooks/06_figures.ipynb
-      - dyngrasp/config
-      - dyngrasp/evaluate
-      - dyngrasp/infra
-      - dyngrasp/learn
-      - dyngrasp/report
-      - dyngrasp/review
-      - dyngrasp/sim
+      - dyngrasp/__init__.py
+      - dyngrasp/config/__init__.py
+      - dyngrasp/config/params.py
+      - dyngrasp/config/profiles.py
+      - dyngrasp/evaluate/__init__.py
+      - dyngrasp/evaluate/methods.py
+      - dyngrasp/infra/__init__.py
+      - dyngrasp/infra/checks.py
+      - dyngrasp/infra/executors.py
+      - dyngrasp/infra/io.py
+      - dyngrasp/infra/metrics.py
+      - dyngrasp/infra/parallel.py
+      - dyngrasp/infra/paths.py
+      - dyngrasp/infra/progress.py
+      - dyngrasp/infra/provenance.py
+      - dyngrasp/infra/stagerun.py
+      - dyngrasp/infra/timings.py
+      - dyngrasp/learn/__init__.py
+      - dyngrasp/learn/schedule.py
+      - dyngrasp/report/__init__.py
+      - dyngrasp/report/figures.py
+      - dyngrasp/report/plotting.py
+      - dyngrasp/report/published.py
+      - dyngrasp/report/published.yaml
+      - dyngrasp/report/results.py
+      - dyngrasp/review/__init__.py
+      - dyngrasp/review/compare.py
+      - dyngrasp/sim/__init__.py
+      - dyngrasp/sim/arm.py
+      - dyngrasp/sim/geometry.py
+      - dyngrasp/sim/gestures.py
+      - dyngrasp/sim/hand.py
+      - dyngrasp/sim/objects.py
+      - dyngrasp/sim/perception.py
+      - dyngrasp/sim/render.py
+      - dyngrasp/sim/scene.py
       - profiles
       - reruns  # a published re-run of one commit on two machines: the spread section of RESULTS.md
       - plots/fig2_hand

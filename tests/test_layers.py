@@ -1,5 +1,5 @@
 """The library's layers: no import cycle, no upward import, no private name across modules (every import
-followed, those inside functions too), and each dvc.yaml stage depends on the layer folders it runs."""
+followed, those inside functions too), and each dvc.yaml stage depends on exactly the library files it runs."""
 from pathlib import Path
 
 import pytest
@@ -58,21 +58,57 @@ def test_the_checks_can_fail(tmp_path):
     assert any(e.lazy for e in edges)
 
 
-def test_stage_deps_are_the_layer_folders_it_runs():
+def test_stage_deps_are_exactly_the_library_files_it_runs():
+    """A stage lists every library file its notebook, script or ``python -m`` command reaches, and no
+    other (a change re-runs exactly the stages that run it)."""
     stages = yaml.safe_load((REPO / "dvc.yaml").read_text())["stages"]
+    want = layers.stage_deps()
     for name, st in stages.items():
-        deps = st.get("deps", [])
-        entry = layers.stage_entry_points(st)
-        assert entry, f"stage {name} names no notebook or script among its deps"
-        need = layers.stage_folders(entry)
-        missing = sorted(f for f in need if not any(f == d.rstrip("/") or f.startswith(d.rstrip("/") + "/")
-                                                      for d in deps))
-        assert not missing, f"stage {name} runs {missing} but does not depend on them"
-        stale = [d for d in deps if d.startswith("dyngrasp/") and not (REPO / d).exists()]
-        assert not stale, f"stage {name} depends on paths that do not exist: {stale}"
-        extra = sorted(d.rstrip("/") for d in deps if d.startswith("dyngrasp/") and d.rstrip("/") not in need
-                       and not d.endswith(".yaml"))
-        assert not extra, f"stage {name} depends on {extra}, which it never imports"
+        assert layers.stage_entry_points(st), f"stage {name} names no notebook or script among its deps"
+        have = sorted(d for d in st.get("deps", []) if d.startswith("dyngrasp/"))
+        assert have == want[name], (f"stage {name}: deps lack {sorted(set(want[name]) - set(have))} and list "
+                                    f"{sorted(set(have) - set(want[name]))} it never runs; "
+                                    "`python -m dyngrasp.infra.layers --write-stage-deps` rewrites them")
+        assert all((REPO / f).is_file() for f in have)
+
+
+def test_a_figure_restyle_reruns_the_figures_stage_only():
+    """What the figures notebook promises: figures.py and results.py are read by the stages that draw
+    the paper's figures and write RESULTS, the simulation's and training's stages never see them."""
+    deps = layers.stage_deps()
+    assert [n for n, f in deps.items() if "dyngrasp/report/figures.py" in f] == ["figures"]
+    assert "dyngrasp/report/results.py" not in deps["generate_data"] + deps["train_dgqnn"] + deps["hand"]
+    assert "dyngrasp/infra/stagerun.py" in deps["planner_benchmark"]  # run by the command (-m), imported by nothing
+
+
+def test_package_data_is_declared_with_the_module_that_reads_it():
+    """Every file of the package that is not Python is a declared data file of a module, so that a stage
+    that runs the module depends on it."""
+    declared = {f for files in layers.PACKAGE_DATA.values() for f in files}
+    data = {p.relative_to(REPO).as_posix() for p in (REPO / "dyngrasp").rglob("*")
+            if p.is_file() and p.suffix not in (".py", ".pyc")}
+    assert data == declared
+    for module, files in layers.PACKAGE_DATA.items():
+        text = layers.module_files()[module].read_text()
+        assert all(Path(f).name in text for f in files), f"{module} does not name {files}"
+
+
+def test_writing_stage_deps_replaces_the_library_entries_only(tmp_path):
+    src = (REPO / "dvc.yaml").read_text()
+    stale = src.replace("      - dyngrasp/__init__.py\n", "      - dyngrasp/__init__.py\n      - dyngrasp/review\n", 1)
+    f = tmp_path / "dvc.yaml"
+    f.write_text(stale)
+    changed = layers.write_stage_deps(f)
+    assert changed == ["world"] and f.read_text() == src  # comments, order and every other line kept
+    assert layers.write_stage_deps(f) == [] and f.read_text() == src
+    f.write_text(src.replace("      - dyngrasp/", "      - dyngraspX/"))
+    with pytest.raises(ValueError, match="list no library file"):
+        layers.write_stage_deps(f)
+
+
+def test_command_modules_are_the_python_m_library_modules():
+    cmd = "python -m dyngrasp.infra.stagerun x -- python -m pytest && python -m dyngrasp"
+    assert layers.command_modules(cmd) == ["dyngrasp.infra.stagerun", "dyngrasp"]
 
 
 def test_stage_entry_points_are_what_the_command_runs():

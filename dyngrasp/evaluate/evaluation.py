@@ -461,10 +461,9 @@ SELECTION_COMPARISONS = {"refinement": "ours_argmax", "onpolicy": "ours_round0"}
 """Each addition of ``ours`` the development set judges, and the method without it."""
 
 
-def _method_rates(df: pd.DataFrame, methods) -> dict:
-    """Each method's :func:`_rate` over the rows of ``df``."""
-    by = dict(tuple(df.groupby("method")))
-    return {m: _rate(by.get(m, df.iloc[:0])) for m in methods}
+def _method_rates(by_method: dict[str, pd.DataFrame], methods, empty: pd.DataFrame) -> dict:
+    """Each method's :func:`_rate` over its rows in ``by_method`` (``empty`` for a method without rows)."""
+    return {m: _rate(by_method.get(m, empty)) for m in methods}
 
 
 def planner_selection(cfg: EvalConfig, trials: int, max_objects: int = 0, n_workers: int = 0, progress: bool = True,
@@ -509,8 +508,8 @@ def planner_selection(cfg: EvalConfig, trials: int, max_objects: int = 0, n_work
     empty = df_p.iloc[:0]
     out = {"n_placements": int(len(by.get("ours", empty))), "cem_iterations": int(cfg.cem_iterations),
            "sets": {which: {"n_placements": int(len(per.get(which, {}).get("ours", empty))),
-                            **_method_rates(df_p[df_p["test_set"] == which], SELECTION_METHODS)} for which in dev},
-           **_method_rates(df_p, SELECTION_METHODS), "comparisons": {}}
+                            **_method_rates(per.get(which, {}), SELECTION_METHODS, empty)} for which in dev},
+           **_method_rates(by, SELECTION_METHODS, empty), "comparisons": {}}
     for name, without in SELECTION_COMPARISONS.items():
         pc = paired_change(by[without], by["ours"], key=key, outcome="success")
         per_set = {which: paired_change(per.get(which, {}).get(without, empty), per.get(which, {}).get("ours", empty),

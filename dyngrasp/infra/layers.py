@@ -2,9 +2,11 @@
 
 A module imports only from its own layer or from those below it (:data:`LAYERS`, bottom first); the
 graph has no cycles; no module imports another module's ``_private`` name. ``tests/test_layers.py``
-checks all three, and that each ``dvc.yaml`` stage lists, as ``deps``, the layer folders that its
-notebook or script reaches. ``python -m dyngrasp.infra.layers`` prints the graph by layer and the
-folders each stage needs.
+checks all three, and that each ``dvc.yaml`` stage lists, as ``deps``, exactly the library files
+that its notebook, script or ``python -m`` command reaches (:func:`stage_files`), so that a change
+re-runs the stages that run the changed code and no others. ``python -m dyngrasp.infra.layers``
+prints the graph by layer; ``--stage-deps`` the files each stage needs; ``--write-stage-deps``
+writes them into ``dvc.yaml``.
 """
 from __future__ import annotations
 
@@ -40,10 +42,8 @@ def rank(module: str) -> int:
     return dict(LAYERS)[layer_of(module)]
 
 
-def layer_folder(module: str) -> str:
-    """The dvc dependency folder of a module's top-level layer package (``dyngrasp/sim``), or its file."""
-    top = module.removeprefix("dyngrasp.").split(".")[0]
-    return f"dyngrasp/{top}" if (PACKAGE_DIR / top).is_dir() else f"dyngrasp/{top}.py"
+# files of the package that a module reads (not imports): a stage that runs the module depends on them
+PACKAGE_DATA: dict[str, tuple[str, ...]] = {"dyngrasp.report.published": ("dyngrasp/report/published.yaml",)}
 
 
 def module_files(root: Path = PACKAGE_DIR) -> dict[str, Path]:
@@ -190,15 +190,68 @@ def code_of(path: Path) -> str:
     return path.read_text()
 
 
-def stage_folders(entry_points: list[Path], root: Path = PACKAGE_DIR) -> set[str]:
-    """The layer folders (``dyngrasp/sim`` ...) that running ``entry_points`` (notebooks, scripts) may import."""
+def command_modules(cmd: str) -> list[str]:
+    """The library modules a stage command runs as ``python -m dyngrasp...``."""
+    w = str(cmd).split()
+    return [b for a, b in zip(w, w[1:]) if a == "-m" and (b == "dyngrasp" or b.startswith("dyngrasp."))]
+
+
+def stage_files(entry_points: list[Path], cmd: str = "", root: Path = PACKAGE_DIR) -> list[str]:
+    """The library files (repository paths, sorted) that running ``entry_points`` (notebooks, scripts)
+    and the ``python -m`` modules of ``cmd`` may execute or read: every module in the closure of their
+    imports, the package's ``__init__.py`` and the modules' :data:`PACKAGE_DATA`."""
     modules, edges = graph(root)
-    starts = []
+    starts = command_modules(cmd)
     for p in entry_points:
         starts += [e.target for e in imports_of(str(p), code_of(p), modules)]
         if p.suffix == ".py" and p.resolve().is_relative_to(root):
             starts.append(".".join(p.resolve().relative_to(root.parent).with_suffix("").parts))
-    return {layer_folder(m) for m in closure(starts, edges)}
+    reached = closure(starts, edges)
+    files = {modules["dyngrasp"].relative_to(root.parent).as_posix()}  # importing any module runs it
+    files |= {modules[m].relative_to(root.parent).as_posix() for m in reached}
+    files |= {f for m in reached for f in PACKAGE_DATA.get(m, ())}
+    return sorted(files)
+
+
+def stage_deps(dvc_yaml: Path = REPO_ROOT / "dvc.yaml") -> dict[str, list[str]]:
+    """Each ``dvc.yaml`` stage's :func:`stage_files`."""
+    import yaml
+
+    stages = yaml.safe_load(Path(dvc_yaml).read_text())["stages"]
+    return {name: stage_files(stage_entry_points(st), st.get("cmd", "")) for name, st in stages.items()}
+
+
+def write_stage_deps(dvc_yaml: Path = REPO_ROOT / "dvc.yaml") -> list[str]:
+    """Rewrite the library entries (``- dyngrasp/...``) of each stage's ``deps`` in ``dvc_yaml`` as its
+    :func:`stage_deps`, in place of the first of them (the other lines, comments included, stay).
+    Returns the names of the stages whose entries changed.
+
+    Raises:
+        ValueError: a stage lists no library file to replace.
+    """
+    path = Path(dvc_yaml)
+    want = stage_deps(path)
+    out: list[str] = []
+    had: dict[str, list[str]] = {}
+    stage, in_deps = None, False
+    for line in path.read_text().splitlines(keepends=True):
+        body = line.rstrip("\n")
+        indent = len(body) - len(body.lstrip(" "))
+        if indent == 2 and body.rstrip().endswith(":"):  # a stage's name under ``stages:``
+            stage, in_deps = body.strip()[:-1], False
+        elif indent == 4 and body.strip():  # one of the stage's keys
+            in_deps = body.strip().startswith("deps:")
+        if stage in want and in_deps and body.strip().startswith("- dyngrasp/"):
+            if stage not in had:  # the first library entry: the whole list goes here
+                out += [f"      - {f}\n" for f in want[stage]]
+            had.setdefault(stage, []).append(body.strip()[2:].strip())
+            continue
+        out.append(line)
+    missing = sorted(set(want) - set(had))
+    if missing:
+        raise ValueError(f"{path}: stages {', '.join(missing)} list no library file (- dyngrasp/...) in their deps")
+    path.write_text("".join(out))
+    return [name for name in want if sorted(had[name]) != want[name]]
 
 
 def stage_entry_points(stage: dict) -> list[Path]:
@@ -211,16 +264,17 @@ def stage_entry_points(stage: dict) -> list[Path]:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m dyngrasp.infra.layers", description=__doc__.split("\n")[0])
-    ap.add_argument("--stage-deps", action="store_true", help="the layer folders each dvc.yaml stage needs")
+    ap.add_argument("--stage-deps", action="store_true", help="the library files each dvc.yaml stage needs")
+    ap.add_argument("--write-stage-deps", action="store_true", help="write them into dvc.yaml's deps")
     args = ap.parse_args(argv)
     modules, edges = graph()
+    if args.write_stage_deps:
+        changed = write_stage_deps()
+        print(f"dvc.yaml: library deps rewritten for {', '.join(changed) or 'no stage (all were right)'}")
+        return 0
     if args.stage_deps:
-        import yaml
-
-        stages = yaml.safe_load((REPO_ROOT / "dvc.yaml").read_text())["stages"]
-        for name, st in stages.items():
-            entry = stage_entry_points(st)
-            print(f"{name}: {sorted(stage_folders(entry))}")
+        for name, files in stage_deps().items():
+            print(f"{name}: {len(files)} files\n  " + "\n  ".join(files))
         return 0
     by_layer: dict[str, list[str]] = {}
     for m in modules:

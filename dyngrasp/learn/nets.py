@@ -109,19 +109,22 @@ class DGQNN(_Normalised):
     """
 
     n_classes = 2  # output logits: failure, success
+    image_width = 48  # the image stream's features per image (what :meth:`image_features` returns)
+    action_width = 64  # the action stream's
 
     def __init__(self, dropout: float = 0.5, view_cell_m: float = 0.0):
         super().__init__(N_ACTION, view_cell_m)
         self.image = nn.Sequential(
             nn.Conv2d(1, 8, 5, padding=2), nn.ReLU(), nn.MaxPool2d(2),    # 8 x 12 x 16
             nn.Conv2d(8, 16, 3, padding=1), nn.ReLU(), nn.MaxPool2d(2),   # 16 x 6 x 8
-            nn.Flatten(), nn.Linear(16 * 6 * 8, 48), nn.ReLU(),
+            nn.Flatten(), nn.Linear(16 * 6 * 8, self.image_width), nn.ReLU(),
         )
         self.action = nn.Sequential(
-            nn.Linear(N_ACTION + N_GESTURES, 64), nn.ReLU(), nn.Linear(64, 64), nn.ReLU(),
+            nn.Linear(N_ACTION + N_GESTURES, self.action_width), nn.ReLU(),
+            nn.Linear(self.action_width, self.action_width), nn.ReLU(),
         )
         self.head = nn.Sequential(
-            nn.Linear(48 + 64, 96), nn.ReLU(), nn.Dropout(dropout), nn.Linear(96, 2),
+            nn.Linear(self.image_width + self.action_width, 96), nn.ReLU(), nn.Dropout(dropout), nn.Linear(96, self.n_classes),
         )
 
     def forward(self, depth: torch.Tensor, actions: torch.Tensor, gesture: torch.Tensor) -> torch.Tensor:
@@ -133,7 +136,7 @@ class DGQNN(_Normalised):
 
     @torch.no_grad()
     def image_features(self, depth) -> torch.Tensor:
-        """The image stream's output (1, 48) for one raw depth image (24, 32) [m]: what
+        """The image stream's output (1, :attr:`image_width`) for one raw depth image (24, 32) [m]: what
         :meth:`predict` computes for it, kept by a caller that scores the same image again."""
         if self.training:
             self.eval()
@@ -155,7 +158,7 @@ class DGQNN(_Normalised):
         a = torch.as_tensor(np.asarray(actions, np.float32))
         g = torch.as_tensor(np.asarray(gesture, np.int64))
         if features is not None:
-            if tuple(features.shape) != (1, self.image[-2].out_features):
+            if tuple(features.shape) != (1, self.image_width):
                 raise ValueError(f"features must be one image's image_features, got shape {tuple(features.shape)}")
             feat = features.expand(a.shape[0], -1)
         elif np.ndim(depth) == 2:

@@ -218,24 +218,19 @@ def fig7(panels: dict, trials: pd.DataFrame):
     ycb = trials[trials["test_set"] == "ycb"] if "test_set" in trials else trials
     ours = ycb[(ycb["method"] == "ours") & ycb["gesture"].notna()]
     static = ycb[ycb["method"] == "static"]
-    data, labels, held = [], [], []
+    data, labels = [], []
     for g in GESTURE_ORDER:
         dg = ours[ours["gesture"] == g]
         d = dg["q1_after_lift"].dropna()
         if len(d):
-            data.append(d.to_numpy()); labels.append(f"ours\n{_label(g)}\n(n={len(d)})")
-            held.append(int(dg.loc[d.index, "success"].astype(bool).sum()) if "success" in dg else None)
+            data.append(d.to_numpy()); labels.append(f"ours\n{_label(g)}\n(n={len(d)}){_held(dg, d)}")
     n_executed = len(data)
     if len(static):  # executed like ours (after the lift), and as planned: the two apart
         for col, what in (("q1_after_lift", "executed"), ("static_q1", "planned")):
             d = static[col].dropna() if col in static else pd.Series(dtype=float)
             if len(d):
-                k = (f"\n{int(static.loc[d.index, 'success'].astype(bool).sum())} held"
-                     if what == "executed" and "success" in static else "")
+                k = _held(static, d) if what == "executed" else ""
                 data.append(d.to_numpy()); labels.append(f"static\n{what}\n(n={len(d)}){k}")
-    for i, (d, k) in enumerate(zip(data[:n_executed], held)):  # held: the trial's outcome, not Q1 > 0
-        if k is not None:
-            labels[i] += "\nnone held" if k == 0 else f"\n{k} held" + (", Q1 0" if not np.any(d > 0) else "")
     if data:
         ax.boxplot(data, tick_labels=labels, showmeans=True)
         if len(data) > n_executed + 1:
@@ -252,6 +247,15 @@ def fig7(panels: dict, trials: pd.DataFrame):
     return fig
 
 
+def _held(rows: pd.DataFrame, q1: pd.Series) -> str:
+    """An executed Q1 box's count of held trials: by the trial's outcome (``success``), not by Q1 > 0
+    (a held grasp can have Q1 0); empty when ``rows`` has no outcome."""
+    if "success" not in rows:
+        return ""
+    k = int(rows.loc[q1.index, "success"].astype(bool).sum())
+    return "\nnone held" if k == 0 else f"\n{k} held" + (", Q1 0" if not np.any(q1.to_numpy() > 0) else "")
+
+
 # --------------------------------------------------------------------------- Figure 9
 
 def fig9(curve: pd.DataFrame, panels: dict, dynamic_q1: float | None, n_dynamic: int):
@@ -260,8 +264,9 @@ def fig9(curve: pd.DataFrame, panels: dict, dynamic_q1: float | None, n_dynamic:
     the static and the dynamic grasp rendered (their friction stated)."""
     tan30 = float(published.value("prism_static_force_closure_mu"))
     paper_q1 = float(published.value("prism_dynamic_q1"))
-    fig = plt.figure(figsize=(15, 4.4))
-    gs = fig.add_gridspec(1, 3, width_ratios=[1.2, 1, 1])
+    # the renders (4:3) as wide as their height allows, the legend under all three panels
+    fig = plt.figure(figsize=(14, 4.4), layout="constrained")
+    gs = fig.add_gridspec(1, 3, width_ratios=[1, 1.3, 1.3])
     ax = fig.add_subplot(gs[0])
     ax.plot(curve["mu"], curve["q1_inclined_faces"], "k--", label="4 contacts on the inclined faces")
     ax.plot(curve["mu"], curve["q1_static"], "o-", label="static planner, best grasp")
@@ -269,8 +274,8 @@ def fig9(curve: pd.DataFrame, panels: dict, dynamic_q1: float | None, n_dynamic:
     top = max(float(np.nanmax(curve[["q1_inclined_faces", "q1_static"]].to_numpy())), paper_q1,
               dynamic_q1 or 0.0) * 1.25 + 1e-3
     ax.set_ylim(0, top)
-    ax.annotate(r"$\mu = \sqrt{3}/3$", xy=(tan30, 0.55 * top), xytext=(6, 0), textcoords="offset points",
-                color="grey", fontsize=9, rotation=90, va="center")
+    ax.annotate(r"$\mu = \sqrt{3}/3$", xy=(tan30, 0.3 * top), xytext=(-4, 0), textcoords="offset points",
+                color="grey", fontsize=9, rotation=90, va="center", ha="right")
     mus = (panels.get("ours", (None, {}))[1] or {}).get("mu") or []
     if dynamic_q1 is not None and math.isfinite(dynamic_q1):
         # ours at the friction it was computed with: the simulation's per-contact mu (pads, phalanges, nails)
@@ -284,7 +289,6 @@ def fig9(curve: pd.DataFrame, panels: dict, dynamic_q1: float | None, n_dynamic:
     ax.axhline(paper_q1, color="C3", ls=":", lw=1, label=f"paper: dynamic Q1 = {paper_q1:g}")
     ax.set_xlabel(r"friction coefficient $\mu$ (all contacts)")
     ax.set_ylabel("Ferrari-Canny Q1")
-    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(0.0, -0.16), ncol=2)
     ax.set_title("A: the prism lying on the table", fontsize=10)
     for k, name in enumerate(("static", "ours")):
         a = fig.add_subplot(gs[1 + k])
@@ -298,11 +302,11 @@ def fig9(curve: pd.DataFrame, panels: dict, dynamic_q1: float | None, n_dynamic:
         what = "B: static plan (kinematic closure)" if name == "static" else "C: ours after the lift"
         if "executed_success" in m:
             done = "held" if m["executed_success"] else f"not held ({m.get('executed_failure', '')})"
-            what += f"; executed: {done}"
+            what += f"\nexecuted: {done}"
         a.set_title(f"{what}\nQ1 {m.get('q1', 0.0):.3f}, {m.get('n_contacts', 0)} contacts, {friction}\n"
-                    f"red: inward contact normals", fontsize=8)
-    fig.tight_layout()
-    fig.suptitle("Figure 9 analogue: dynamic against static grasps of a triangular prism", y=1.08)
+                    f"red: inward contact normals", fontsize=9)
+    fig.legend(*ax.get_legend_handles_labels(), fontsize=8, loc="outside lower center", ncol=2)
+    fig.suptitle("Figure 9 analogue: dynamic against static grasps of a triangular prism")
     return fig
 
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import textwrap
 from pathlib import Path
 
 import matplotlib.pyplot as plt
@@ -160,11 +161,12 @@ def reliability(curves: dict, title: str = ""):
     return fig
 
 
-def draw_spread_figure(spread: dict, labels: dict | None = None):
+def draw_spread_figure(spread: dict, labels: dict | None = None, wrap: int = 16):
     """Each method's success rate in every candidate draw (``evaluation.draw_spread``'s summary):
     the reported draw as a black diamond, the further draws as dots, one colour per set;
-    ``labels`` maps method names to the axis labels."""
-    labels = labels or {}
+    ``labels`` maps method names to the axis labels, wrapped at ``wrap`` characters so that
+    neighbouring tick labels do not overlap."""
+    labels = {m: textwrap.fill(t, wrap, break_on_hyphens=False) for m, t in (labels or {}).items()}
     methods = list(spread["methods"])
     fig, ax = plt.subplots(figsize=(6, 2.8))
     for i, m in enumerate(methods):
