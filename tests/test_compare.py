@@ -97,8 +97,9 @@ def test_the_published_rerun_on_another_machine_is_within_noise():
 def test_other_code_is_named(tmp_path):
     run = _copy_run(tmp_path / "run")
     lock = (run / "dvc.lock").read_text()
-    (run / "dvc.lock").write_text(lock.replace("path: dyngrasp/sim\n      hash: md5\n      md5: ",
-                                               "path: dyngrasp/sim\n      hash: md5\n      md5: 0", 1))
+    entry = "path: dyngrasp/sim/hand.py\n      hash: md5\n      md5: "  # a library file a stage runs
+    assert entry in lock
+    (run / "dvc.lock").write_text(lock.replace(entry, entry + "0", 1))
     ctx = compare.context(compare.Run(REPO), compare.Run(run))
     assert ctx[1].startswith("code: differs in stages")
 

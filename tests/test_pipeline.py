@@ -56,11 +56,22 @@ def test_dvc_repro_tiny(tmp_path):
     assert "up to date" in r.stdout, r.stdout
     # a re-run with the same parameters leaves the result metrics (and their hashes in dvc.lock) unchanged
     before = {f.name: f.read_bytes() for f in (copy / "metrics").glob("*.json")}
+    snap = tmp_path / "before"  # the run as it was, for the re-run checker below
+    for d in ("metrics", "timings"):
+        shutil.copytree(copy / d, snap / d)
+    shutil.copy(copy / "dvc.lock", snap / "dvc.lock")
     r = subprocess.run([os.path.join(venv_bin, "dvc"), "repro", "-f", "-s", "train_gsnn"], cwd=copy, env=env,
                        capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
     after = {f.name: f.read_bytes() for f in (copy / "metrics").glob("*.json")}
     assert after == before, [k for k in before if before[k] != after.get(k)]
+    # the re-run checker (make check) judges the smoke run and its re-run claim by claim: all the same
+    from dyngrasp.review import compare
+
+    judged = compare.compare(compare.Run(snap), compare.Run(copy))
+    assert {o.verdict for o in judged} <= {compare.SAME, compare.MISSING}, [
+        (o.claim.label, o.verdict) for o in judged if o.verdict not in (compare.SAME, compare.MISSING)]
+    assert sum(o.verdict == compare.SAME for o in judged) >= 20
     # the same stage pointed at a Dask LocalCluster by the executor param writes the same dataset bytes
     manifests = {k: (copy / "data" / k / "manifest.json").read_bytes() for k in ("grasps", "gestures")}
     params = yaml.safe_load((copy / "params.yaml").read_text())
