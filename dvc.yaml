@@ -32,6 +32,7 @@ stages:
       - dyngrasp/infra/timings.py
       - dyngrasp/report/__init__.py
       - dyngrasp/report/plotting.py
+      - dyngrasp/report/words.py
       - dyngrasp/sim/__init__.py
       - dyngrasp/sim/arm.py
       - dyngrasp/sim/geometry.py
@@ -107,6 +108,7 @@ stages:
       - dyngrasp/plan/planner.py
       - dyngrasp/report/__init__.py
       - dyngrasp/report/plotting.py
+      - dyngrasp/report/words.py
       - dyngrasp/sim/__init__.py
       - dyngrasp/sim/actions.py
       - dyngrasp/sim/arm.py
@@ -644,6 +646,7 @@ stages:
       - dyngrasp/report/plotting.py
       - dyngrasp/report/published.py
       - dyngrasp/report/published.yaml
+      - dyngrasp/report/results.py
       - dyngrasp/sim/__init__.py
       - dyngrasp/sim/actions.py
       - dyngrasp/sim/arm.py
@@ -830,6 +833,7 @@ stages:
       - dyngrasp/report/published.py
       - dyngrasp/report/published.yaml
       - dyngrasp/report/results.py
+      - dyngrasp/report/words.py
       - dyngrasp/review/__init__.py
       - dyngrasp/review/compare.py
       - dyngrasp/sim/__init__.py

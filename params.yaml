@@ -38,6 +38,7 @@ hand_study:                  # the hand stage's measurements (dyngrasp.hand_stud
   timestep_per_class: 60     # the same grasps at dt and dt/2, per size class (small, medium, large, thin)
   reach_objects: 50          # test50 objects grasped with reach_actions sampled actions each (what the hand can reach)
   reach_actions: 200
+  pinch_objects: 40          # small objects pinched with the precision gesture at 3 closures (the pinch's force)
   seed: 17
   n_workers: 2
 

@@ -1,18 +1,22 @@
 """How the hand's tendon-servo stiffness was chosen, and what moving the thumb forward does: on
 development grasps only (random training shapes and the YCB objects outside test50).
 
-    python benchmarks/hand_dev_selection.py [--per-class 50] [--ycb-per-object 3]
+    python benchmarks/hand_dev_selection.py [--per-class 50] [--ycb-per-object 3] [--pinch-objects 30]
                                             [--variant kp=1] [--variant kp=5] [--variant thumb_x=-0.02] ...
 
 Each variant edits a copy of ``assets/hand/hand.xml`` (``kp=K``: every flexor servo's ``kp`` times K;
 ``thumb_x=X``: the thumb base at x = X m along the palm; ``noslip=N``: ``N`` noslip iterations of
-the solver; several edits joined by commas) and runs,
+the solver; ``mcp_k=K``, ``pip_k=K``, ``dip_k=K``: that joint class's spring stiffness times K, in every
+finger; several edits joined by commas) and runs,
 with the pipeline's own code in a subprocess on that copy:
 
 * ``hand_study.timestep_agreement``: per size class (small, medium, large, thin), ``--per-class``
   random training shapes, half with a plausible action, half with one sampled in the paper's space,
   each labelled at the timestep and at half of it (the hand stage's check);
-* ``hand_study.plausible_trials`` on the 28 YCB development objects (``--ycb-per-object`` each).
+* ``hand_study.plausible_trials`` on the 28 YCB development objects (``--ycb-per-object`` each);
+* ``hand_study.pinch_force``: ``--pinch-objects`` random small objects pinched at table level with
+  the precision gesture at each of its closures, the normal force per side after the lift against
+  the force that friction needs to hold the largest push.
 
 It prints, per variant: success per class at the timestep, label agreement at half the timestep per
 class, and the YCB development success per gesture. Seeded: the same table on every run of one
@@ -38,7 +42,8 @@ SEED = 99
 
 
 def edit_hand(xml: str, variant: str) -> str:
-    """``hand.xml`` with the edits of ``variant`` (``kp=K``, ``thumb_x=X``, ``noslip=N``, comma-separated)."""
+    """``hand.xml`` with the edits of ``variant`` (``kp=K``, ``thumb_x=X``, ``noslip=N``, ``mcp_k=K``,
+    ``pip_k=K``, ``dip_k=K``; comma-separated)."""
     for part in filter(None, variant.split(",")):
         key, _, value = part.partition("=")
         if key == "kp":
@@ -49,16 +54,23 @@ def edit_hand(xml: str, variant: str) -> str:
             xml, n = re.subn(r'(<default class="(?:flexor|thumb_flexor)"><position )kp="([0-9.]+)"', scale, xml)
         elif key == "noslip":
             xml, n = re.subn(r'(<option [^>]*?)\s*/>', lambda m: f'{m.group(1)} noslip_iterations="{int(value)}"/>', xml, count=1)
+        elif key in ("mcp_k", "pip_k", "dip_k"):
+            k = float(value)
+
+            def stiffen(m):
+                return f'{m.group(1)}stiffness="{float(m.group(2)) * k:.4g}"'
+            xml, n = re.subn(rf'(<default class="{key[:3]}"><joint range="[^"]+" )stiffness="([0-9.]+)"', stiffen, xml)
         elif key == "thumb_x":
             xml, n = re.subn(r'<body name="thumb_base" pos="[^ ]+ ', f'<body name="thumb_base" pos="{float(value):.4f} ', xml)
         else:
-            raise SystemExit(f"unknown edit {key!r} in variant {variant!r}: expected kp=K, noslip=N or thumb_x=X")
+            raise SystemExit(f"unknown edit {key!r} in variant {variant!r}: expected kp=K, noslip=N, thumb_x=X, "
+                             "mcp_k=K, pip_k=K or dip_k=K")
         if not n:
             raise SystemExit(f"edit {part!r} matched nothing in hand.xml")
     return xml
 
 
-def worker(per_class: int, ycb_per_object: int) -> dict:
+def worker(per_class: int, ycb_per_object: int, pinch_objects: int) -> dict:
     """Run in the copy: the two development measurements, as one JSON-able dict."""
     from dyngrasp import config
     from dyngrasp.datasets.dataset import GenConfig
@@ -70,6 +82,9 @@ def worker(per_class: int, ycb_per_object: int) -> dict:
     for cls, g in ts.groupby("class"):
         out["classes"][cls] = {"n": int(len(g)), "success": float(g.dt_success.mean()),
                                "agreement_half_dt": float((g.dt_success == g.half_dt_success).mean())}
+    pf = hand_study.pinch_force(cfg, pinch_objects, SEED, n_workers=2, progress=False) if pinch_objects else None
+    if pf is not None:
+        out["pinch"] = hand_study.pinch_force_summary(pf, cfg, hand_study.pad_friction())
     if ycb_per_object:
         pl = hand_study.plausible_trials(cfg, 0, 28, ycb_per_object, SEED, n_workers=2, progress=False)
         out["ycb_dev"] = {"n": int(len(pl)), "success": float(pl.success.mean()),
@@ -77,7 +92,7 @@ def worker(per_class: int, ycb_per_object: int) -> dict:
     return out
 
 
-def run_variant(variant: str, per_class: int, ycb_per_object: int) -> dict:
+def run_variant(variant: str, per_class: int, ycb_per_object: int, pinch_objects: int) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         shutil.copytree(ROOT / "dyngrasp", tmp / "dyngrasp", ignore=shutil.ignore_patterns("__pycache__"))
@@ -89,7 +104,8 @@ def run_variant(variant: str, per_class: int, ycb_per_object: int) -> dict:
         hand.write_text(edit_hand(hand.read_text(), variant))
         env = {**os.environ, "PYTHONPATH": str(tmp), "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
         r = subprocess.run([sys.executable, __file__, "--worker", "--per-class", str(per_class),
-                            "--ycb-per-object", str(ycb_per_object)], cwd=tmp, env=env, capture_output=True, text=True)
+                            "--ycb-per-object", str(ycb_per_object), "--pinch-objects", str(pinch_objects)],
+                           cwd=tmp, env=env, capture_output=True, text=True)
         if r.returncode:
             raise SystemExit(f"variant {variant!r} failed:\n{r.stderr[-3000:]}")
         return json.loads(r.stdout.strip().splitlines()[-1])
@@ -99,21 +115,23 @@ def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--per-class", type=int, default=50)
     ap.add_argument("--ycb-per-object", type=int, default=3)
+    ap.add_argument("--pinch-objects", type=int, default=30)
     ap.add_argument("--variant", action="append", default=None)
     ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
-    if a.per_class < 2 or a.ycb_per_object < 0:
-        ap.error("--per-class must be at least 2 and --ycb-per-object at least 0")
+    if a.per_class < 2 or a.ycb_per_object < 0 or a.pinch_objects < 0:
+        ap.error("--per-class must be at least 2, --ycb-per-object and --pinch-objects at least 0")
     if a.worker:
-        print(json.dumps(worker(a.per_class, a.ycb_per_object)))
+        print(json.dumps(worker(a.per_class, a.ycb_per_object, a.pinch_objects)))
         return
     variants = a.variant or ["kp=0.2", "kp=1", "kp=2", "thumb_x=-0.02"]
     print("variant | success per class at dt (small / medium / large / thin) | labels equal at dt/2 | "
-          "YCB development, plausible actions | wall time (ratio to the first variant)")
+          "YCB development, plausible actions | precision pinch of small objects: normal force per side after the lift "
+          "(median) at each q, needed, success | wall time (ratio to the first variant)")
     first = None
     for v in variants:
         t0 = time.perf_counter()
-        r = run_variant(v, a.per_class, a.ycb_per_object)
+        r = run_variant(v, a.per_class, a.ycb_per_object, a.pinch_objects)
         wall = time.perf_counter() - t0
         first = first or wall
         c = r["classes"]
@@ -123,7 +141,12 @@ def main(argv=None) -> None:
         y = r.get("ycb_dev")
         ycb = (f"{100 * y['success']:.1f} % of {y['n']} ("
                + ", ".join(f"{g} {100 * s:.0f} % of {n}" for g, (s, n) in y["by_gesture"].items()) + ")") if y else "-"
-        print(f"{v} | {succ} (n = {c[order[0]]['n']} each) | {agree} | {ycb} | {wall:.0f} s ({wall / first:.2f})",
+        pf = r.get("pinch")
+        pinch = (" / ".join(f"q {q}: {f:.2f} N" for q, f in pf["normal_force_per_side_by_q_n"].items())
+                 + f" (need {pf['normal_force_needed_n']:.2f} N); success "
+                 + " / ".join(f"{100 * v:.0f} %" for v in pf["success_by_q"].values()) + f" (n = {pf['n_objects']} each)"
+                 ) if pf else "-"
+        print(f"{v} | {succ} (n = {c[order[0]]['n']} each) | {agree} | {ycb} | {pinch} | {wall:.0f} s ({wall / first:.2f})",
               flush=True)
 
 

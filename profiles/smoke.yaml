@@ -15,7 +15,7 @@ train:
 planner_benchmark: {plans: 2, objects: 1, dev_objects: 1, static_plans: 1}
 hand_study: {n_shapes: 1, n_ycb: 1, per_object: 1, agreement_episodes: 2, card_placements: 1, card_actions: 2,
              prism_actions: 2, n_workers: 0, gallery_tries: 1,
-             closing_shapes: 1, timestep_per_class: 1, reach_objects: 1, reach_actions: 2}
+             closing_shapes: 1, timestep_per_class: 1, reach_objects: 1, reach_actions: 2, pinch_objects: 1}
 hardware_twin: {objects: [d_cups], placements: 1,
                 levels: {calibration_mm: [0, 10], calibration_deg: [0, 4], depth_noise_mm: [0, 4], arm_latency: [0, 200],
                          arm_pose_error_mm: [0, 10], hand_strength: [1.0, 0.4]}}

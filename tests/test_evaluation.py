@@ -1,5 +1,6 @@
 """Evaluation: Wilson intervals, deterministic trials, the same placements for all methods (the
 command line: tests/test_cli.py)."""
+import math
 from dataclasses import replace
 
 import numpy as np
@@ -69,7 +70,11 @@ def test_summary_has_rates_intervals_and_per_object_results(cfg):
     assert "Liu et al. (2019)" in set(t3["method"])
     md = results.table3_markdown(t3)
     assert "| centroid heuristic | re-run here (test CPU) |" in md
-    assert "| Liu et al. (2019) | published (not re-run) | 0.23 | / | 3 s | 66.0 % |" in md
+    assert "| Liu et al. (2019) | published (not re-run) | 0.23 | / | / | 3 s | 66.0 % |" in md
+    # executed Q1 in the executed columns for every method, the static planner's planned Q1 apart
+    row = t3.set_index("method").loc["centroid heuristic"]
+    assert row.q1_all == m["q1_after_lift_mean"] and math.isnan(row.q1_planned_ycb)
+    assert "Q1 planned" in " ".join(results.TABLE3_COLUMNS) and "Q1 executed" in results.TABLE3_COLUMNS[2]
     assert "3.0000" not in md
 
 

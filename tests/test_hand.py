@@ -218,6 +218,38 @@ def test_pinch_geometry_measures_where_the_pads_face():
     assert hand_study.pinch_summary(fake, facing_deg=5.0)["facing_q"] == []
 
 
+def test_pinch_force_reads_the_squeeze_and_its_requirement():
+    """The pinch-force study places each closure's own pinch point at the object, reads the normal
+    forces on a held object (both sides positive, thumb against fingers), and its summary needs
+    push / (2 mu) per side; a bad count is refused."""
+    import pandas as pd
+    import pytest
+
+    from dyngrasp import config
+    from dyngrasp.datasets.dataset import GenConfig
+    from dyngrasp.studies import hand_study
+
+    cfg = GenConfig.from_params(config.load_params(), "grasp")
+    lo, hi = hand_study.pinch_point(0.6), hand_study.pinch_point(1.0)
+    assert lo[2] < hi[2] < 0.0  # the pinch rises toward the palm as the precision gesture closes
+    assert 1.0 <= hand_study.pad_friction() <= 1.5
+    df = hand_study.pinch_force(cfg, 2, seed=5, n_workers=0, progress=False)
+    assert len(df) == 2 * len(hand_study.PINCH_FORCE_QS) and set(df.q) == set(hand_study.PINCH_FORCE_QS)
+    held = df[df.held_after_lift]
+    assert len(held) and (held.thumb_normal_n > 0).all() and (held.fingers_normal_n > 0).all()
+    assert (df[~df.held_after_lift].failure.isin(["not_lifted", "dropped_during_lift"])).all()
+    s = hand_study.pinch_force_summary(df, cfg, pad_friction=1.25)
+    assert s["normal_force_needed_n"] == cfg.episode.push_force_max / 2.5 and s["n"] == len(df)
+    fake = pd.DataFrame({"i": [0, 0], "q": [0.6, 1.0], "held_after_lift": [True, True], "success": [False, True],
+                         "thumb_normal_n": [0.5, 3.0], "fingers_normal_n": [0.6, 2.5], "index_force_n": [8.0, 40.0],
+                         "index_shortfall_m": [0.0004, 0.002]})
+    fs = hand_study.pinch_force_summary(fake, cfg, pad_friction=1.0)
+    assert fs["normal_force_per_side_by_q_n"] == {"0.6": 0.5, "1": 2.5} and fs["normal_force_per_side_median_n"] == 1.5
+    assert fs["success_by_q"] == {"0.6": 0.0, "1": 1.0}
+    with pytest.raises(ValueError):
+        hand_study.pinch_force(cfg, 0, seed=5)
+
+
 def test_unstable_count_covers_the_reach_episodes():
     import pandas as pd
 
@@ -257,6 +289,12 @@ def test_the_hand_selection_benchmark_edits_what_it_names():
     assert '<default class="thumb_flexor"><position kp="8000"' in out
     assert '<body name="thumb_base" pos="-0.0200 0.018 -0.002"' in out
     assert mod.edit_hand(xml, "kp=1") == xml  # the model as it is
+    springs = mod.edit_hand(xml, "dip_k=3,pip_k=1.5")  # every finger's distal and middle joint springs, not the thumb's
+    assert '<default class="dip"><joint range="0 1.6" stiffness="0.0666"/>' in springs
+    assert '<default class="pip"><joint range="0 1.9" stiffness="0.0468"/>' in springs
+    assert '<default class="mcp"><joint range="0 1.7" stiffness="0.0387"/>' in springs
+    assert '<default class="thumb_ip"><joint range="0 1.2" stiffness="0.035"/>' in springs
+    assert mod.edit_hand(xml, "mcp_k=1") == xml
     with pytest.raises(SystemExit, match="unknown edit"):
         mod.edit_hand(xml, "stiffness=2")
 

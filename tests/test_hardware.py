@@ -378,7 +378,7 @@ def test_a_tolerance_needs_a_significant_paired_loss_and_an_inert_perturbation_i
         "x": {"0": same, "1": noisy, "2": r, "3": noisy},   # level 2 costs grasps: tolerated up to 1
         "latency": {"0": same, "100": same, "200": same},    # nothing changed: inert
         "noise": {"0": same, "1": noisy}}}
-    assert robustness.tolerances(summary) == {"x": 1.0, "latency": 200.0, "noise": 1.0}
+    assert robustness.tolerances(summary) == {"x": 1.0, "noise": 1.0}  # an inert perturbation has none
     assert robustness.effects(summary) == {"x": "costs grasps", "latency": "inert", "noise": "no significant loss"}
 
 

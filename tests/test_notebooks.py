@@ -50,7 +50,7 @@ TINY = {
     "00b_hand.ipynb": lambda tmp: tiny_params(tmp, {"hand_study": {
         "n_shapes": 2, "n_ycb": 1, "per_object": 1, "agreement_episodes": 2, "card_placements": 1, "card_actions": 2,
         "prism_actions": 2, "n_workers": 0, "gallery_tries": 1, "closing_shapes": 1, "timestep_per_class": 1,
-        "reach_objects": 1, "reach_actions": 2}}) | {
+        "reach_objects": 1, "reach_actions": 2, "pinch_objects": 1}}) | {
         "plots_dir": str(tmp / "plots"), "fig_dir": str(tmp / "figures"),
         "metrics_file": str(tmp / "metrics" / "hand.json"),
     },

@@ -74,3 +74,26 @@ def test_fig7_q1_panel_counts_held_trials_by_outcome_not_by_q1():
     assert any(t.startswith("ours\nprecision\n(n=1)\n1 held, Q1 0") for t in labels)
     assert "static\nexecuted\n(n=1)\n1 held" in labels and "static\nplanned\n(n=1)" in labels
     plotting.close(fig)
+
+
+def test_table3_figure_keeps_every_text_inside_its_cell():
+    """Table 3's image: wrapped column labels and cell texts each fit in their cell (matplotlib's
+    renderer gives both extents), so no label runs into its neighbour."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from dyngrasp.report import figures, results
+
+    cells = [["ours (GSNN + DGQNN + CEM)", "re-run here (AMD EPYC, 2 cores)", "0.18 [0.16, 0.20]", "0.18", "/",
+              "0.017 s", "78.8 % [74, 82] (n=400)", "51.2 % [40, 62] (n=80)"],
+             ["paper (ours)", "published (not re-run)", "0.31", "/", "/", "0.41 s", "92.0 %", "100.0 %"]]
+    fig = figures.table3_figure(cells, results.TABLE3_COLUMNS)
+    fig.canvas.draw()
+    r = fig.canvas.get_renderer()
+    tab = fig.axes[0].tables[0]
+    for (row, col), cell in tab.get_celld().items():
+        box, text = cell.get_window_extent(r), cell.get_text().get_window_extent(r)
+        assert text.width <= box.width + 1 and text.height <= box.height + 1, (row, col, cell.get_text().get_text())
+    plt.close(fig)

@@ -109,14 +109,17 @@ def test_hand_section_shows_every_acceptance_row(tmp_path):
            {"measure": "precision: smallest tip gap with the pads facing each other [m]", "value": 0.0399, "n": 21,
             "target": 0.03, "verdict": "not reached"},
            {"measure": "labels equal at half the timestep: small", "value": 1.0, "n": 60, "target": 0.95,
-            "verdict": "no successes"}]
+            "verdict": "no successes"},
+           {"measure": "precision pinch of small objects: normal force per side, held after the lift (median) [N]",
+            "value": 0.598, "n": 71, "target": 2.0833, "verdict": "not reached"}]
     (tmp_path / "metrics").mkdir()
     (tmp_path / "metrics" / "hand.json").write_text(json.dumps({"acceptance": acc}))
     md = results.hand_section(tmp_path)
-    assert "0 of 3 criteria reached" in md
+    assert "0 of 4 criteria reached" in md
     assert "| cards: sampled-action success | 3.3 % | 3000 | 5.0 % | not reached |" in md
     assert "| 4.0 cm | 21 | 3.0 cm | not reached |" in md
     assert "| 100.0 % | 60 | 95.0 % | no successes |" in md
+    assert "| 0.60 N | 71 | 2.08 N | not reached |" in md  # a force in newtons, not a fraction
     assert results.hand_section(tmp_path / "nothing") == ""
     committed = json.loads((REPO / "metrics" / "hand.json").read_text())["acceptance"]
     assert results.hand_section(REPO) in (REPO / "RESULTS.md").read_text()
@@ -210,7 +213,7 @@ def test_published_numbers_live_in_one_file():
 
 
 # wall-time keys (simulated durations, "sim_", are results: deterministic)
-TIMING_KEY = re.compile(r"(wall|(?<!sim_)time_s$|_per_s|per_s_|planning_time|samples_per|train_s$|_ms$|^median_s$|^p95_s$)")
+TIMING_KEY = re.compile(r"(wall|(?<!sim_)time_s$|_per_s(?![a-z])|per_s_|planning_time|samples_per|train_s$|_ms$|^median_s$|^p95_s$)")
 
 
 def _keys(d, prefix=""):
@@ -421,3 +424,33 @@ def test_the_draw_spread_is_reported_from_its_numbers(tmp_path):
     assert "On the thin objects, over 3 candidate draws of the same placements: " in text
     (tmp_path / "metrics" / "evaluation.json").write_text(json.dumps({}))
     assert results.draw_spread_section(tmp_path) == ""
+
+
+DEVELOPMENT_HISTORY = re.compile(r"\bissue #?\d+|\bcommit `?[0-9a-f]{7}|\bprevious (?:hand|version|commit|run)\b|"
+                                 r"\b(?:first|earlier|older) version\b|\bthis commit\b", re.IGNORECASE)
+"""Phrases of development history that paper-style text does not use."""
+
+
+def _report_texts(path: Path):
+    """Every markdown source and every text output of an executed notebook, with the cell index."""
+    nb = json.loads(path.read_text())
+    for i, c in enumerate(nb["cells"]):
+        if c["cell_type"] == "markdown":
+            yield i, "".join(c["source"])
+        for o in c.get("outputs", []):
+            yield i, "".join(o.get("text", ""))
+            for kind, v in o.get("data", {}).items():
+                if kind.startswith("text/"):
+                    yield i, "".join(v)
+
+
+def test_reports_and_results_read_without_development_history():
+    """RESULTS.md, the README and what the executed reports show are paper-style text: no issue
+    numbers, commits or earlier versions (a re-run's code version is named as code, not as history)."""
+    assert DEVELOPMENT_HISTORY.search("as in the previous version") and DEVELOPMENT_HISTORY.search("commit `0591b9f`")
+    assert not DEVELOPMENT_HISTORY.search("the committed run, code `0591b9f`")
+    found = [f"{p}: {m.group(0)!r}" for p in (REPO / "RESULTS.md", REPO / "README.md")
+             for m in DEVELOPMENT_HISTORY.finditer(p.read_text())]
+    for p in sorted((REPO / "reports").glob("*.ipynb")):
+        found += [f"{p.name} cell {i}: {m.group(0)!r}" for i, t in _report_texts(p) for m in DEVELOPMENT_HISTORY.finditer(t)]
+    assert not found, found

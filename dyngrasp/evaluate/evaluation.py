@@ -501,18 +501,22 @@ def planner_selection(cfg: EvalConfig, trials: int, max_objects: int = 0, n_work
     if df.empty:
         raise ValueError("planner selection: no development object could be built ("
                          + "; ".join(f"{s['object']}: {s['error']}" for s in skipped) + ")")
-    key = ("test_set", "object", "placement")
-    df_p = df.rename(columns={"trial": "placement"})
-    per = {which: dict(tuple(d.groupby("method"))) for which, d in df_p.groupby("test_set")}  # split once
-    by = dict(tuple(df_p.groupby("method")))
-    empty = df_p.iloc[:0]
+    key = PLACEMENT_KEY  # the same placement under two methods
+    per = {which: dict(tuple(d.groupby("method"))) for which, d in df.groupby("test_set")}  # split once
+    by = dict(tuple(df.groupby("method")))
+    empty = df.iloc[:0]
+
+    def rows(which: str) -> dict:
+        """The development set ``which``'s rows by method (none: no object of it was built)."""
+        return per.get(which, {})
+
     out = {"n_placements": int(len(by.get("ours", empty))), "cem_iterations": int(cfg.cem_iterations),
-           "sets": {which: {"n_placements": int(len(per.get(which, {}).get("ours", empty))),
-                            **_method_rates(per.get(which, {}), SELECTION_METHODS, empty)} for which in dev},
+           "sets": {which: {"n_placements": int(len(rows(which).get("ours", empty))),
+                            **_method_rates(rows(which), SELECTION_METHODS, empty)} for which in dev},
            **_method_rates(by, SELECTION_METHODS, empty), "comparisons": {}}
     for name, without in SELECTION_COMPARISONS.items():
         pc = paired_change(by[without], by["ours"], key=key, outcome="success")
-        per_set = {which: paired_change(per.get(which, {}).get(without, empty), per.get(which, {}).get("ours", empty),
+        per_set = {which: paired_change(rows(which).get(without, empty), rows(which).get("ours", empty),
                                         key=key, outcome="success")
                    for which in dev}
         out["comparisons"][name] = {"without": without, **pc,
@@ -611,7 +615,10 @@ def run_trials(jobs: list, n_workers: int = 0, progress: bool = True, executor: 
                                       client=client) for r in trial]
 
 
-TRIAL_KEY = ("test_set", "object", "trial", "method")
+PLACEMENT_KEY = ("test_set", "object", "trial")
+"""The columns that name a placement of :func:`evaluate` (every method is tried on each: ``trial`` is the
+placement's index on its object)."""
+TRIAL_KEY = (*PLACEMENT_KEY, "method")
 """The columns that name a trial row of :func:`evaluate` (with ``draw`` in :func:`draw_spread`'s rows)."""
 
 

@@ -317,10 +317,14 @@ def tolerances(summary: dict, alpha: float = TOLERANCE_ALPHA) -> dict:
     first one that costs grasps: more placements lost than gained against nominal, with the
     paired sign test's p below ``alpha``; None when even the smallest error tried costs grasps.
     Levels are ordered by their distance from nominal, so a summary read back from its JSON file
-    (keys sorted as text) gives the same answer. :func:`effects` says whether a tolerance means
-    anything: up to an inert perturbation's largest level nothing changed at all."""
+    (keys sorted as text) gives the same answer. An inert perturbation (:func:`effects`: no
+    placement changed its outcome at any level) has no tolerance: the study cannot show one, so it
+    is left out rather than given its largest level."""
     out = {}
+    eff = effects(summary, alpha)
     for axis, lv in summary["robustness"].items():
+        if eff[axis] == "inert":
+            continue
         ok = None
         for k, r in sorted(lv.items(), key=lambda kv: abs(float(kv[0]) - nominal_level(axis))):
             if _costs_grasps(r, alpha):

@@ -12,6 +12,7 @@ marked where it has one (from :mod:`dyngrasp.report.published`).
 from __future__ import annotations
 
 import math
+import textwrap
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -19,12 +20,9 @@ import pandas as pd
 
 from dyngrasp.report import published
 from dyngrasp.report.plotting import heatmap_grid, scale_bar
+from dyngrasp.report.words import readable
 
 GESTURE_ORDER = ("medium_wrap", "power", "precision")
-
-
-def _label(g: str) -> str:
-    return g.replace("_", " ")
 
 
 # --------------------------------------------------------------------------- Figure 2
@@ -43,7 +41,7 @@ def fig2(hand_panels: dict, grasp_panels: dict | None = None):
             ax.imshow(img)
             scale_bar(ax, meta.get("px_per_m"))
         ax.set_xticks([]); ax.set_yticks([])
-        ax.set_ylabel(_label(g), fontsize=11)
+        ax.set_ylabel(readable(g), fontsize=11)
         if i == 0:
             ax.set_title("empty hand, q = 1", fontsize=9)
         for j, shape in enumerate(shapes):
@@ -207,10 +205,10 @@ def fig7(panels: dict, trials: pd.DataFrame):
             scale_bar(ax, m.get("px_per_m"))
             if i == 0:
                 state = "held" if m.get("success") else f"best attempt, failed: {m.get('failure', '')}"
-                what = (f"thin object ({_label(m.get('gesture', ''))})" if pick == "card"
-                        else _label(m.get("gesture", "")))
+                what = (f"thin object ({readable(m.get('gesture', ''))})" if pick == "card"
+                        else readable(m.get("gesture", "")))
                 where = f" ({m['test_set']} set)" if m.get("test_set") else ""  # the best of any set: say which
-                ax.set_title(f"{letters.get(pick, '?')}: {what}\n{m.get('object', '')}{where}\n{state}", fontsize=8)
+                ax.set_title(f"{letters.get(pick, '?')}: {what}\n{readable(m.get('object', ''))}{where}\n{state}", fontsize=8)
             else:
                 ax.set_title(f"lifted 30 cm; Q1 {m.get('q1_after_lift', float('nan')):.2f}, "
                              f"{m.get('n_contacts', 0)} contacts", fontsize=7)
@@ -223,7 +221,7 @@ def fig7(panels: dict, trials: pd.DataFrame):
         dg = ours[ours["gesture"] == g]
         d = dg["q1_after_lift"].dropna()
         if len(d):
-            data.append(d.to_numpy()); labels.append(f"ours\n{_label(g)}\n(n={len(d)}){_held(dg, d)}")
+            data.append(d.to_numpy()); labels.append(f"ours\n{readable(g)}\n(n={len(d)}){_held(dg, d)}")
     n_executed = len(data)
     if len(static):  # executed like ours (after the lift), and as planned: the two apart
         for col, what in (("q1_after_lift", "executed"), ("static_q1", "planned")):
@@ -312,15 +310,24 @@ def fig9(curve: pd.DataFrame, panels: dict, dynamic_q1: float | None, n_dynamic:
 
 # --------------------------------------------------------------------------- Table 3
 
+TABLE3_HEADER_WRAP = 22
+"""Table 3's column labels are wrapped at this many characters (the cells keep one line each)."""
+
+
 def table3_figure(cells: list[list[str]], columns) -> plt.Figure:
     """Table 3 as an image (published and re-run rows in different shades)."""
-    fig, ax = plt.subplots(figsize=(15, 0.3 * (len(cells) + 1)))
+    header = [textwrap.fill(c, TABLE3_HEADER_WRAP) for c in columns]
+    n_head = max(h.count("\n") + 1 for h in header)
+    fig, ax = plt.subplots(figsize=(17, 0.3 * (len(cells) + n_head)))
     ax.set_axis_off()
-    tab = ax.table(cellText=cells, colLabels=list(columns), cellLoc="left", bbox=[0, 0, 1, 1])
+    # the header row as tall as its wrapped labels, every other row one line
+    tab = ax.table(cellText=cells, colLabels=header, cellLoc="left", bbox=[0, 0, 1, 1])
     tab.auto_set_font_size(False)
     tab.set_fontsize(8)
     tab.auto_set_column_width(list(range(len(columns))))
+    unit = 1.0 / (len(cells) + n_head)
     for (r, _), cell in tab.get_celld().items():
+        cell.set_height(unit * (n_head if r == 0 else 1))
         if r == 0:
             cell.set_facecolor("#dddddd")
         elif "published" in cells[r - 1][1]:

@@ -245,15 +245,21 @@ def data_rows(s: Sources) -> list[Row]:
     px, py = (100 * v for v in published.value("heatmap_best_cell_m"))
     if cell:
         d_paper, d_c = math.hypot(cell[0] - px, cell[1] - py), math.hypot(*cell)
-        near = d_paper <= 1.5 * 100 * step and d_paper < d_c  # near the paper's cell, not just the centroid
-        verdict = (f"within {d_paper:.1f} cm of the paper's cell" if near else
-                   f"{d_paper:.1f} cm from the paper's cell; " +
-                   ("away from the centroid" if d_c and d_c > 1.0 else "at the centroid"))
-        n_cells = s.get("metrics/data.json", "heatmap_n_cells")
-        verdict += (f"; the maximum of {n_cells} cells of {trials} trials each (a noisy maximum)" if n_cells
-                    else f"; the maximum over cells of {trials} trials each (a noisy maximum)")
+        tied = s.get("metrics/data.json", "heatmap_best_cells_tied") or 1
+        best = s.get("metrics/data.json", "heatmap_best_success")
+        if tied > 1:  # the shown cell is one of several at the maximum: where "the" best cell lies is not measured
+            verdict = (f"{tied} cells share the maximum ({round(best * trials)} of {trials} trials each), so no single "
+                       f"best cell is measured at this trial count; the one shown (the first of them) is {d_paper:.1f} cm "
+                       "from the paper's cell")
+        else:
+            near = d_paper <= 1.5 * 100 * step and d_paper < d_c  # near the paper's cell, not just the centroid
+            verdict = (f"within {d_paper:.1f} cm of the paper's cell" if near else
+                       f"{d_paper:.1f} cm from the paper's cell; " +
+                       ("away from the centroid" if d_c and d_c > 1.0 else "at the centroid"))
+            verdict += f"; the maximum over cells of {trials} trials each (a noisy maximum)"
         rows.append(Row(f"Figure 4E best cell ({1000 * step:.0f} mm grid, {trials} trials per cell; paper 2 mm, 20)",
-                        f"({px:.1f}, {py:.1f}) cm", f"({cell[0]:.1f}, {cell[1]:.1f}) cm", "",
+                        f"({px:.1f}, {py:.1f}) cm",
+                        f"({cell[0]:.1f}, {cell[1]:.1f}) cm" + (f", one of {tied} tied" if tied > 1 else ""), "",
                         NOT_COMPARABLE, "a coarser grid with fewer trials than the paper's: " + verdict,
                         "metrics/data.json: heatmap_best_cell_cm", "dvc repro generate_data"))
     return rows
@@ -269,7 +275,8 @@ def planning_rows(s: Sources) -> list[Row]:
         v = s.get(f, key)
         p = published.value(claim)
         kind, verdict = _time_verdict(v, p, cpu)
-        rows.append(Row(f"{label} (median, {cpu})", f"{1000 * p:.0f} ms", f"{1000 * v:.1f} ms" if _ok(v) else "not measured",
+        rows.append(Row(f"{label} (median, {cpu})", f"{1000 * p:.0f} ms",
+                        f"{1000 * v:.1f} ms{_plans(s.get(f, 'n_plans'))}" if _ok(v) else "not measured",
                         "", kind, verdict, f"{f}: {key}", "dvc repro planner_benchmark"))
     # the artifact's own target, on test-like images and inside the evaluation's worker processes
     target, target95 = s.get(f, "target_s"), s.get(f, "target_p95_s")
@@ -279,20 +286,27 @@ def planning_rows(s: Sources) -> list[Row]:
              f"Planning time inside the evaluation, test objects (median / p95, {s.get('timings/evaluation.json', 'n_workers')} "
              f"workers, {s.get('timings/evaluation.json', 'cpu') or 'this CPU'})")):
         med, p95 = s.get(rel, med_key), s.get(rel, p95_key)
+        n = s.get(f, "dev.n_plans") if rel == f else s.get("metrics/evaluation.json", "methods.ours.overall.n_trials")
         ok = _ok(med) and _ok(p95)
         tgt = f"{1000 * target:.0f} ms / {1000 * target95:.0f} ms" if _ok(target) and _ok(target95) else "n/a"
         verdict = ("not measured" if not ok or tgt == "n/a" else
                    f"this artifact's target {tgt}: " + ("met" if med <= target and p95 <= target95 else
                                                          "median met, p95 not met" if med <= target else "not met"))
-        rows.append(Row(label, "(no paper value)", f"{1000 * med:.1f} ms / {1000 * p95:.1f} ms" if ok else "not measured",
+        rows.append(Row(label, "(no paper value)", f"{1000 * med:.1f} ms / {1000 * p95:.1f} ms{_plans(n)}" if ok else "not measured",
                         "", BEYOND if ok else NOT_MEASURED, verdict, f"{rel}: {med_key}; {rel}: {p95_key}",
                         "dvc repro planner_benchmark" if rel == f else "dvc repro evaluate"))
     v = s.get(f, "static_median_s")
     rows.append(Row(f"Planning time, static planner (median, {cpu})", "Liu et al. (2019): 3 s",
-                    f"{1000 * v:.0f} ms" if _ok(v) else "not measured", "", NOT_COMPARABLE if _ok(v) else NOT_MEASURED,
+                    f"{1000 * v:.0f} ms{_plans(s.get(f, 'n_static_plans'))}" if _ok(v) else "not measured", "",
+                    NOT_COMPARABLE if _ok(v) else NOT_MEASURED,
                     "a GraspIt!-style analogue here, GraspIt! on another machine in Liu et al.",
                     f"{f}: static_median_s", "dvc repro planner_benchmark"))
     return rows
+
+
+def _plans(n) -> str:
+    """`` (n=N plans)`` for a planning time measured over ``n`` plans ("" when not recorded)."""
+    return f" (n={int(n)} plans)" if isinstance(n, (int, float)) and _ok(n) else ""
 
 
 def _mean_ci(ci) -> str:
@@ -304,7 +318,7 @@ def _has_interval(*cis) -> bool:
     return all(ci and all(_ok(c) for c in ci) for ci in cis)
 
 
-def _separated(a_ci, b_ci) -> str:
+def separated(a_ci, b_ci) -> str:
     """How interval ``a`` lies against interval ``b``: "above", "below", "not separated", or "no
     interval" when either is missing."""
     if not _has_interval(a_ci, b_ci):
@@ -334,7 +348,7 @@ def q1_rows(s: Sources) -> list[Row]:
                     f"{f}: ycb_q1_ours_mean", "dvc repro q1_comparison"))
     ev, eci = s.get(f, "ycb_q1_static_executed_mean"), s.get(f, "ycb_q1_static_executed_ci95")
     if _ok(ev) and _ok(v):
-        side = _separated(ci, eci)
+        side = separated(ci, eci)
         rows.append(Row("Q1, static planner executed like ours (contacts after the lift), YCB test50",
                         "below ours (Table 3)", f"{ev:.3f}" + (f" (n={n_s})" if n_s else ""), _mean_ci(eci),
                         REPRODUCED if side == "above" else NOT_REPRODUCED,
@@ -374,6 +388,8 @@ def q1_rows(s: Sources) -> list[Row]:
                     ("the paper's value reached" if _ok(dq) and dq >= p else f"{p - dq:.3f} below" if _ok(dq)
                      else "no grasp held")
                     + (f"; held on {100 * rate:.0f} % of {trials} placements" if _ok(rate) and trials else "")
+                    + (f" (the static planner's grasps, executed on the same placements: {100 * srate:.0f} %)"
+                       if _ok(srate := s.get(f, "prism_static_success_rate")) and trials else "")
                     + few(held), f"{f}: prism_ours_q1_after_lift_mean_successful", "dvc repro q1_comparison"))
     frac = s.get(f, "prism_ours_resting_face_contact_fraction_successful")
     rows.append(Row("Prism: held dynamic grasps touching the face it rested on", "yes (Figure 9B, qualitative)",
@@ -479,7 +495,11 @@ HAND_COLUMNS = ("measure", "measured", "n", "target", "verdict")
 def _hand_value(measure: str, v) -> str:
     if _missing(v):
         return "n/a"
-    return f"{100 * v:.1f} cm" if measure.endswith("[m]") else f"{100 * v:.1f} %"
+    if measure.endswith("[m]"):
+        return f"{100 * v:.1f} cm"
+    if measure.endswith("[N]"):
+        return f"{v:.2f} N"
+    return f"{100 * v:.1f} %"
 
 
 def hand_section(root: str | Path = ".") -> str:
@@ -535,7 +555,7 @@ BASELINES = ("paper", "ours_argmax", "ours_round0", "centroid", "static", "rando
 
 RELATION_WORDS = {"above": "above, intervals apart", "below": "below, intervals apart",
                   "not separated": "intervals overlap", "no interval": "no interval"}
-""":func:`_separated`'s answers as the method table words them."""
+""":func:`separated`'s answers as the method table words them."""
 
 
 def methods_table(s: Sources) -> tuple[str, list[tuple[str, str, str]]]:
@@ -553,7 +573,7 @@ def methods_table(s: Sources) -> tuple[str, list[tuple[str, str, str]]]:
             diff, how = "", ""
             if name != "ours" and ours:
                 diff = f"{100 * (ours['success_rate'] - r['success_rate']):+.1f} points"
-                how = RELATION_WORDS[_separated(ours["ci95"], r["ci95"])]
+                how = RELATION_WORDS[separated(ours["ci95"], r["ci95"])]
                 rel.append((w, name, how))
             lines.append(f"| {label} | {METHOD_LABELS.get(name, name)} | {_pct(r['success_rate'])} | {r['n_trials']} | "
                          f"{_ci(r['ci95'])} | {diff} | {how} |")
@@ -603,7 +623,25 @@ def shortfall_rows(s: Sources) -> list[list[str]]:
         rows.append(["DGQNN test accuracy (threshold 0.5)", _pct(acc), "",
                      f"always predicting failure: {_pct(1 - base)} (ROC AUC {s.get('metrics/dgqnn.json', 'roc_auc'):.3f})",
                      "metrics/dgqnn.json: test_accuracy"])
+    below = validation_below_majority(s)
+    if below:
+        k, n, best, maj = below
+        rows.append(["DGQNN validation accuracy (threshold 0.5) at or below always predicting failure",
+                     f"{k} of {n} epochs (best {_pct(best)})", "",
+                     f"always predicting failure: {_pct(maj)} on the validation split (n = {s.get('metrics/dgqnn.json', 'n_val')}); "
+                     "the class-balanced loss trades accuracy for recall, the planner uses the ranking",
+                     "metrics/dgqnn_history.csv: val_accuracy; metrics/dgqnn.json: val_majority_accuracy"])
     return rows
+
+
+def validation_below_majority(s: Sources) -> tuple[int, int, float, float] | None:
+    """(epochs whose validation accuracy is at or below always predicting failure, epochs, best
+    validation accuracy, that majority accuracy) of the final DGQNN's history; None without it."""
+    maj, hist = s.get("metrics/dgqnn.json", "val_majority_accuracy"), s.root / "metrics/dgqnn_history.csv"
+    if not _ok(maj) or not hist.is_file():
+        return None
+    acc = pd.read_csv(hist)["val_accuracy"].astype(float)
+    return int((acc <= maj).sum()), len(acc), float(acc.max()), float(maj)
 
 
 def _lever(s: Sources, name: str) -> str:
@@ -732,7 +770,7 @@ def evaluation_conclusion(headline: dict, methods: dict, study: dict, study_top:
         if not _ok(v) or w not in paper:
             continue
         _, verdict = _rate_verdict(v, ci, paper[w])
-        rel = {m: _separated(ci, methods[m][w]["ci95"]) for m in BASELINES if w in methods.get(m, {})}
+        rel = {m: separated(ci, methods[m][w]["ci95"]) for m in BASELINES if w in methods.get(m, {})}
         above = [METHOD_LABELS.get(m, m) for m, r in rel.items() if r == "above"]
         below = [METHOD_LABELS.get(m, m) for m, r in rel.items() if r == "below"]
         lines.append(f"* **{SET_LABELS[w]}**: {_pct(v)} {_ci(ci)} over {headline[f'{w}_trials']} trials against the "
@@ -901,19 +939,21 @@ def table3(methods: dict, planning: dict | None = None, cpu: str = "this CPU",
     success (95 % intervals) per re-run method, then the paper's published rows.
 
     ``methods``: ``metrics/evaluation.json["methods"]``; ``planning``: median planning time per
-    method (``timings/evaluation.json``). Q1 is the Q1 a method reports: for the static planner
-    its own quasi-static Q1 of the planned contacts (as GraspIt! reports it), for the others the
-    Q1 of the executed grasp's contacts after the lift (0 when the object was not held).
+    method (``timings/evaluation.json``). Executed and planned Q1 are kept apart: ``q1_ycb`` and
+    ``q1_all`` are every method's *executed* Q1 (the contacts after the lift, 0 when the object was
+    not held); ``q1_planned_ycb`` is the static planner's own quasi-static Q1 of its planned contacts
+    (as GraspIt! reports it; the learned planners plan no contacts). The paper's published Q1
+    values are the ones it reports for each method.
     """
     labels = {**METHOD_LABELS, **(labels or {})}
     planning = planning or {}
     rows = []
     for method, m in methods.items():
-        key = "static_q1" if method == "static" else "q1_after_lift"
         ycb = m.get("ycb", {})
         rows.append({"method": labels.get(method, method), "run": f"re-run here ({cpu})",
-                     "q1_ycb": ycb.get(f"{key}_mean", math.nan), "q1_ycb_ci95": ycb.get(f"{key}_ci95"),
-                     "q1_all": m.get("static_q1_mean", math.nan) if method == "static" else m["q1_after_lift_mean"],
+                     "q1_ycb": ycb.get("q1_after_lift_mean", math.nan), "q1_ycb_ci95": ycb.get("q1_after_lift_ci95"),
+                     "q1_all": m["q1_after_lift_mean"],
+                     "q1_planned_ycb": ycb.get("static_q1_mean", math.nan), "q1_planned_ycb_ci95": ycb.get("static_q1_ci95"),
                      "planning_time_s": planning.get(method, {}).get("median", math.nan),
                      "ycb_success_rate": m.get("ycb_success_rate", math.nan), "ycb_ci95": ycb.get("ci95"),
                      "ycb_trials": ycb.get("n_trials"),
@@ -921,7 +961,8 @@ def table3(methods: dict, planning: dict | None = None, cpu: str = "this CPU",
                      "thin_ci95": m.get("thin", {}).get("ci95"), "thin_trials": m.get("thin", {}).get("n_trials")})
     for r in published.table3_rows():
         rows.append({"method": r["method"].removesuffix(", published"), "run": "published (not re-run)",
-                     "q1_ycb": r["q1"], "q1_ycb_ci95": None, "q1_all": None, "planning_time_s": r["planning_time_s"],
+                     "q1_ycb": r["q1"], "q1_ycb_ci95": None, "q1_all": None, "q1_planned_ycb": None,
+                     "q1_planned_ycb_ci95": None, "planning_time_s": r["planning_time_s"],
                      "ycb_success_rate": r["ycb_success_rate"], "ycb_ci95": None, "ycb_trials": None,
                      "thin_success_rate": r["thin_success_rate"], "thin_ci95": None, "thin_trials": None})
     return pd.DataFrame(rows)
@@ -953,12 +994,14 @@ def table3_cells(t: pd.DataFrame) -> list[list[str]]:
             return "n/a"
         return f"{100 * v:.1f} %" + _interval(ci, 100.0, ".0f") + (f" (n={int(n)})" if not _missing(n) else "")
 
-    return [[r.method, r.run, q1(r.q1_ycb, r.q1_ycb_ci95), q1(r.q1_all, None), seconds(r.planning_time_s),
+    return [[r.method, r.run, q1(r.q1_ycb, r.q1_ycb_ci95), q1(r.q1_all, None),
+             q1(r.q1_planned_ycb, r.q1_planned_ycb_ci95), seconds(r.planning_time_s),
              pct(r.ycb_success_rate, r.ycb_ci95, r.ycb_trials), pct(r.thin_success_rate, r.thin_ci95, r.thin_trials)]
             for r in t.itertuples()]
 
 
-TABLE3_COLUMNS = ("method", "numbers", "Q1, YCB [95 % CI]", "Q1, all sets", "planning time",
+TABLE3_COLUMNS = ("method", "numbers", "Q1 executed, YCB [95 % CI] (paper: as reported)", "Q1 executed, all sets",
+                  "Q1 planned, YCB [95 % CI]", "planning time",
                   "YCB success [95 % CI]", "thin-object success [95 % CI]")
 
 

@@ -448,15 +448,16 @@ def spread_section(folder: str | Path, alpha: float = ALPHA) -> str:
     except ValueError:
         shown = folder.as_posix()
     text = ["", "## Across machines: the measured spread", "",
-            f"The pipeline at commit `{record['commit'][:7]}` was run from scratch on two machines "
+            f"A from-scratch run of the pipeline (code `{record['commit'][:7]}`, with an older hand and parameters than "
+            f"the results above) was repeated on a second machine "
             f"({'; '.join(ctx)}). The committed run and the re-run (`{shown}`, the files unedited) compare "
             f"as follows: of {len(out)} claims, {c[SAME]} are the same, {c[NOISE]} within noise and {c[DIFFERENT]} "
             f"different (Holm-corrected, family-wise alpha = {alpha:g}), {c[NOT_JUDGED]} shown without a test, "
             f"{c[MISSING]} not in both runs "
             f"(`make check-rerun`). " + (f"The largest headline shift is {biggest.claim.label}: "
                                          f"{100 * biggest.diff:+.1f} points (n = {biggest.n[0]}). " if biggest else "")
-            + "That commit is an earlier version of this pipeline; its spread is the measure used here for the "
-            "current one, whose own re-run elsewhere `make check RUN=<folder>` judges.", "",
+            + "Its spread between the machines is the measure of machine-to-machine noise used here; a re-run of "
+            "the results above on another machine is judged by `make check RUN=<folder>`.", "",
             spread_markdown(out), "",
             "Comparisons between methods, in both runs (95 % Wilson intervals). A comparison between methods is "
             "claimed only where it survives the machine: "

@@ -13,6 +13,8 @@
 * :func:`timestep_agreement`: the same grasps at the timestep and at half of it, per size class.
 * :func:`closing_sequence`: fingers first against thumb first, on the same plausible grasps.
 * :func:`pinch_geometry`: where the precision gesture's index and thumb pads face each other.
+* :func:`pinch_force`: how hard the precision pinch holds a small object after the lift, against
+  the normal force that friction needs to hold the pushes.
 * :func:`reach_geometry`, :func:`test50_reach`: the test objects' resting footprints against the
   hand's open span, and whether any sampled action lifts and holds each of them.
 * :func:`gesture_gallery`, :func:`gallery_frames`, :func:`save_gallery`: the paper's Figure 2,
@@ -510,6 +512,119 @@ def pinch_summary(df: pd.DataFrame, facing_deg: float = PAD_FACING_DEG) -> dict:
             "closest_index_pad_up_deg": round(float(closest.index_pad_up_deg), 1)}
 
 
+PINCH_FORCE_QS = (0.6, 0.8, 1.0)
+"""Closures of the pinch-force study: where the index first meets a small object, and beyond."""
+
+
+class PinchForce:
+    """Episode recorder: at the end of the hold after the lift, the normal force of each hand body
+    on the object (N), the index flexor's force (N) and how far its tendon falls short of the
+    servo's target (m)."""
+
+    def __init__(self):
+        self.normal_n: dict[str, float] = {}
+        self.index_force_n = float("nan")
+        self.index_shortfall_m = float("nan")
+
+    def __call__(self, phase, m, d):
+        if phase != sch.HOLD_LIFTED:
+            return
+        ob = m.body("object").id
+        f6, normal = np.zeros(6), {}
+        for i in range(d.ncon):
+            c = d.contact[i]
+            b1, b2 = m.geom_bodyid[c.geom1], m.geom_bodyid[c.geom2]
+            other = b2 if b1 == ob else b1 if b2 == ob else -1
+            if other >= 0 and episode.is_hand_body(m, other):
+                mujoco.mj_contactForce(m, d, i, f6)
+                normal[m.body(other).name] = normal.get(m.body(other).name, 0.0) + float(f6[0])
+        a = m.actuator("index").id
+        self.normal_n = normal
+        self.index_force_n = float(d.actuator_force[a])
+        self.index_shortfall_m = float(d.ctrl[a] - d.actuator_length[a])
+
+
+def pad_friction() -> float:
+    """The sliding friction coefficient of the index pad (the pads' class in ``hand.xml``)."""
+    m = build_scene(None).model
+    return float(m.geom_friction[m.geom("index_distal_collision").id][0])
+
+
+def pinch_point(q: float, settle_s: float = 1.0) -> np.ndarray:
+    """Midpoint of the index and thumb tips of the precision gesture closed to ``q`` in free air
+    (hand frame, m): where a small object sits in a pinch at that closure."""
+    sc = build_scene(None)
+    d = closed_in_free_air(sc, "precision", q, settle_s)
+    hid = sc.model.body("hand").id
+    R = d.xmat[hid].reshape(3, 3)
+    mid = 0.5 * (d.site("index_tip").xpos + d.site("thumb_tip").xpos)
+    return R.T @ (mid - d.xpos[hid])
+
+
+def _pinch_item(args):
+    cfg, i, refs, seed = args
+    rng = stream(seed, i)
+    obj = _class_object("small", rng, cfg)
+    xy, yaw = random_placement(rng, cfg.workspace_half)
+    p = place(obj, xy, yaw, cfg)
+    out = []
+    for j, q in enumerate(PINCH_FORCE_QS):
+        g = stream(seed, i, grasp_key(j))
+        phi = p.phi0 + g.uniform(-PLAUSIBLE["dphi"], PLAUSIBLE["dphi"])
+        R = actions.hand_orientation(0.0, 0.0, phi)
+        # the pinch point of this closure, not the grasp reference point, at the perceived centroid (within 3 mm)
+        off = R @ (actions.GRASP_CENTER_LOCAL - refs[j]) + g.uniform(-0.003, 0.003, 3)
+        u = np.array([*off, 0.0, 0.0, phi, q])
+        rec = PinchForce()
+        r = episode.run_episode(p.scene, p.state, p.centroid, "precision", u, g, cfg.episode,
+                                episode.Randomization(), recorder=rec)
+        digits = sorted(rec.normal_n)
+        thumb = sum(v for k, v in rec.normal_n.items() if k.startswith("thumb"))
+        out.append({"i": i, "kind": obj.kind, "size_m": float(max(obj.extents)), "mass_kg": float(obj.mass), "q": q,
+                    "held_after_lift": bool(rec.normal_n) and r.failure not in ("not_lifted", "dropped_during_lift"),
+                    "success": r.success, "failure": r.failure, "bodies": ",".join(digits),
+                    "thumb_normal_n": thumb, "fingers_normal_n": sum(rec.normal_n.values()) - thumb,
+                    "index_force_n": rec.index_force_n, "index_shortfall_m": rec.index_shortfall_m})
+    return out
+
+
+def pinch_force(cfg: GenConfig, n: int, seed: int, n_workers: int = 0, progress: bool = True) -> pd.DataFrame:
+    """The precision pinch of ``n`` random small objects (<= 3 cm) at table level: the pinch point of
+    each closure in :data:`PINCH_FORCE_QS` placed at the perceived centroid, the hand level
+    (theta 0), nominal physics. Per episode: whether the object was still held after the lift,
+    the normal forces of the thumb and of the fingers on it there (N), the index flexor's force
+    and its tendon's shortfall, and the outcome after the pushes."""
+    check_count(n, "pinch-force objects")
+    refs = [pinch_point(q) for q in PINCH_FORCE_QS]
+    rows = pmap(_pinch_item, [(cfg, i, refs, seed) for i in range(n)], n_workers, desc="pinch force",
+                progress=progress)
+    return pd.DataFrame([r for o in rows for r in o])
+
+
+def pinch_force_summary(df: pd.DataFrame, cfg: GenConfig, pad_friction: float) -> dict:
+    """What the pinch holds against the pushes: the median normal force per side of the held
+    grasps (the smaller of the thumb's and the fingers'), the normal force two pads of friction
+    ``pad_friction`` need to hold the push force's maximum by friction alone
+    (``push / (2 mu)``), the index flexor's median force against its limit, and the outcomes."""
+    held = df[df.held_after_lift]
+    side = np.minimum(held.thumb_normal_n, held.fingers_normal_n)
+    need = cfg.episode.push_force_max / (2.0 * pad_friction)
+    return {"n": int(len(df)), "n_objects": int(df.i.nunique()), "qs": list(PINCH_FORCE_QS),
+            "held_after_lift_fraction": float(df.held_after_lift.mean()),
+            "held_after_lift_n": int(len(held)),
+            "success_fraction": float(df.success.mean()),
+            "success_by_q": {f"{q:g}": float(v) for q, v in df.groupby("q").success.mean().items()},
+            "survived_pushes_of_held": float(held.success.mean()) if len(held) else float("nan"),
+            "normal_force_per_side_median_n": float(side.median()) if len(held) else float("nan"),
+            "normal_force_per_side_by_q_n": {f"{q:g}": float(v) for q, v in
+                                             np.minimum(held.thumb_normal_n, held.fingers_normal_n)
+                                             .groupby(held.q).median().items()},
+            "normal_force_needed_n": round(need, 4), "pad_friction": pad_friction,
+            "push_force_max_n": cfg.episode.push_force_max,
+            "index_force_median_n": float(held.index_force_n.median()) if len(held) else float("nan"),
+            "index_shortfall_median_m": float(held.index_shortfall_m.median()) if len(held) else float("nan")}
+
+
 def _card(cfg: GenConfig, i: int, seed: int):
     """Card ``i`` of a card study: its parameters, model and placement."""
     rng = stream(seed, i)
@@ -651,7 +766,8 @@ def acceptance_table(metrics: dict, timestep: pd.DataFrame) -> list[dict]:
     row("unstable_simulation among the stage's episodes", metrics["unstable_simulation_fraction"],
         metrics["unstable_simulation_n"][1], 0.002, ok=metrics["unstable_simulation_fraction"] <= 0.002)
     n_held = metrics.get("prism_held_n", 0)
-    row("prism: held grasps touching the resting face", metrics["prism_resting_face_touch_fraction_held"], n_held, 0.5,
+    row("prism, sampled actions: held grasps touching the resting face", metrics["prism_resting_face_touch_fraction_held"],
+        n_held, 0.5,
         ok=bool(n_held >= 20 and metrics["prism_resting_face_touch_fraction_held"] >= 0.5))
     for g, v in metrics["plausible_by_gesture"].items():
         row(f"plausible actions succeed: {g}", v, metrics["plausible_n_by_gesture"][g], 0.6)
@@ -661,6 +777,10 @@ def acceptance_table(metrics: dict, timestep: pd.DataFrame) -> list[dict]:
         proved = all(why == "span" for why in reach["never_held"].values())
         row(f"test50: some of {reach['actions_per_object']} sampled actions lifts and holds it",
             reach["lifted_held_objects"] / reach["n_objects"], reach["n_objects"], 1.0, ok=proved)
+    pf = metrics.get("pinch_force")
+    if pf and pf["held_after_lift_n"]:
+        row("precision pinch of small objects: normal force per side, held after the lift (median) [N]",
+            pf["normal_force_per_side_median_n"], pf["held_after_lift_n"], pf["normal_force_needed_n"])
     pinch = metrics.get("pinch")
     if pinch:
         # a two-sided pinch of a small object (<= 3 cm) needs the pads to face each other at such a gap
