@@ -97,3 +97,12 @@ def test_table3_figure_keeps_every_text_inside_its_cell():
         box, text = cell.get_window_extent(r), cell.get_text().get_window_extent(r)
         assert text.width <= box.width + 1 and text.height <= box.height + 1, (row, col, cell.get_text().get_text())
     plt.close(fig)
+
+
+def test_every_episode_phase_has_its_words():
+    """report.words names every phase of the episode's schedule (a new phase needs its words)."""
+    from dyngrasp.report import words
+    from dyngrasp.sim.episode import schedule
+
+    assert set(words.PHASE_WORDS) == set(schedule.PHASE_NAMES)
+    assert words.readable("hold_lifted") == "held after the lift" and words.readable("medium_wrap") == "medium wrap"

@@ -139,11 +139,11 @@ def _run(p, action, rng, cfg: GenConfig, ep=None, rnd=None):
                                rnd or episode.Randomization())
 
 
-def hand_force_on_object(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
-    """Net contact force (N, world frame) the hand exerts on the object."""
+def hand_object_contacts(model: mujoco.MjModel, data: mujoco.MjData):
+    """The contacts between a hand body and the object: ``(contact, hand body id, force)`` each,
+    the force (6,) in the contact frame (normal first) as ``mj_contactForce`` gives it, on geom2
+    from geom1."""
     ob = model.body("object").id
-    total = np.zeros(3)
-    f6 = np.zeros(6)
     for i in range(data.ncon):
         c = data.contact[i]
         b1, b2 = model.geom_bodyid[c.geom1], model.geom_bodyid[c.geom2]
@@ -152,9 +152,18 @@ def hand_force_on_object(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarr
         other = b2 if b1 == ob else b1
         if not episode.is_hand_body(model, other):
             continue
+        f6 = np.zeros(6)
         mujoco.mj_contactForce(model, data, i, f6)
+        yield c, int(other), f6
+
+
+def hand_force_on_object(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+    """Net contact force (N, world frame) the hand exerts on the object."""
+    ob = model.body("object").id
+    total = np.zeros(3)
+    for c, _, f6 in hand_object_contacts(model, data):
         f = c.frame.reshape(3, 3).T @ f6[:3]  # contact frame -> world: force on geom2 from geom1
-        total += f if b2 == ob else -f
+        total += f if model.geom_bodyid[c.geom2] == ob else -f
     return total
 
 
@@ -529,15 +538,9 @@ class PinchForce:
     def __call__(self, phase, m, d):
         if phase != sch.HOLD_LIFTED:
             return
-        ob = m.body("object").id
-        f6, normal = np.zeros(6), {}
-        for i in range(d.ncon):
-            c = d.contact[i]
-            b1, b2 = m.geom_bodyid[c.geom1], m.geom_bodyid[c.geom2]
-            other = b2 if b1 == ob else b1 if b2 == ob else -1
-            if other >= 0 and episode.is_hand_body(m, other):
-                mujoco.mj_contactForce(m, d, i, f6)
-                normal[m.body(other).name] = normal.get(m.body(other).name, 0.0) + float(f6[0])
+        normal = {}
+        for _, body, f6 in hand_object_contacts(m, d):
+            normal[m.body(body).name] = normal.get(m.body(body).name, 0.0) + float(f6[0])
         a = m.actuator("index").id
         self.normal_n = normal
         self.index_force_n = float(d.actuator_force[a])
@@ -616,9 +619,7 @@ def pinch_force_summary(df: pd.DataFrame, cfg: GenConfig, pad_friction: float) -
             "success_by_q": {f"{q:g}": float(v) for q, v in df.groupby("q").success.mean().items()},
             "survived_pushes_of_held": float(held.success.mean()) if len(held) else float("nan"),
             "normal_force_per_side_median_n": float(side.median()) if len(held) else float("nan"),
-            "normal_force_per_side_by_q_n": {f"{q:g}": float(v) for q, v in
-                                             np.minimum(held.thumb_normal_n, held.fingers_normal_n)
-                                             .groupby(held.q).median().items()},
+            "normal_force_per_side_by_q_n": {f"{q:g}": float(v) for q, v in side.groupby(held.q).median().items()},
             "normal_force_needed_n": round(need, 4), "pad_friction": pad_friction,
             "push_force_max_n": cfg.episode.push_force_max,
             "index_force_median_n": float(held.index_force_n.median()) if len(held) else float("nan"),
