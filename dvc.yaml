@@ -197,6 +197,7 @@ stages:
       - dyngrasp/report/plotting.py
       - dyngrasp/report/published.py
       - dyngrasp/report/published.yaml
+      - dyngrasp/report/words.py
       - dyngrasp/sim/__init__.py
       - dyngrasp/sim/actions.py
       - dyngrasp/sim/arm.py
@@ -289,6 +290,7 @@ stages:
       - dyngrasp/report/plotting.py
       - dyngrasp/report/published.py
       - dyngrasp/report/published.yaml
+      - dyngrasp/report/words.py
       - dyngrasp/sim/__init__.py
       - dyngrasp/sim/actions.py
       - dyngrasp/sim/arm.py
@@ -371,6 +373,7 @@ stages:
       - dyngrasp/report/plotting.py
       - dyngrasp/report/published.py
       - dyngrasp/report/published.yaml
+      - dyngrasp/report/words.py
       - dyngrasp/sim/__init__.py
       - dyngrasp/sim/actions.py
       - dyngrasp/sim/arm.py
@@ -545,6 +548,7 @@ stages:
       - dyngrasp/report/published.py
       - dyngrasp/report/published.yaml
       - dyngrasp/report/results.py
+      - dyngrasp/report/words.py
       - dyngrasp/sim/__init__.py
       - dyngrasp/sim/actions.py
       - dyngrasp/sim/arm.py
@@ -652,6 +656,7 @@ stages:
       - dyngrasp/report/published.py
       - dyngrasp/report/published.yaml
       - dyngrasp/report/results.py
+      - dyngrasp/report/words.py
       - dyngrasp/sim/__init__.py
       - dyngrasp/sim/actions.py
       - dyngrasp/sim/arm.py
@@ -760,6 +765,7 @@ stages:
       - dyngrasp/report/plotting.py
       - dyngrasp/report/published.py
       - dyngrasp/report/published.yaml
+      - dyngrasp/report/words.py
       - dyngrasp/sim/__init__.py
       - dyngrasp/sim/actions.py
       - dyngrasp/sim/arm.py

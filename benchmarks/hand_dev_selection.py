@@ -12,14 +12,15 @@ with the pipeline's own code in a subprocess on that copy:
 
 * ``hand_study.timestep_agreement``: per size class (small, medium, large, thin), ``--per-class``
   random training shapes, half with a plausible action, half with one sampled in the paper's space,
-  each labelled at the timestep and at half of it (the hand stage's check);
+  each labelled at the timestep, at half of it, and at the timestep with the placement moved 0.1 mm
+  (the hand stage's check and its sensitivity floor);
 * ``hand_study.plausible_trials`` on the 28 YCB development objects (``--ycb-per-object`` each);
 * ``hand_study.pinch_force``: ``--pinch-objects`` random small objects pinched at table level with
   the precision gesture at each of its closures, the normal force per side after the lift against
   the force that friction needs to hold the largest push.
 
 It prints, per variant: success per class at the timestep, label agreement at half the timestep per
-class, and the YCB development success per gesture. Seeded: the same table on every run of one
+class and under the 0.1 mm shift, and the YCB development success per gesture. Seeded: the same table on every run of one
 machine. The edits apply to this checkout's ``hand.xml``: ``kp=1`` is the model as it is (20 kN/m on
 a finger tendon), ``kp=0.2`` the earlier 4 kN/m, ``kp=2`` 40 kN/m (the defaults, with the thumb
 moved 2 cm forward).
@@ -81,7 +82,8 @@ def worker(per_class: int, ycb_per_object: int, pinch_objects: int) -> dict:
     out = {"classes": {}}
     for cls, g in ts.groupby("class"):
         out["classes"][cls] = {"n": int(len(g)), "success": float(g.dt_success.mean()),
-                               "agreement_half_dt": float((g.dt_success == g.half_dt_success).mean())}
+                               "agreement_half_dt": float((g.dt_success == g.half_dt_success).mean()),
+                               "agreement_shifted": float((g.dt_success == g.shifted_success).mean())}
     pf = hand_study.pinch_force(cfg, pinch_objects, SEED, n_workers=2, progress=False) if pinch_objects else None
     if pf is not None:
         out["pinch"] = hand_study.pinch_force_summary(pf, cfg, hand_study.pad_friction())
@@ -126,6 +128,7 @@ def main(argv=None) -> None:
         return
     variants = a.variant or ["kp=0.2", "kp=1", "kp=2", "thumb_x=-0.02"]
     print("variant | success per class at dt (small / medium / large / thin) | labels equal at dt/2 | "
+          "labels equal with the placement moved 0.1 mm (the grasps' own sensitivity) | "
           "YCB development, plausible actions | precision pinch of small objects: normal force per side after the lift "
           "(median) at each q, needed, success | wall time (ratio to the first variant)")
     first = None
@@ -138,6 +141,7 @@ def main(argv=None) -> None:
         order = [k for k in ("small", "medium", "large", "thin") if k in c]
         succ = " / ".join(f"{100 * c[k]['success']:.0f} %" for k in order)
         agree = " / ".join(f"{100 * c[k]['agreement_half_dt']:.0f} %" for k in order)
+        shifted = " / ".join(f"{100 * c[k]['agreement_shifted']:.0f} %" for k in order)
         y = r.get("ycb_dev")
         ycb = (f"{100 * y['success']:.1f} % of {y['n']} ("
                + ", ".join(f"{g} {100 * s:.0f} % of {n}" for g, (s, n) in y["by_gesture"].items()) + ")") if y else "-"
@@ -146,7 +150,7 @@ def main(argv=None) -> None:
                  + f" (need {pf['normal_force_needed_n']:.2f} N); success "
                  + " / ".join(f"{100 * v:.0f} %" for v in pf["success_by_q"].values()) + f" (n = {pf['n_objects']} each)"
                  ) if pf else "-"
-        print(f"{v} | {succ} (n = {c[order[0]]['n']} each) | {agree} | {ycb} | {pinch} | {wall:.0f} s ({wall / first:.2f})",
+        print(f"{v} | {succ} (n = {c[order[0]]['n']} each) | {agree} | {shifted} | {ycb} | {pinch} | {wall:.0f} s ({wall / first:.2f})",
               flush=True)
 
 

@@ -178,7 +178,7 @@ def test_a_drop_during_the_push_ends_the_episode_at_once(sphere, cfg):
     r = episode.run_episode(sphere.scene, sphere.state, sphere.centroid, sphere.gesture,
                             GOOD_SPHERE_ACTION, np.random.default_rng(0), cfg.episode, recorder=kick)
     assert r.failure == "dropped_during_push" and r.lifted and not r.success
-    assert kick.step is not None and r.n_steps - kick.step <= episode.schedule.CHECK_EVERY
+    assert kick.step is not None and r.n_steps - kick.step <= episode.schedule.check_interval(cfg.episode.timestep)
 
 
 def test_a_drop_during_the_lift_is_seen_when_it_happens(sphere, cfg):
@@ -186,7 +186,7 @@ def test_a_drop_during_the_lift_is_seen_when_it_happens(sphere, cfg):
     r = episode.run_episode(sphere.scene, sphere.state, sphere.centroid, sphere.gesture,
                             GOOD_SPHERE_ACTION, np.random.default_rng(0), cfg.episode, recorder=kick)
     assert r.failure == "dropped_during_lift" and r.lift_rise_m > 0.2
-    assert r.n_steps - kick.step <= episode.schedule.CHECK_EVERY
+    assert r.n_steps - kick.step <= episode.schedule.check_interval(cfg.episode.timestep)
 
 
 def test_speed_in_the_hand_is_an_instability(sphere, cfg):
@@ -196,7 +196,7 @@ def test_speed_in_the_hand_is_an_instability(sphere, cfg):
     class AtCheck(_Kick):
         def __call__(self, phase, m, d):
             self.calls += 1
-            if phase == "hold_lifted" and self.step is None and self.calls % episode.schedule.CHECK_EVERY == 0:
+            if phase == "hold_lifted" and self.step is None and self.calls % episode.schedule.check_interval(cfg.episode.timestep) == 0:
                 dof = m.jnt_dofadr[m.joint("object").id]
                 d.qvel[dof:dof + 3] = [self.speed, 0.0, 0.0]
                 self.step = self.calls

@@ -321,3 +321,43 @@ def test_hand_spec_is_a_fresh_copy_of_the_file_parsed_again_when_it_changes(tmp_
     n = hand.hand_spec().compile().nbody
     copy.write_text(text.replace("<worldbody>", '<worldbody>\n    <body name="added"/>', 1))
     assert hand.hand_spec().compile().nbody == n + 1
+
+
+def test_timestep_summary_sets_the_shifted_placement_beside_the_half_timestep():
+    """Per class: the agreement at half the timestep, and the agreement with the same grasps at the
+    timestep with the placement moved (the grasps' own sensitivity), carried into the acceptance row;
+    a frame without the shifted labels gives the half-timestep rows alone."""
+    import pandas as pd
+
+    from dyngrasp.studies import hand_study
+
+    assert 0 < hand_study.SHIFT_M <= 2e-4
+    df = pd.DataFrame({"class": ["medium"] * 4 + ["thin"] * 2, "i": [0, 1, 2, 3, 0, 1],
+                       "dt_success": [True, True, False, False, True, False],
+                       "half_dt_success": [True, False, False, False, True, False],
+                       "shifted_success": [False, False, False, False, True, False]})
+    s = hand_study.timestep_summary(df)
+    assert s["medium"] == {"agreement": 0.75, "n": 4, "successes_dt_half_dt": [2, 1], "shifted_agreement": 0.5,
+                           "changed_half_dt_only": 0, "changed_shifted_only": 1, "sign_test_p": 1.0}
+    assert s["thin"]["agreement"] == 1.0 and s["thin"]["shifted_agreement"] == 1.0 and "small" not in s
+    assert "shifted_agreement" not in hand_study.timestep_summary(df.drop(columns="shifted_success"))["medium"]
+    sentence = hand_study.sensitivity_sentence(s)
+    assert "no more labels change than under the shift in medium (1 vs 2 of 4 labels changed), thin (0 vs 0 of 2" in sentence
+    assert "beyond" not in sentence and "too few" not in sentence
+    few = hand_study.sensitivity_sentence({"large": {"agreement": 0.9, "n": 60, "shifted_agreement": 0.95,
+                                                     "sign_test_p": hand_study.sign_test_p(4, 1)}})
+    assert "more change at half the timestep in large (6 vs 3 of 60 labels changed; sign test p = 0.19), too few" in few
+    many = hand_study.sensitivity_sentence({"thin": {"agreement": 0.8, "n": 60, "shifted_agreement": 1.0,
+                                                     "sign_test_p": hand_study.sign_test_p(12, 0)}})
+    assert "thin (12 vs 0 of 60 labels changed; sign test p = 0.00): there the labels depend on the timestep" in many
+    assert hand_study.sign_test_p(0, 0) == 1.0 and hand_study.sign_test_p(1, 1) == 0.75
+    assert abs(hand_study.sign_test_p(4, 1) - 6 / 32) < 1e-12
+    import json
+    from pathlib import Path
+
+    metrics = json.loads((Path(__file__).resolve().parents[1] / "metrics" / "hand.json").read_text())
+    rows = [r for r in hand_study.acceptance_table(metrics | {"timestep_agreement_by_class": s}, df)
+            if "half the timestep" in r["measure"]]
+    assert [(r["measure"], r["value"], r["verdict"], r["shifted_agreement"]) for r in rows] == [
+        ("labels equal at half the timestep: medium", 0.75, "not reached", 0.5),
+        ("labels equal at half the timestep: thin", 1.0, "reached", 1.0)]

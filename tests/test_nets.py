@@ -275,21 +275,17 @@ def test_the_paper_method_trains_as_published():
         assert cfg.view_cell_m == 0.0 and cfg.class_weight == "none" and cfg.members == 1 and not cfg.flip_augment
 
 
-def test_image_features_score_exactly_as_a_fresh_image_pass():
-    """A DGQNN (or an ensemble) given an image's features scores to the bit what it scores from the
-    image itself: the CEM rounds reuse one image pass per plan without changing any plan."""
+def test_one_image_is_broadcast_to_many_actions():
+    """A DGQNN (or an ensemble) given one image (24, 32) and N actions scores what it scores for the
+    image repeated N times (one image pass instead of N); actions of a wrong shape are refused."""
     torch.manual_seed(3)
     rng = np.random.default_rng(3)
     depth = rng.uniform(0.4, 0.6, (24, 32)).astype(np.float32)
     acts = rng.normal(size=(50, 7)).astype(np.float32)
     for net in (nets.DGQNN(), nets.DGQNNEnsemble(3)):
-        f = net.image_features(depth)
         for g in range(3):
-            assert np.array_equal(net.predict(depth, acts, g), net.predict(None, acts, g, features=f))
-    d = nets.DGQNN()
-    with pytest.raises(ValueError, match="one depth image"):
-        d.image_features(np.zeros((2, 24, 32), np.float32))
-    with pytest.raises(ValueError, match="image_features"):
-        d.predict(None, acts, 0, features=torch.zeros(1, 10))
-    with pytest.raises(ValueError, match="one tensor per member"):
-        nets.DGQNNEnsemble(3).predict(None, acts, 0, features=(d.image_features(depth),))
+            one = net.predict(depth, acts, g)
+            assert one.shape == (50,)
+            np.testing.assert_allclose(one, net.predict(np.repeat(depth[None], 50, 0), acts, np.full(50, g)), atol=1e-6)
+    with pytest.raises(ValueError, match="actions must have shape"):
+        nets.DGQNN().predict(depth, acts[:, :6], 0)

@@ -226,3 +226,7 @@ def test_spheres_are_ordered_by_class_and_cover_the_same_set(pl):
             assert isinstance(idx, slice), "after sorting every radius class is one contiguous block"
             covered[idx] += 1
         assert np.all(covered == 1)
+    g = next(g for g, r in raw.radii.items() if len(np.unique(planner.footprint_class_px(r, pl.camera))) > 1
+             and not np.all(np.diff(planner.footprint_class_px(r, pl.camera)) >= 0))
+    with pytest.raises(ValueError, match="sorted_by_class"):  # unsorted spheres are refused, not grouped by copies
+        planner.radius_classes(raw.radii[g], pl.camera)

@@ -116,3 +116,28 @@ def test_q1_of_a_simulated_held_grasp():
     to_com /= np.linalg.norm(to_com, axis=1, keepdims=True)
     assert np.all(np.einsum("ij,ij->i", to_com, n) > 0.95)  # a sphere: normals through its centre
     assert q1(p, n, mu, cap["com"], torque_scale=0.03) > 0.05
+
+
+def test_heatmap_near_far_pools_the_cells_around_the_centroid():
+    """The heat map's trials pooled within 1 cm of the perceived centroid and beyond, each with its
+    Wilson interval; a cell on the 1 cm circle counts as near; a bad radius is refused."""
+    import pandas as pd
+
+    from dyngrasp.infra.metrics import wilson_interval
+    from dyngrasp.studies import probes
+
+    cells = pd.DataFrame({"x_m": [0.0, 0.01, 0.02, -0.02], "y_m": [0.0, 0.0, 0.0, 0.02],
+                          "successes": [2, 4, 9, 7], "trials": [10, 10, 10, 10]})
+    s = probes.heatmap_near_far(cells)
+    assert s["near"] == {"cells": 2, "successes": 6, "trials": 20, "rate": 0.3, "ci95": list(wilson_interval(6, 20))}
+    assert s["far"]["cells"] == 2 and s["far"]["rate"] == 0.8 and s["radius_m"] == 0.01
+    empty = probes.heatmap_near_far(cells, radius_m=0.05)["far"]  # every cell near: nothing beyond
+    assert empty["trials"] == 0 and empty["ci95"] is None and np.isnan(empty["rate"])
+    with pytest.raises(ValueError, match="radius"):
+        probes.heatmap_near_far(cells, radius_m=0.0)
+    assert probes.near_far_sentence(s).startswith("grasps more than 1 cm from the centroid")  # 6/20 vs 16/20
+    even = cells.assign(successes=[4, 5, 6, 5])
+    assert probes.near_far_sentence(probes.heatmap_near_far(even)) == "the two intervals overlap: the grid does not separate them"
+    low = cells.assign(successes=[190, 190, 20, 40], trials=[200, 200, 200, 200])
+    assert probes.near_far_sentence(probes.heatmap_near_far(low)).startswith("grasps within 1 cm of the centroid")
+    assert probes.near_far_sentence(probes.heatmap_near_far(cells, 0.05)) == "one of the two pools has no trials"

@@ -109,7 +109,7 @@ def test_hand_section_shows_every_acceptance_row(tmp_path):
            {"measure": "precision: smallest tip gap with the pads facing each other [m]", "value": 0.0399, "n": 21,
             "target": 0.03, "verdict": "not reached"},
            {"measure": "labels equal at half the timestep: small", "value": 1.0, "n": 60, "target": 0.95,
-            "verdict": "no successes"},
+            "verdict": "no successes", "shifted_agreement": 0.9833},
            {"measure": "precision pinch of small objects: normal force per side, held after the lift (median) [N]",
             "value": 0.598, "n": 71, "target": 2.0833, "verdict": "not reached"}]
     (tmp_path / "metrics").mkdir()
@@ -120,6 +120,7 @@ def test_hand_section_shows_every_acceptance_row(tmp_path):
     assert "| 4.0 cm | 21 | 3.0 cm | not reached |" in md
     assert "| 100.0 % | 60 | 95.0 % | no successes |" in md
     assert "| 0.60 N | 71 | 2.08 N | not reached |" in md  # a force in newtons, not a fraction
+    assert "small 98.3 % (at half the timestep 100.0 %)" in md  # the grasps' own sensitivity beside the timestep row
     assert results.hand_section(tmp_path / "nothing") == ""
     committed = json.loads((REPO / "metrics" / "hand.json").read_text())["acceptance"]
     assert results.hand_section(REPO) in (REPO / "RESULTS.md").read_text()

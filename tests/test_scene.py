@@ -63,3 +63,21 @@ def test_the_sky_texture_changes_no_physics_and_no_visible_pixel():
             r.update_scene(dd, camera="side")
             images.append(r.render().astype(int))
     assert np.abs(images[0] - images[1]).max() <= 1
+
+
+def test_mujoco_warnings_are_counted_and_logged_not_printed(capfd, caplog):
+    """A MuJoCo warning (here a non-finite velocity) is counted in ``MjData.warning``, which the
+    episode's honesty check reads, and its text goes to the package's logger, not to standard error
+    where it would land in whichever report ran the worker."""
+    import logging
+
+    m = mujoco.MjModel.from_xml_string("<mujoco><worldbody><body><freejoint/><geom size='0.1'/></body>"
+                                       "</worldbody></mujoco>")
+    d = mujoco.MjData(m)
+    d.qvel[0] = np.inf
+    with caplog.at_level(logging.INFO, logger=scene.MUJOCO_LOG.name):
+        mujoco.mj_step(m, d)
+    assert d.warning[mujoco.mjtWarning.mjWARN_BADQVEL].number == 1
+    assert any("QVEL" in r.getMessage() for r in caplog.records if r.name == scene.MUJOCO_LOG.name)
+    assert "QVEL" not in capfd.readouterr().err
+    assert mujoco.get_mju_user_warning() is scene.log_mujoco_warning

@@ -15,15 +15,40 @@ def test_phases_in_order_with_their_rules():
     assert all(p.guarded_press and p.check_last and not p.sample for p in grasp)
     assert grasp[2].steps == round(cfg.close_fingers_s / dt)
     lift, hold = sch.lift_phases(cfg, dt, sch.lift_seconds(cfg, arm.DEFAULT_ARM, arm.segment_duration))
-    assert (lift.name, lift.check_last, lift.drop_test_every) == (sch.LIFT, False, sch.CHECK_EVERY)
+    every = sch.check_interval(dt)
+    assert every == 5  # 10 ms at the 2 ms timestep
+    assert (lift.name, lift.check_last, lift.drop_test_every) == (sch.LIFT, False, every)
     assert (hold.name, hold.check_last, hold.drop_test_every, hold.guarded_press) == (sch.HOLD_LIFTED, True,
-                                                                                      sch.CHECK_EVERY, False)
+                                                                                      every, False)
     pushes = sch.push_phases(REFERENCE_CONFIG, dt)
     assert len(pushes) == 2 * REFERENCE_CONFIG.n_pushes
     assert [p.push for p in pushes[:4]] == [0, -1, 1, -1]
     assert all(p.sample and p.drop_test_at_end and not p.check_last for p in pushes)
     # a drop is seen when it happens: the drop test runs with every honesty check from the lift on
-    assert all(p.drop_test_every == sch.CHECK_EVERY for p in (lift, hold) + pushes)
+    assert all(p.drop_test_every == every for p in (lift, hold) + pushes)
+    assert all(p.check_every == every for p in grasp + (lift, hold) + pushes)
+
+
+def test_checks_run_at_the_same_instants_whatever_the_timestep():
+    """The honesty checks and drop tests are spaced in simulated time: at half the timestep twice the
+    steps apart, so both runs of one grasp are checked at the same instants."""
+    cfg = EpisodeConfig()
+    approach_s = sch.approach_seconds(cfg, arm.DEFAULT_ARM, arm.segment_duration)
+
+    def check_times(dt):
+        times, step = [], 0
+        for phase in sch.grasp_phases(cfg, dt, approach_s):
+            for k in range(phase.steps):
+                step += 1
+                if step % phase.check_every == 0:
+                    times.append(round(step * dt, 9))
+        return times
+
+    coarse, fine = check_times(0.002), check_times(0.001)
+    assert len(coarse) > 50 and coarse == fine
+    assert [sch.check_interval(dt) for dt in (0.004, 0.002, 0.001, 0.0005, 0.02)] == [2, 5, 10, 20, 1]
+    with pytest.raises(ValueError, match="positive"):
+        sch.check_interval(0.0)
 
 
 def test_closing_sequence_orders_the_two_closing_phases():
@@ -50,9 +75,10 @@ def test_drop_and_speed_rules():
 
 
 def test_check_and_drop_steps():
-    p = sch.Phase("x", 7)
+    p = sch.Phase("x", 7, check_every=5)
     assert [k for k in range(7) if sch.is_check_step(100 + k, p, k)] == [0, 5, 6]  # every 5th step and the last
-    q = sch.Phase("x", 7, check_last=False, drop_test_every=3)
+    assert all(sch.is_check_step(100 + k, sch.Phase("x", 7), k) for k in range(7))  # by default: every step
+    q = sch.Phase("x", 7, check_every=5, check_last=False, drop_test_every=3)
     assert [k for k in range(7) if sch.is_check_step(100 + k, q, k)] == [0, 5]
     assert [k for k in range(7) if sch.is_drop_test_step(q, k)] == [0, 3, 6]
     assert sch.n_steps(1e-4, 0.002) == 1 and p.fraction(6) == 1.0 and sch.Phase("y", 1).fraction(0) == 0.0

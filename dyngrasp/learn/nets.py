@@ -109,7 +109,7 @@ class DGQNN(_Normalised):
     """
 
     n_classes = 2  # output logits: failure, success
-    image_width = 48  # the image stream's features per image (what :meth:`image_features` returns)
+    image_width = 48  # the image stream's features per image
     action_width = 64  # the action stream's
 
     def __init__(self, dropout: float = 0.5, view_cell_m: float = 0.0):
@@ -135,36 +135,22 @@ class DGQNN(_Normalised):
         return self.head(torch.cat([self.image(self._img(depth)), self.action(torch.cat([a, g], 1))], 1))
 
     @torch.no_grad()
-    def image_features(self, depth) -> torch.Tensor:
-        """The image stream's output (1, :attr:`image_width`) for one raw depth image (24, 32) [m]: what
-        :meth:`predict` computes for it, kept by a caller that scores the same image again."""
-        if self.training:
-            self.eval()
-        d = torch.as_tensor(np.asarray(depth, np.float32))
-        if d.dim() != 2:
-            raise ValueError(f"image_features takes one depth image (24, 32), got shape {tuple(d.shape)}")
-        return self.image(self._img(d.unsqueeze(0)))
-
-    @torch.no_grad()
-    def predict(self, depth, actions, gesture, features: torch.Tensor | None = None) -> np.ndarray:
+    def predict(self, depth, actions, gesture) -> np.ndarray:
         """Success probability (N,) for raw depth (N, 24, 32) [m], actions (N, 7), gestures (N,).
 
         A single image (24, 32) with many actions is broadcast: one image pass, N action passes.
-        ``features``: that image's :meth:`image_features`, computed before (the image is then not
-        passed through the image stream again; the result is the same to the bit).
+        (The planner scores one image against many actions through
+        :class:`dyngrasp.plan.scoring.CandidateScorer`, built from these weights.)
         """
         if self.training:  # eval() walks every submodule: only when needed
             self.eval()
         a = torch.as_tensor(np.asarray(actions, np.float32))
         g = torch.as_tensor(np.asarray(gesture, np.int64))
-        if features is not None:
-            if tuple(features.shape) != (1, self.image_width):
-                raise ValueError(f"features must be one image's image_features, got shape {tuple(features.shape)}")
-            feat = features.expand(a.shape[0], -1)
-        elif np.ndim(depth) == 2:
-            feat = self.image_features(depth).expand(a.shape[0], -1)
+        d = torch.as_tensor(np.asarray(depth, np.float32))
+        if d.dim() == 2:
+            feat = self.image(self._img(d.unsqueeze(0))).expand(a.shape[0], -1)
         else:
-            feat = self.image(self._img(torch.as_tensor(np.asarray(depth, np.float32))))
+            feat = self.image(self._img(d))
         if g.dim() == 0:
             g = g.expand(a.shape[0])
         if a.dim() != 2 or a.shape[1] != N_ACTION:
@@ -204,21 +190,13 @@ class DGQNNEnsemble(nn.Module):
         return torch.stack([m(depth, actions, gesture) for m in self.members]).mean(0)
 
     @torch.no_grad()
-    def image_features(self, depth) -> tuple[torch.Tensor, ...]:
-        """Each member's :meth:`DGQNN.image_features` of one depth image (24, 32)."""
-        return tuple(m.image_features(depth) for m in self.members)
+    def member_probs(self, depth, actions, gesture) -> np.ndarray:
+        """(n_members, N) success probabilities."""
+        return np.stack([m.predict(depth, actions, gesture) for m in self.members])
 
     @torch.no_grad()
-    def member_probs(self, depth, actions, gesture, features: tuple[torch.Tensor, ...] | None = None) -> np.ndarray:
-        """(n_members, N) success probabilities; ``features``: :meth:`image_features` of the image."""
-        if features is not None and len(features) != len(self.members):
-            raise ValueError(f"features must hold one tensor per member ({len(self.members)}), got {len(features)}")
-        return np.stack([m.predict(depth, actions, gesture, None if features is None else f)
-                         for m, f in zip(self.members, features or [None] * len(self.members))])
-
-    @torch.no_grad()
-    def predict(self, depth, actions, gesture, features: tuple[torch.Tensor, ...] | None = None) -> np.ndarray:
-        p = self.member_probs(depth, actions, gesture, features)
+    def predict(self, depth, actions, gesture) -> np.ndarray:
+        p = self.member_probs(depth, actions, gesture)
         if len(p) == 1:
             return p[0]
         return p.mean(0) - float(self.kappa) * p.std(0)

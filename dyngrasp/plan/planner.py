@@ -213,9 +213,9 @@ class Occupancy:
 
 
 def radius_classes(radii: np.ndarray, camera: CameraConfig, max_height: float = 0.25) -> list:
-    """Group spheres by footprint radius in occupancy pixels: [(radius_px, sphere indices)];
-    the indices are a ``slice`` where the class's spheres are contiguous (see
-    :func:`sorted_by_class`), which makes their columns views rather than copies.
+    """Group spheres by footprint radius in occupancy pixels: [(radius_px, slice of the class's
+    spheres)]. The spheres must be ordered by class (:func:`sorted_by_class`), so that each class
+    is one contiguous block and its columns are views rather than copies.
 
     The footprint is taken at ``max_height`` above the table (closer to the camera looks
     larger), so it is conservative for every sphere below that height, which is where the
@@ -225,7 +225,10 @@ def radius_classes(radii: np.ndarray, camera: CameraConfig, max_height: float = 
     out = []
     for r in np.unique(px):
         idx = np.flatnonzero(px == r)
-        out.append((int(r), slice(int(idx[0]), int(idx[-1]) + 1) if idx[-1] - idx[0] + 1 == len(idx) else idx))
+        if idx[-1] - idx[0] + 1 != len(idx):
+            raise ValueError(f"the spheres of footprint class {int(r)} px are not contiguous: order them with "
+                             "sorted_by_class first")
+        out.append((int(r), slice(int(idx[0]), int(idx[-1]) + 1)))
     return out
 
 

@@ -54,7 +54,7 @@ class CandidateScorer:
             members, kappa = [net], 0.0
         else:
             raise TypeError(f"a CandidateScorer scores a DGQNN or a DGQNNEnsemble, not a {type(net).__name__}")
-        self.net = net.eval()
+        net.eval()  # the planner's network, wherever else it is used, scores without dropout
         self.members = members
         self.kappa = kappa
         width = DGQNN.image_width

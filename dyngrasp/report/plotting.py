@@ -16,6 +16,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
+from dyngrasp.report.words import readable
+
 MIN_DPI = 150
 CHECK_ENV = "DYNGRASP_CHECK_FIGURES"
 """``raise``: :func:`save_figure` refuses a figure whose texts overlap (the test suite sets it);
@@ -164,10 +166,10 @@ def reliability(curves: dict, title: str = ""):
 def draw_spread_figure(spread: dict, labels: dict | None = None, wrap: int = 16):
     """Each method's success rate in every candidate draw (``evaluation.draw_spread``'s summary):
     the reported draw as a black diamond, the further draws as dots, one colour per set;
-    ``labels`` maps method names to the axis labels, wrapped at ``wrap`` characters so that
-    neighbouring tick labels do not overlap."""
-    labels = {m: textwrap.fill(t, wrap, break_on_hyphens=False) for m, t in (labels or {}).items()}
+    ``labels`` maps method names to the axis labels (a method without one: its name in words),
+    wrapped at ``wrap`` characters so that neighbouring tick labels do not overlap."""
     methods = list(spread["methods"])
+    labels = {m: textwrap.fill((labels or {}).get(m, readable(m)), wrap, break_on_hyphens=False) for m in methods}
     fig, ax = plt.subplots(figsize=(6, 2.8))
     for i, m in enumerate(methods):
         for j, (w, v) in enumerate(spread["methods"][m].items()):
@@ -175,7 +177,7 @@ def draw_spread_figure(spread: dict, labels: dict | None = None, wrap: int = 16)
             ax.plot(np.full(len(r) - 1, i + 0.2 * j), r[1:], "o", color=f"C{j}", alpha=0.6,
                     label=f"{w}, further draws" if i == 0 else None)
             ax.plot([i + 0.2 * j], r[:1], "D", color="k", label="reported draw" if i == j == 0 else None)
-    ax.set_xticks(range(len(methods)), [labels.get(m, m) for m in methods], rotation=15, fontsize=8)
+    ax.set_xticks(range(len(methods)), [labels[m] for m in methods], rotation=15, fontsize=8)
     ax.set_ylabel("success rate")
     ax.set_ylim(0, 1)
     ax.legend(fontsize=8)

@@ -526,6 +526,13 @@ def hand_section(root: str | Path = ".") -> str:
     for r in acc:
         m = r["measure"].replace("|", "/")
         lines.append(f"| {m} | {_hand_value(m, r['value'])} | {r['n']} | {_hand_value(m, r['target'])} | {r['verdict']} |")
+    floor = [(r["measure"].rsplit(": ", 1)[-1], r["value"], r["shifted_agreement"]) for r in acc if "shifted_agreement" in r]
+    if floor:
+        lines += ["", "The timestep rows beside the grasps' own sensitivity: the same grasps, at the timestep, with the whole "
+                  "placement moved 0.1 mm (far below what the camera resolves), keep their label in "
+                  + "; ".join(f"{cls} {100 * s:.1f} % (at half the timestep {100 * v:.1f} %)" for cls, v, s in floor)
+                  + ". Where a class's labels change as often under that shift as at half the timestep, the changes come "
+                  "from the sensitivity of its grasps, not from the integrator."]
     return "\n".join(lines) + "\n"
 
 

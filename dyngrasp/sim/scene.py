@@ -7,6 +7,7 @@ in for the Kinova Gen3 at the wrist (see ``assets/hand/README.md``, section "Arm
 """
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -18,6 +19,22 @@ from dyngrasp.sim import hand as hand_mod
 from dyngrasp.sim.geometry import yaw_quat
 from dyngrasp.sim.objects import ObjectModel
 from dyngrasp.infra.paths import HAND_XML
+
+MUJOCO_LOG = logging.getLogger("dyngrasp.mujoco")
+"""Where MuJoCo's own warning texts go (level INFO). MuJoCo counts every warning in
+``MjData.warning``; the episode's honesty check reads those counts and reports the episode as
+``unstable_simulation`` with the warning's name (:mod:`dyngrasp.sim.episode.cpu`), and the stages
+report how many episodes that was. Printed by MuJoCo to the process's standard error instead, the
+text of the first warning of each data reaches whichever report runs the worker, without the
+episode it belongs to."""
+
+
+def log_mujoco_warning(text: str) -> None:
+    """MuJoCo's warning handler of this package (:data:`MUJOCO_LOG`)."""
+    MUJOCO_LOG.info("MuJoCo: %s", text.strip())
+
+
+mujoco.set_mju_user_warning(log_mujoco_warning)  # every process that builds a scene imports this module
 
 HAND_PARK_POS = np.array([-0.32, 0.0, 0.25])
 """Where the hand waits while the depth image is taken: outside the camera's view."""

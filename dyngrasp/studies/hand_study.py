@@ -10,7 +10,8 @@
 * :func:`card_trials`: sampled actions on random 1-2 mm cards, each card tried with many
   actions (the best-of-sampled success per placement) and every success re-run at half the
   timestep (the card result must not depend on the timestep).
-* :func:`timestep_agreement`: the same grasps at the timestep and at half of it, per size class.
+* :func:`timestep_agreement`: the same grasps at the timestep and at half of it, per size class, and
+  at the timestep with the placement moved 0.1 mm (the grasps' own sensitivity).
 * :func:`closing_sequence`: fingers first against thumb first, on the same plausible grasps.
 * :func:`pinch_geometry`: where the precision gesture's index and thumb pads face each other.
 * :func:`pinch_force`: how hard the precision pinch holds a small object after the lift, against
@@ -337,16 +338,21 @@ def _class_object(cls: str, rng: np.random.Generator, cfg: GenConfig) -> objects
     raise RuntimeError(f"no training shape of size class {cls!r} in 200 draws")
 
 
+SHIFT_M = 1e-4  # the sensitivity check's shift of the placement (x, metres): far below what the camera resolves
+
+
 def _timestep_item(args):
     cfg, cls, i, seed = args
     rng = stream(seed, SIZE_CLASSES.index(cls), i)
     obj = _class_object(cls, rng, cfg)
     xy, yaw = random_placement(rng, cfg.workspace_half)
     out = {"class": cls, "i": i, "kind": obj.kind}
-    for tag, dt in (("dt", cfg.episode.timestep), ("half_dt", cfg.episode.timestep / 2)):
+    runs = (("dt", cfg.episode.timestep, 0.0), ("half_dt", cfg.episode.timestep / 2, 0.0),
+            ("shifted", cfg.episode.timestep, SHIFT_M))
+    for tag, dt, shift in runs:
         ep = dataclasses.replace(cfg.episode, timestep=dt)
         c = dataclasses.replace(cfg, episode=ep)
-        p = place(obj, xy, yaw, c)
+        p = place(obj, (xy[0] + shift, xy[1]), yaw, c)
         g = stream(seed, SIZE_CLASSES.index(cls), i, AGREEMENT_ACTION)
         u = plausible_action(g, p.phi0) if i % 2 == 0 else cfg.action_space.sample(g, p.phi0)
         r = _run(p, u, stream(seed, SIZE_CLASSES.index(cls), i, AGREEMENT_PUSH), c, ep=ep)
@@ -358,14 +364,20 @@ def timestep_agreement(cfg: GenConfig, per_class: int, seed: int, n_workers: int
                        progress: bool = True) -> pd.DataFrame:
     """The same grasps (object, placement, action, pushes; half plausible, half sampled in the paper's
     space) labelled at the episode's timestep and at half of it, ``per_class`` per size class: a label
-    that changes when the timestep halves is not a result."""
+    that changes when the timestep halves is not a result. Each grasp is also labelled a third time at
+    the timestep with the whole placement moved by :data:`SHIFT_M` along x (the action is relative to
+    the perceived centroid, so it moves with the object): how often a label changes under a change
+    that no sensor could see is the sensitivity of the grasps themselves, the floor below which no
+    integrator setting can bring the label changes at half the timestep."""
     jobs = [(cfg, cls, i, seed) for cls in SIZE_CLASSES for i in range(per_class)]
     return pd.DataFrame(pmap(_timestep_item, jobs, n_workers, desc="timestep agreement", progress=progress))
 
 
 def timestep_summary(df: pd.DataFrame) -> dict:
-    """Per size class: agreement of the labels at dt and dt/2, successes at each, n (results only: the
-    wall-time cost of the half timestep is a timing, :func:`timestep_cost`)."""
+    """Per size class: agreement of the labels at dt and dt/2, successes at each, n, and the agreement
+    of the labels at dt with those of the shifted placement (the grasps' own sensitivity, when
+    ``df`` has it; results only: the wall-time cost of the half timestep is a timing,
+    :func:`timestep_cost`)."""
     out = {}
     for cls in SIZE_CLASSES:
         g = df[df["class"] == cls]
@@ -373,7 +385,50 @@ def timestep_summary(df: pd.DataFrame) -> dict:
             continue
         out[cls] = {"agreement": float((g.dt_success == g.half_dt_success).mean()), "n": int(len(g)),
                     "successes_dt_half_dt": [int(g.dt_success.sum()), int(g.half_dt_success.sum())]}
+        if "shifted_success" in g:
+            half, shift = g.dt_success != g.half_dt_success, g.dt_success != g.shifted_success
+            b, c = int((half & ~shift).sum()), int((shift & ~half).sum())
+            out[cls] |= {"shifted_agreement": float((~shift).mean()), "changed_half_dt_only": b,
+                         "changed_shifted_only": c, "sign_test_p": sign_test_p(b, c)}
     return out
+
+
+def sign_test_p(b: int, c: int) -> float:
+    """One-sided sign test on paired labels: the probability of at least ``b`` of the ``b + c``
+    grasps whose label changes under exactly one of two perturbations changing under the first, if
+    each were as likely to change under either (1.0 when none differs)."""
+    n = b + c
+    return float(sum(math.comb(n, k) for k in range(b, n + 1)) / 2 ** n) if n else 1.0
+
+
+def sensitivity_sentence(summary: dict, alpha: float = 0.05) -> str:
+    """One sentence from :func:`timestep_summary`: per class, whether the labels changed at half the
+    timestep no more often than under the shifted placement (the changes are within the grasps' own
+    sensitivity), more often by a sign test at ``alpha`` on the grasps that change under one and not
+    the other (the labels depend on the timestep beyond it), or more often by too few grasps to tell."""
+    groups = {"within": [], "beyond": [], "unresolved": []}
+    for cls, v in summary.items():
+        if "shifted_agreement" not in v:
+            continue
+        half = round(v["n"] * (1 - v["agreement"]))
+        shift = round(v["n"] * (1 - v["shifted_agreement"]))
+        text = f"{cls} ({half} vs {shift} of {v['n']} labels changed"
+        if half <= shift:
+            groups["within"].append(text + ")")
+        else:
+            p = v["sign_test_p"]
+            groups["beyond" if p < alpha else "unresolved"].append(text + f"; sign test p = {p:.2f})")
+    parts = []
+    if groups["within"]:
+        parts.append("at half the timestep no more labels change than under the shift in " + ", ".join(groups["within"])
+                     + ": there the changes are within the sensitivity of the grasps")
+    if groups["unresolved"]:
+        parts.append("more change at half the timestep in " + ", ".join(groups["unresolved"])
+                     + ", too few to tell from the grasps' sensitivity")
+    if groups["beyond"]:
+        parts.append("more change at half the timestep in " + ", ".join(groups["beyond"])
+                     + ": there the labels depend on the timestep beyond the grasps' sensitivity")
+    return ("; ".join(parts) + ".") if parts else "no class has the shifted-placement labels."
 
 
 def timestep_cost(df: pd.DataFrame) -> dict:
@@ -604,13 +659,21 @@ def pinch_force(cfg: GenConfig, n: int, seed: int, n_workers: int = 0, progress:
     return pd.DataFrame([r for o in rows for r in o])
 
 
+def _pinch_per_q(df: pd.DataFrame) -> tuple[pd.DataFrame, pd.Series]:
+    """The held grasps of a pinch-force study and the normal force per side of each (the smaller of
+    the thumb's and the fingers'): the one reading of the squeeze that the summary and the per-q
+    table share."""
+    held = df[df.held_after_lift]
+    return held, np.minimum(held.thumb_normal_n, held.fingers_normal_n)
+
+
 def pinch_force_summary(df: pd.DataFrame, cfg: GenConfig, pad_friction: float) -> dict:
     """What the pinch holds against the pushes: the median normal force per side of the held
     grasps (the smaller of the thumb's and the fingers'), the normal force two pads of friction
     ``pad_friction`` need to hold the push force's maximum by friction alone
-    (``push / (2 mu)``), the index flexor's median force against its limit, and the outcomes."""
-    held = df[df.held_after_lift]
-    side = np.minimum(held.thumb_normal_n, held.fingers_normal_n)
+    (``push / (2 mu)``), the index flexor's median force against its limit, and the outcomes
+    (per q as in :func:`pinch_force_by_q`, unrounded)."""
+    held, side = _pinch_per_q(df)
     need = cfg.episode.push_force_max / (2.0 * pad_friction)
     return {"n": int(len(df)), "n_objects": int(df.i.nunique()), "qs": list(PINCH_FORCE_QS),
             "held_after_lift_fraction": float(df.held_after_lift.mean()),
@@ -630,8 +693,7 @@ def pinch_force_by_q(df: pd.DataFrame) -> pd.DataFrame:
     """The pinch-force study per closure q: episodes, the fraction held after the lift and the
     fraction that survived the pushes, and over the held grasps the median normal force per
     side (the smaller of the thumb's and the fingers'), index flexor force and tendon shortfall."""
-    held = df[df.held_after_lift]
-    side = np.minimum(held.thumb_normal_n, held.fingers_normal_n)
+    held, side = _pinch_per_q(df)
     by_q = pd.DataFrame({"episodes": df.groupby("q").size(),
                          "held after the lift": df.groupby("q").held_after_lift.mean().round(3),
                          "normal force per side, held [N] (median)": side.groupby(held.q).median().round(2),
@@ -780,7 +842,8 @@ def acceptance_table(metrics: dict, timestep: pd.DataFrame) -> list[dict]:
         informative = sum(v["successes_dt_half_dt"]) > 0
         rows.append({"measure": f"labels equal at half the timestep: {cls}", "value": v["agreement"], "n": v["n"],
                      "target": 0.95, "verdict": ("reached" if v["agreement"] >= 0.95 else "not reached")
-                     if informative else "no successes"})
+                     if informative else "no successes"}
+                    | ({"shifted_agreement": v["shifted_agreement"]} if "shifted_agreement" in v else {}))
     row("unstable_simulation among the stage's episodes", metrics["unstable_simulation_fraction"],
         metrics["unstable_simulation_n"][1], 0.002, ok=metrics["unstable_simulation_fraction"] <= 0.002)
     n_held = metrics.get("prism_held_n", 0)

@@ -13,6 +13,7 @@ import pandas as pd
 from dyngrasp.sim import objects
 from dyngrasp.datasets.dataset import GenConfig, settled_scene
 from dyngrasp.sim.episode.cpu import Randomization, run_episode
+from dyngrasp.infra.metrics import wilson_interval
 from dyngrasp.infra.parallel import pmap
 from dyngrasp.infra.rng import stream
 from dyngrasp.sim.perception import DepthCamera, estimate_pose
@@ -79,6 +80,36 @@ def heatmap(cfg: GenConfig, step: float, trials: int, seed: int, n_workers: int 
             for k, (iy, ix) in enumerate((iy, ix) for iy in range(n) for ix in range(n))]
     rows = [r for cell in pmap(_heat_cell, jobs, n_workers, desc="heat map", progress=progress) for r in cell]
     return pd.DataFrame(rows)
+
+
+def heatmap_near_far(cells: pd.DataFrame, radius_m: float = 0.01) -> dict:
+    """The heat map's trials pooled into the cells within ``radius_m`` of the perceived centroid and
+    those beyond: successes, trials, rate and 95 % Wilson interval of each (``cells``: one row per
+    cell with ``x_m``, ``y_m``, ``successes``, ``trials``). Whether the best grasps lie away from the
+    centroid is a comparison of these two pools, not of one cell that ties with many others."""
+    if not radius_m > 0:
+        raise ValueError(f"radius_m must be positive, got {radius_m}")
+    near = np.hypot(cells.x_m, cells.y_m) <= radius_m + 1e-9
+    out = {"radius_m": radius_m}
+    for name, part in (("near", cells[near]), ("far", cells[~near])):
+        k, n = int(part.successes.sum()), int(part.trials.sum())
+        out[name] = {"cells": int(len(part)), "successes": k, "trials": n,
+                     "rate": k / n if n else float("nan"), "ci95": list(wilson_interval(k, n)) if n else None}
+    return out
+
+
+def near_far_sentence(summary: dict) -> str:
+    """Where the heat map's grasps succeed more often (:func:`heatmap_near_far`), in words: away from
+    the centroid or near it where the two pools' intervals are apart, else that they overlap."""
+    near, far = summary["near"], summary["far"]
+    if not (near["ci95"] and far["ci95"]):
+        return "one of the two pools has no trials"
+    r = f"{100 * summary['radius_m']:g} cm"
+    if far["ci95"][0] > near["ci95"][1]:
+        return f"grasps more than {r} from the centroid succeed more often, the intervals apart"
+    if far["ci95"][1] < near["ci95"][0]:
+        return f"grasps within {r} of the centroid succeed more often, the intervals apart"
+    return "the two intervals overlap: the grid does not separate them"
 
 
 CARD_SIZES = {"length": (0.05, 0.09), "width": (0.03, 0.06), "thickness": (0.001, 0.002)}

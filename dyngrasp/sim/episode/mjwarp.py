@@ -8,8 +8,8 @@ the pre-shape (on a MuJoCo ``MjData``), the push forces drawn from each grasp's 
 same order, the randomisation (:func:`dyngrasp.sim.episode.cpu.randomized_fields`, as per-world model
 fields), the arm's servo commands and its guarded descent (:class:`dyngrasp.sim.arm.Arm`), the phase
 schedule and its step counts, and the honesty checks (non-finite state, MJWarp's overflow flags in
-place of MuJoCo's warnings, an exploding object speed, hand-object penetration), every
-:data:`~dyngrasp.sim.episode.cpu.CHECK_EVERY` steps as on the CPU. A world whose outcome is certain leaves
+place of MuJoCo's warnings, an exploding object speed, hand-object penetration),
+every :data:`~dyngrasp.sim.episode.schedule.CHECK_PERIOD_S` of simulated time as on the CPU. A world whose outcome is certain leaves
 the batch (masked: it is no longer commanded, checked or measured) while the others go on; the
 loop ends when none is left.
 

@@ -18,10 +18,14 @@ The episode (SI units):
    its covariance is ``x`` (cm^2): ``x < 1 cm^2`` is a success, else ``unstable_push``.
 
 Honesty checks (non-finite state, solver warnings, object speed, hand-object penetration) run every
-:data:`CHECK_EVERY` steps, and on a phase's last step where :attr:`Phase.check_last` says so.
+:data:`CHECK_PERIOD_S` of simulated time (:func:`check_interval` steps: 5 at the 2 ms timestep), and on
+a phase's last step where :attr:`Phase.check_last` says so. The period is one of simulated time, not
+of steps, so that an episode at half the timestep is checked at the same instants: a check every
+fixed number of steps samples a transient (the deepest penetration of a closing finger) twice as
+often at half the timestep, and the label would then depend on the step through the sampling.
 
 **A drop ends the episode when it happens.** From the lift on, the drop test (the object further than
-``drop_distance`` from its grasp pose in the wrist frame) runs every :data:`CHECK_EVERY` steps, so a
+``drop_distance`` from its grasp pose in the wrist frame) runs every :data:`CHECK_PERIOD_S`, so a
 dropped object is reported as ``dropped_during_lift`` or ``dropped_during_push`` within 10 ms of
 leaving the hand (:func:`drop_failure`). An object that is faster than ``max_speed`` while no part of
 the hand touches it has left the hand too (a 3 g object pushed by 5 N reaches 20 m/s within 25 ms of
@@ -40,7 +44,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-CHECK_EVERY = 5  # steps between honesty checks (warnings are counted, so none is missed)
+CHECK_PERIOD_S = 0.01  # simulated time between honesty checks and drop tests (warnings are counted, so none is missed)
 NEVER_LIFTED_RISE_M = 0.02  # an object that rose less than this was never lifted (more: it was dropped)
 SUCCESS_VARIANCE_CM2 = 1.0  # success: x below this (the object moves less than 1 cm RMS)
 Q_SUCCESS_THRESHOLD = 2.0 * (np.exp(-SUCCESS_VARIANCE_CM2) - 0.5)
@@ -71,7 +75,8 @@ class Phase:
 
     name: str
     steps: int
-    check_last: bool = True  # the honesty checks run on the last step too (not only every CHECK_EVERY)
+    check_every: int = 1  # the honesty checks run after every so many steps of the episode (:func:`check_interval`)
+    check_last: bool = True  # the honesty checks run on the last step too (not only every ``check_every``)
     guarded_press: bool = False  # after the guard tripped, the arm presses with the guard force each step
     drop_test_every: int = 0  # every so many steps (from the first), the drop test (early exit only)
     drop_test_at_end: bool = False  # the drop test after the last step (early exit only)
@@ -88,6 +93,14 @@ def n_steps(seconds: float, dt: float) -> int:
     return max(1, int(round(seconds / dt)))
 
 
+def check_interval(dt: float) -> int:
+    """Steps between honesty checks and drop tests at timestep ``dt``: :data:`CHECK_PERIOD_S` of
+    simulated time (at least one step)."""
+    if not dt > 0:
+        raise ValueError(f"timestep must be positive, got {dt}")
+    return max(1, int(round(CHECK_PERIOD_S / dt)))
+
+
 def approach_seconds(cfg, arm_cfg, segment_duration) -> float:
     """The approach's duration: the configured one, or longer where the arm's limits need it."""
     return max(cfg.approach_s, segment_duration(cfg.pregrasp_height, arm_cfg))
@@ -102,39 +115,44 @@ def closing_phases(cfg, dt: float) -> tuple[Phase, Phase]:
     """The two closing phases in the order of ``cfg.closing`` (:data:`CLOSING_SEQUENCES`)."""
     if cfg.closing not in CLOSING_SEQUENCES:
         raise ValueError(f"unknown closing sequence {cfg.closing!r}; expected one of {', '.join(CLOSING_SEQUENCES)}")
-    fingers = Phase(CLOSE_FINGERS, n_steps(cfg.close_fingers_s, dt), guarded_press=True)
-    thumb = Phase(CLOSE_THUMB, n_steps(cfg.close_thumb_s, dt), guarded_press=True)
+    every = check_interval(dt)
+    fingers = Phase(CLOSE_FINGERS, n_steps(cfg.close_fingers_s, dt), check_every=every, guarded_press=True)
+    thumb = Phase(CLOSE_THUMB, n_steps(cfg.close_thumb_s, dt), check_every=every, guarded_press=True)
     return (fingers, thumb) if cfg.closing == "fingers_first" else (thumb, fingers)
 
 
 def grasp_phases(cfg, dt: float, approach_s: float) -> tuple[Phase, ...]:
     """Approach, settle, the two closing phases (:func:`closing_phases`), hold."""
-    approach = tuple(Phase(name, n_steps(s, dt), guarded_press=True)
+    every = check_interval(dt)
+    approach = tuple(Phase(name, n_steps(s, dt), check_every=every, guarded_press=True)
                      for name, s in ((APPROACH, approach_s), (SETTLE, cfg.settle_after_approach_s)))
-    return approach + closing_phases(cfg, dt) + (Phase(HOLD, n_steps(cfg.hold_s, dt), guarded_press=True),)
+    return approach + closing_phases(cfg, dt) + (Phase(HOLD, n_steps(cfg.hold_s, dt), check_every=every,
+                                                       guarded_press=True),)
 
 
 def lift_phases(cfg, dt: float, lift_s: float) -> tuple[Phase, ...]:
-    """Lift (no last-step check) and hold lifted, both with a drop test every :data:`CHECK_EVERY` steps."""
-    return (Phase(LIFT, n_steps(lift_s, dt), check_last=False, drop_test_every=CHECK_EVERY),
-            Phase(HOLD_LIFTED, n_steps(cfg.hold_after_lift_s, dt), drop_test_every=CHECK_EVERY))
+    """Lift (no last-step check) and hold lifted, both with a drop test every :data:`CHECK_PERIOD_S`."""
+    every = check_interval(dt)
+    return (Phase(LIFT, n_steps(lift_s, dt), check_every=every, check_last=False, drop_test_every=every),
+            Phase(HOLD_LIFTED, n_steps(cfg.hold_after_lift_s, dt), check_every=every, drop_test_every=every))
 
 
 def push_phases(cfg, dt: float) -> tuple[Phase, ...]:
     """Each push and the rest after it; the object's position sampled every step, a drop test every
-    :data:`CHECK_EVERY` steps and after the last."""
+    :data:`CHECK_PERIOD_S` and after the last."""
+    every = check_interval(dt)
     out = []
     for j in range(cfg.n_pushes):
-        out.append(Phase(PUSH, n_steps(cfg.push_s, dt), check_last=False, drop_test_every=CHECK_EVERY,
+        out.append(Phase(PUSH, n_steps(cfg.push_s, dt), check_every=every, check_last=False, drop_test_every=every,
                          drop_test_at_end=True, sample=True, push=j))
-        out.append(Phase(REST, n_steps(cfg.rest_between_pushes_s, dt), check_last=False, drop_test_every=CHECK_EVERY,
-                         drop_test_at_end=True, sample=True))
+        out.append(Phase(REST, n_steps(cfg.rest_between_pushes_s, dt), check_every=every, check_last=False,
+                         drop_test_every=every, drop_test_at_end=True, sample=True))
     return tuple(out)
 
 
 def is_check_step(step: int, phase: Phase, k: int) -> bool:
     """Whether the honesty checks run after the episode's ``step``-th step (step ``k`` of ``phase``)."""
-    return step % CHECK_EVERY == 0 or (phase.check_last and k == phase.steps - 1)
+    return step % phase.check_every == 0 or (phase.check_last and k == phase.steps - 1)
 
 
 def is_drop_test_step(phase: Phase, k: int) -> bool:
