@@ -79,11 +79,9 @@ def worker(per_class: int, ycb_per_object: int, pinch_objects: int) -> dict:
 
     cfg = GenConfig.from_params(config.load_params(), "grasp")
     ts = hand_study.timestep_agreement(cfg, per_class, SEED, n_workers=2, progress=False)
-    out = {"classes": {}}
-    for cls, g in ts.groupby("class"):
-        out["classes"][cls] = {"n": int(len(g)), "success": float(g.dt_success.mean()),
-                               "agreement_half_dt": float((g.dt_success == g.half_dt_success).mean()),
-                               "agreement_shifted": float((g.dt_success == g.shifted_success).mean())}
+    out = {"classes": {cls: {"n": v["n"], "success": v["successes_dt_half_dt"][0] / v["n"],
+                             "agreement_half_dt": v["agreement"], "agreement_shifted": v["shifted_agreement"]}
+                       for cls, v in hand_study.timestep_summary(ts).items()}}  # the hand stage's own summary
     pf = hand_study.pinch_force(cfg, pinch_objects, SEED, n_workers=2, progress=False) if pinch_objects else None
     if pf is not None:
         out["pinch"] = hand_study.pinch_force_summary(pf, cfg, hand_study.pad_friction())
