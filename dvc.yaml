@@ -824,21 +824,33 @@ stages:
       - dyngrasp/config/__init__.py
       - dyngrasp/config/params.py
       - dyngrasp/config/profiles.py
+      - dyngrasp/datasets/__init__.py
+      - dyngrasp/datasets/dataset.py
       - dyngrasp/evaluate/__init__.py
+      - dyngrasp/evaluate/evaluation.py
       - dyngrasp/evaluate/methods.py
       - dyngrasp/infra/__init__.py
       - dyngrasp/infra/checks.py
       - dyngrasp/infra/executors.py
       - dyngrasp/infra/io.py
+      - dyngrasp/infra/layers.py
       - dyngrasp/infra/metrics.py
       - dyngrasp/infra/parallel.py
       - dyngrasp/infra/paths.py
       - dyngrasp/infra/progress.py
       - dyngrasp/infra/provenance.py
+      - dyngrasp/infra/rng.py
       - dyngrasp/infra/stagerun.py
       - dyngrasp/infra/timings.py
       - dyngrasp/learn/__init__.py
+      - dyngrasp/learn/checkpoints.py
+      - dyngrasp/learn/nets.py
       - dyngrasp/learn/schedule.py
+      - dyngrasp/learn/scores.py
+      - dyngrasp/plan/__init__.py
+      - dyngrasp/plan/baselines.py
+      - dyngrasp/plan/planner.py
+      - dyngrasp/plan/scoring.py
       - dyngrasp/report/__init__.py
       - dyngrasp/report/figures.py
       - dyngrasp/report/plotting.py
@@ -849,14 +861,21 @@ stages:
       - dyngrasp/review/__init__.py
       - dyngrasp/review/compare.py
       - dyngrasp/sim/__init__.py
+      - dyngrasp/sim/actions.py
       - dyngrasp/sim/arm.py
+      - dyngrasp/sim/episode/__init__.py
+      - dyngrasp/sim/episode/cpu.py
+      - dyngrasp/sim/episode/recorders.py
+      - dyngrasp/sim/episode/schedule.py
       - dyngrasp/sim/geometry.py
       - dyngrasp/sim/gestures.py
       - dyngrasp/sim/hand.py
       - dyngrasp/sim/objects.py
       - dyngrasp/sim/perception.py
+      - dyngrasp/sim/quality.py
       - dyngrasp/sim/render.py
       - dyngrasp/sim/scene.py
+      - dyngrasp/sim/testsets.py
       - profiles
       - reruns  # a published re-run of one commit on two machines: the spread section of RESULTS.md
       - plots/fig2_hand

@@ -35,7 +35,7 @@ hand_study:                  # the hand stage's measurements (dyngrasp.hand_stud
   prism_actions: 150         # sampled actions on the Figure 9 prism
   gallery_tries: 40          # Figure 2: plausible actions tried per gesture and object until one holds
   closing_shapes: 60         # closing sequence: one plausible action per gesture on each, both sequences
-  timestep_per_class: 60     # the same grasps at dt and dt/2, per size class (small, medium, large, thin)
+  timestep_per_class: 150    # the same grasps at dt, dt/2 and shifted 0.1 mm, per size class (small, medium, large, thin); 95 % interval about +-3.5 points
   reach_objects: 50          # test50 objects grasped with reach_actions sampled actions each (what the hand can reach)
   reach_actions: 200
   pinch_objects: 40          # small objects pinched with the precision gesture at 3 closures (the pinch's force)

@@ -7,7 +7,10 @@ development grasps only (random training shapes and the YCB objects outside test
 Each variant edits a copy of ``assets/hand/hand.xml`` (``kp=K``: every flexor servo's ``kp`` times K;
 ``thumb_x=X``: the thumb base at x = X m along the palm; ``noslip=N``: ``N`` noslip iterations of
 the solver; ``mcp_k=K``, ``pip_k=K``, ``dip_k=K``: that joint class's spring stiffness times K, in every
-finger; several edits joined by commas) and runs,
+finger; ``<collision|phalanx|pad|nail>_solimp=D0:DMAX:WIDTH``: that geom class's contact impedance;
+``close_fingers_s=S``, ``close_thumb_s=S``: the episode's closing ramps of the fingers and of the thumb
+last S seconds (``EpisodeConfig``'s defaults in the copy); ``timestep_s=T``: the episode's timestep
+(params ``episode.timestep_s`` of the copy); several edits joined by commas) and runs,
 with the pipeline's own code in a subprocess on that copy:
 
 * ``hand_study.timestep_agreement``: per size class (small, medium, large, thin), ``--per-class``
@@ -44,7 +47,8 @@ SEED = 99
 
 def edit_hand(xml: str, variant: str) -> str:
     """``hand.xml`` with the edits of ``variant`` (``kp=K``, ``thumb_x=X``, ``noslip=N``, ``mcp_k=K``,
-    ``pip_k=K``, ``dip_k=K``; comma-separated)."""
+    ``pip_k=K``, ``dip_k=K``, ``<class>_solimp=D0:DMAX:WIDTH`` for the geom classes ``collision``,
+    ``phalanx``, ``pad`` and ``nail``; comma-separated)."""
     for part in filter(None, variant.split(",")):
         key, _, value = part.partition("=")
         if key == "kp":
@@ -61,14 +65,44 @@ def edit_hand(xml: str, variant: str) -> str:
             def stiffen(m):
                 return f'{m.group(1)}stiffness="{float(m.group(2)) * k:.4g}"'
             xml, n = re.subn(rf'(<default class="{key[:3]}"><joint range="[^"]+" )stiffness="([0-9.]+)"', stiffen, xml)
+        elif key.endswith("_solimp") and key[:-7] in ("collision", "phalanx", "pad", "nail"):
+            imp = " ".join(value.split(":"))
+            xml, n = re.subn(rf'(<default class="{key[:-7]}"><geom [^>]*?)solimp="[^"]+"', rf'\g<1>solimp="{imp}"', xml)
         elif key == "thumb_x":
             xml, n = re.subn(r'<body name="thumb_base" pos="[^ ]+ ', f'<body name="thumb_base" pos="{float(value):.4f} ', xml)
         else:
             raise SystemExit(f"unknown edit {key!r} in variant {variant!r}: expected kp=K, noslip=N, thumb_x=X, "
-                             "mcp_k=K, pip_k=K or dip_k=K")
+                             "mcp_k=K, pip_k=K, dip_k=K or <collision|phalanx|pad|nail>_solimp=D0:DMAX:WIDTH")
         if not n:
             raise SystemExit(f"edit {part!r} matched nothing in hand.xml")
     return xml
+
+
+EPISODE_KEYS = ("close_fingers_s", "close_thumb_s", "timestep_s")  # variant keys that edit the episode's durations, not hand.xml
+
+
+def split_variant(variant: str) -> tuple[str, dict]:
+    """The hand.xml edits of ``variant`` (as a variant string) and its episode edits (key -> seconds)."""
+    hand, episode = [], {}
+    for part in filter(None, variant.split(",")):
+        key, _, value = part.partition("=")
+        if key in EPISODE_KEYS:
+            episode[key] = float(value)
+        else:
+            hand.append(part)
+    return ",".join(hand), episode
+
+
+def edit_episode(cpu_py: str, edits: dict) -> str:
+    """The episode module's source (``dyngrasp/sim/episode/cpu.py``) with the closing durations of
+    ``EpisodeConfig`` (the episode's one home of them) set to ``edits`` (key -> seconds)."""
+    for key, value in edits.items():
+        if not value > 0:
+            raise SystemExit(f"{key} must be positive, got {value}")
+        cpu_py, n = re.subn(rf"(?m)^(    {key}: float = )[0-9.]+", rf"\g<1>{value!r}", cpu_py, count=1)
+        if not n:
+            raise SystemExit(f"EpisodeConfig has no field {key} to edit")
+    return cpu_py
 
 
 def worker(per_class: int, ycb_per_object: int, pinch_objects: int) -> dict:
@@ -101,7 +135,17 @@ def run_variant(variant: str, per_class: int, ycb_per_object: int, pinch_objects
         (ROOT / ".cache").mkdir(exist_ok=True)
         (tmp / ".cache").symlink_to(ROOT / ".cache")  # the YCB convex decompositions, keyed by mesh
         hand = tmp / "assets/hand/hand.xml"
-        hand.write_text(edit_hand(hand.read_text(), variant))
+        hand_edits, episode_edits = split_variant(variant)
+        hand.write_text(edit_hand(hand.read_text(), hand_edits))
+        timestep = episode_edits.pop("timestep_s", None)
+        cpu = tmp / "dyngrasp/sim/episode/cpu.py"
+        cpu.write_text(edit_episode(cpu.read_text(), episode_edits))
+        if timestep is not None:
+            params = tmp / "params.yaml"
+            text, n = re.subn(r"(?m)^(  timestep_s:\s*)[0-9.eE+-]+", rf"\g<1>{timestep!r}", params.read_text(), count=1)
+            if not n:
+                raise SystemExit("params.yaml has no episode.timestep_s")
+            params.write_text(text)
         env = {**os.environ, "PYTHONPATH": str(tmp), "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
         r = subprocess.run([sys.executable, __file__, "--worker", "--per-class", str(per_class),
                             "--ycb-per-object", str(ycb_per_object), "--pinch-objects", str(pinch_objects)],

@@ -78,6 +78,32 @@ def test_summary_has_rates_intervals_and_per_object_results(cfg):
     assert "3.0000" not in md
 
 
+def test_size_bands_cover_every_length_once_and_the_summary_splits_each_set_by_them():
+    """Each length falls into exactly one band (lower edges excluded above the first); the summary's
+    ``by_size`` and per-set ``failures`` add up to the set's own trials and failures."""
+    import pandas as pd
+
+    assert evaluation.size_band(0.0) == evaluation.size_band(0.045) == "<= 4.5 cm"
+    assert evaluation.size_band(0.0451) == evaluation.size_band(0.13) == "4.5-13 cm"
+    assert evaluation.size_band(0.1301) == evaluation.size_band(2.0) == "> 13 cm"
+    for bad in (-0.01, float("nan")):
+        with pytest.raises(ValueError, match="longest extent"):
+            evaluation.size_band(bad)
+    df = pd.DataFrame({"method": ["ours"] * 5, "test_set": ["ycb"] * 4 + ["thin"],
+                       "object": ["a", "b", "c", "d", "e"], "longest_m": [0.03, 0.08, 0.2, 0.2, 0.06],
+                       "success": [True, False, True, False, False], "gesture": ["power"] * 5,
+                       "label_gesture": ["power"] * 5, "q1_after_lift": [0.1, 0.0, 0.2, 0.0, 0.0],
+                       "failure": ["", "not_lifted", "", "dropped_during_push", "not_lifted"], "plan_time_s": [0.01] * 5})
+    ycb = evaluation.summarize(df)["methods"]["ours"]["ycb"]
+    assert list(ycb["by_size"]) == ["<= 4.5 cm", "4.5-13 cm", "> 13 cm"]
+    assert [r["n_trials"] for r in ycb["by_size"].values()] == [1, 1, 2]
+    assert ycb["by_size"]["> 13 cm"]["success_rate"] == 0.5
+    assert ycb["failures"] == {"not_lifted": 1, "dropped_during_push": 1}
+    table = results.size_table(evaluation.summarize(df)["methods"])
+    assert "| YCB test50 | > 13 cm | 50.0 % [" in table and "(n=2) |" in table
+    assert "| thin | 4.5-13 cm | 0.0 % [" in table
+
+
 def test_seconds_keep_measured_precision():
     assert results.seconds(3.0) == "3 s" and results.seconds(0.011463) == "0.011 s"
     assert results.seconds(0.41) == "0.41 s" and results.seconds(float("nan")) == "/"

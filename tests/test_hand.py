@@ -337,7 +337,10 @@ def test_timestep_summary_sets_the_shifted_placement_beside_the_half_timestep():
                        "half_dt_success": [True, False, False, False, True, False],
                        "shifted_success": [False, False, False, False, True, False]})
     s = hand_study.timestep_summary(df)
-    assert s["medium"] == {"agreement": 0.75, "n": 4, "successes_dt_half_dt": [2, 1], "shifted_agreement": 0.5,
+    ci = s["medium"].pop("agreement_ci95")
+    assert ci[0] < 0.75 < ci[1] <= 1.0  # the agreement's 95 % Wilson interval brackets it
+    assert s["medium"] == {"agreement": 0.75, "n": 4, "changed_half_dt": 1, "successes_dt_half_dt": [2, 1],
+                           "shifted_agreement": 0.5, "changed_shifted": 2,
                            "changed_half_dt_only": 0, "changed_shifted_only": 1, "sign_test_p": 1.0}
     assert s["thin"]["agreement"] == 1.0 and s["thin"]["shifted_agreement"] == 1.0 and "small" not in s
     assert "shifted_agreement" not in hand_study.timestep_summary(df.drop(columns="shifted_success"))["medium"]
@@ -345,9 +348,11 @@ def test_timestep_summary_sets_the_shifted_placement_beside_the_half_timestep():
     assert "no more labels change than under the shift in medium (1 vs 2 of 4 labels changed), thin (0 vs 0 of 2" in sentence
     assert "beyond" not in sentence and "too few" not in sentence
     few = hand_study.sensitivity_sentence({"large": {"agreement": 0.9, "n": 60, "shifted_agreement": 0.95,
+                                                     "changed_half_dt": 6, "changed_shifted": 3,
                                                      "sign_test_p": hand_study.sign_test_p(4, 1)}})
     assert "more change at half the timestep in large (6 vs 3 of 60 labels changed; sign test p = 0.19), too few" in few
     many = hand_study.sensitivity_sentence({"thin": {"agreement": 0.8, "n": 60, "shifted_agreement": 1.0,
+                                                     "changed_half_dt": 12, "changed_shifted": 0,
                                                      "sign_test_p": hand_study.sign_test_p(12, 0)}})
     assert "thin (12 vs 0 of 60 labels changed; sign test p = 0.00): there the labels depend on the timestep" in many
     assert hand_study.sign_test_p(0, 0) == 1.0 and hand_study.sign_test_p(1, 1) == 0.75

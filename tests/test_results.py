@@ -109,7 +109,7 @@ def test_hand_section_shows_every_acceptance_row(tmp_path):
            {"measure": "precision: smallest tip gap with the pads facing each other [m]", "value": 0.0399, "n": 21,
             "target": 0.03, "verdict": "not reached"},
            {"measure": "labels equal at half the timestep: small", "value": 1.0, "n": 60, "target": 0.95,
-            "verdict": "no successes", "shifted_agreement": 0.9833},
+            "verdict": "no successes", "shifted_agreement": 0.9833, "ci95": [0.94, 1.0]},
            {"measure": "precision pinch of small objects: normal force per side, held after the lift (median) [N]",
             "value": 0.598, "n": 71, "target": 2.0833, "verdict": "not reached"}]
     (tmp_path / "metrics").mkdir()
@@ -118,7 +118,7 @@ def test_hand_section_shows_every_acceptance_row(tmp_path):
     assert "0 of 4 criteria reached" in md
     assert "| cards: sampled-action success | 3.3 % | 3000 | 5.0 % | not reached |" in md
     assert "| 4.0 cm | 21 | 3.0 cm | not reached |" in md
-    assert "| 100.0 % | 60 | 95.0 % | no successes |" in md
+    assert "| 100.0 % [94.0, 100.0] % | 60 | 95.0 % | no successes |" in md  # an agreement with its interval
     assert "| 0.60 N | 71 | 2.08 N | not reached |" in md  # a force in newtons, not a fraction
     assert "small 98.3 % (at half the timestep 100.0 %)" in md  # the grasps' own sensitivity beside the timestep row
     assert results.hand_section(tmp_path / "nothing") == ""
@@ -284,9 +284,9 @@ def test_every_method_on_every_set_and_the_shortfalls(tmp_path):
     assert {(r["set"], r["method"]) for r in rows} == {
         (w, results.METHOD_LABELS[m]) for w in ("unseen", "thin") for m in ("ours", "centroid", "static", "ours_argmax")}
     by = {(r["set"], r["method"]): r for r in rows}
-    assert by[("unseen", results.METHOD_LABELS["static"])]["ours against it"] == "above, intervals apart"
-    assert by[("unseen", results.METHOD_LABELS["centroid"])]["ours against it"] == "intervals overlap"
-    assert by[("unseen", results.METHOD_LABELS["ours_argmax"])]["ours against it"] == "below, intervals apart"
+    assert by[("unseen", results.METHOD_LABELS["static"])]["ours against it"] == "ours above it, intervals apart"
+    assert by[("unseen", results.METHOD_LABELS["centroid"])]["ours against it"] == "ours and it not separated (the intervals overlap)"
+    assert by[("unseen", results.METHOD_LABELS["ours_argmax"])]["ours against it"] == "ours below it, intervals apart"
     assert by[("unseen", results.METHOD_LABELS["static"])]["ours minus it"] == "+40.0 points"
     sentence = sec.split("\n\n")[1]
     assert "below, with the intervals apart: ours without CEM (argmax) on unseen" in sentence
@@ -457,8 +457,10 @@ def test_reports_and_results_read_without_development_history():
     assert not found, found
 
 
-def test_compared_names_the_higher_side():
-    assert results.compared([0.5, 0.6], [0.1, 0.2], "ours", "static") == "ours higher, the intervals apart"
-    assert results.compared([0.1, 0.2], [0.5, 0.6], "ours", "static") == "static higher, the intervals apart"
-    assert results.compared([0.1, 0.5], [0.4, 0.6], "ours", "static") == "not separated (the intervals overlap)"
-    assert results.compared([float("nan")] * 2, [0.4, 0.6], "ours", "static") == "no interval"
+def test_compared_names_both_sides_in_the_one_wording_of_the_reports():
+    assert results.compared([0.5, 0.6], [0.1, 0.2], "ours", "static") == "ours above static, intervals apart"
+    assert results.compared([0.1, 0.2], [0.5, 0.6], "ours", "static") == "ours below static, intervals apart"
+    assert results.compared([0.1, 0.5], [0.4, 0.6], "ours", "static") == "ours and static not separated (the intervals overlap)"
+    assert results.compared([float("nan")] * 2, [0.4, 0.6], "ours", "static") == "ours and static without intervals to compare"
+    # every relation separated() can answer has its words
+    assert set(results.RELATION_WORDS) == {"above", "below", "not separated", "no interval"}

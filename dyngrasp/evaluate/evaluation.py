@@ -672,9 +672,27 @@ def planning_times(dm: pd.DataFrame) -> dict:
     return out
 
 
+SIZE_BANDS_M = (("<= 4.5 cm", 0.0, 0.045), ("4.5-13 cm", 0.045, 0.13), ("> 13 cm", 0.13, math.inf))
+"""Size bands of the evaluation's objects by their longest extent [m] (``(name, above, up to)``; the
+first band includes its lower edge). The edges part the things the hand must pinch (up to 4.5 cm)
+and those near its span (beyond 13 cm; the open hand's aperture is 16 cm, ``metrics/hand.json: aperture_m``)
+from the rest."""
+
+
+def size_band(longest_m: float) -> str:
+    """The :data:`SIZE_BANDS_M` band of an object whose longest extent is ``longest_m`` metres."""
+    if not longest_m >= 0:
+        raise ValueError(f"longest extent must be a non-negative length, got {longest_m!r}")
+    for name, lo, hi in SIZE_BANDS_M:
+        if longest_m <= hi and (longest_m > lo or lo == 0.0):
+            return name
+    raise ValueError(f"no size band holds {longest_m} m")
+
+
 def summarize(df: pd.DataFrame, skipped: list[dict] | None = None) -> dict:
-    """Metrics per method: success per set with Wilson intervals, Q1 per set with 95 % intervals,
-    failures, per object; planning times apart, in ``summary["planning_time_s"][method]``."""
+    """Metrics per method: success per set with Wilson intervals (overall, per gesture chosen and per
+    size band of the objects, :data:`SIZE_BANDS_M`), Q1 per set with 95 % intervals, failures (overall
+    and per set, by reason), per object; planning times apart, in ``summary["planning_time_s"][method]``."""
     out = {"methods": {}, "skipped_objects": skipped or [], "planning_time_s": {}}
     for method, dm in df.groupby("method", sort=False):
         m = {"overall": _rate(dm)}
@@ -689,6 +707,9 @@ def summarize(df: pd.DataFrame, skipped: list[dict] | None = None) -> dict:
             m[which]["q1_after_lift_ci95"] = mean_interval(ds["q1_after_lift"])
             if "gesture" in ds and ds["gesture"].notna().any():  # success of each gesture the planner chose
                 m[which]["by_gesture"] = {g: _rate(dg) for g, dg in ds[ds["gesture"].notna()].groupby("gesture")}
+            bands = ds["longest_m"].map(size_band)
+            m[which]["by_size"] = {name: _rate(ds[bands == name]) for name, _, _ in SIZE_BANDS_M if (bands == name).any()}
+            m[which]["failures"] = {k: int(v) for k, v in ds.loc[~ds["success"], "failure"].value_counts().items()}
             if "static_q1" in ds and ds["static_q1"].notna().any():
                 m[which]["static_q1_mean"] = float(ds["static_q1"].mean())
                 m[which]["static_q1_ci95"] = mean_interval(ds["static_q1"])

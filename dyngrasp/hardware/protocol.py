@@ -56,8 +56,8 @@ class ProtocolConfig:
     lift_height: float = EpisodeConfig().lift_height  # m (paper: 30 cm)
     approach_speed: float = 0.05  # m/s, the guarded approach
     transit_speed: float | None = None  # m/s; None: the safety cap
-    close_fingers_s: float = 0.25
-    close_thumb_s: float = 0.25
+    close_fingers_s: float = EpisodeConfig().close_fingers_s  # s, the episode's closing ramps (assets/hand/README.md)
+    close_thumb_s: float = EpisodeConfig().close_thumb_s
     settle_s: float = 0.05
     hold_s: float = 2.0  # held this long at the top before the report
     open_s: float = 0.5

@@ -326,12 +326,18 @@ def separated(a_ci, b_ci) -> str:
     return "above" if a_ci[0] > b_ci[1] else "below" if a_ci[1] < b_ci[0] else "not separated"
 
 
+RELATION_WORDS = {"above": "{a} above {b}, intervals apart", "below": "{a} below {b}, intervals apart",
+                  "not separated": "{a} and {b} not separated (the intervals overlap)",
+                  "no interval": "{a} and {b} without intervals to compare"}
+""":func:`separated`'s answers in words, the one wording of every comparison of two intervals in the
+reports (``{a}`` and ``{b}`` name the two sides: :func:`compared`)."""
+
+
 def compared(a_ci, b_ci, a: str, b: str) -> str:
-    """:func:`separated` of ``a``'s interval against ``b``'s in words that name them: "<a> higher,
-    the intervals apart", "<b> higher, the intervals apart", "not separated (the intervals
-    overlap)" or "no interval"."""
-    return {"above": f"{a} higher, the intervals apart", "below": f"{b} higher, the intervals apart",
-            "not separated": "not separated (the intervals overlap)", "no interval": "no interval"}[separated(a_ci, b_ci)]
+    """:func:`separated` of ``a``'s interval against ``b``'s in words that name them
+    (:data:`RELATION_WORDS`): "<a> above <b>, intervals apart", "<a> below <b>, intervals apart",
+    "<a> and <b> not separated (the intervals overlap)" or "<a> and <b> without intervals to compare"."""
+    return RELATION_WORDS[separated(a_ci, b_ci)].format(a=a, b=b)
 
 
 def q1_rows(s: Sources) -> list[Row]:
@@ -360,10 +366,8 @@ def q1_rows(s: Sources) -> list[Row]:
         rows.append(Row("Q1, static planner executed like ours (contacts after the lift), YCB test50",
                         "below ours (Table 3)", f"{ev:.3f}" + (f" (n={n_s})" if n_s else ""), _mean_ci(eci),
                         REPRODUCED if side == "above" else NOT_REPRODUCED,
-                        {"above": "ours above static, intervals apart: the paper's ordering",
-                         "below": "ours below static, intervals apart: the paper's ordering reversed",
-                         "not separated": "ours and static not separated by their intervals",
-                         "no interval": "ours and static without intervals to compare"}[side],
+                        compared(ci, eci, "ours", "static") + {"above": ": the paper's ordering",
+                                                              "below": ": the paper's ordering reversed"}.get(side, ""),
                         f"{f}: ycb_q1_static_executed_mean", "dvc repro q1_comparison"))
     sv, sci = s.get(f, "ycb_q1_static_mean"), s.get(f, "ycb_q1_static_ci95")
     liu = "; ".join(f"{r['method'].removesuffix(', published')}: {r['q1']:.2f}" for r in published.table3_rows()
@@ -525,7 +529,8 @@ def hand_section(root: str | Path = ".") -> str:
              "", "| " + " | ".join(HAND_COLUMNS) + " |", "|" + "---|" * len(HAND_COLUMNS)]
     for r in acc:
         m = r["measure"].replace("|", "/")
-        lines.append(f"| {m} | {_hand_value(m, r['value'])} | {r['n']} | {_hand_value(m, r['target'])} | {r['verdict']} |")
+        ci = f" {_ci(r['ci95'])}" if r.get("ci95") else ""
+        lines.append(f"| {m} | {_hand_value(m, r['value'])}{ci} | {r['n']} | {_hand_value(m, r['target'])} | {r['verdict']} |")
     floor = [(r["measure"].rsplit(": ", 1)[-1], r["value"], r["shifted_agreement"]) for r in acc if "shifted_agreement" in r]
     if floor:
         lines += ["", "The timestep rows beside the grasps' own sensitivity: the same grasps, at the timestep, with the whole "
@@ -568,14 +573,10 @@ BASELINES = ("paper", "ours_argmax", "ours_round0", "centroid", "static", "rando
 """The methods every set compares ours with (in this order)."""
 
 
-RELATION_WORDS = {"above": "above, intervals apart", "below": "below, intervals apart",
-                  "not separated": "intervals overlap", "no interval": "no interval"}
-""":func:`separated`'s answers as the method table words them."""
-
-
 def methods_table(s: Sources) -> tuple[str, list[tuple[str, str, str]]]:
     """Every method on every set (success, n, interval) and ours against each: the markdown table and
-    the (set, method, relation) triples the summary sentence is made from."""
+    the (set, method, relation) triples the summary sentence is made from, the relation as
+    :func:`separated` answers it."""
     methods = s.get("metrics/evaluation.json", "methods") or {}
     lines = ["| set | method | success | n | 95 % CI | ours minus it | ours against it |", "|---|---|---|---|---|---|---|"]
     rel = []
@@ -588,8 +589,9 @@ def methods_table(s: Sources) -> tuple[str, list[tuple[str, str, str]]]:
             diff, how = "", ""
             if name != "ours" and ours:
                 diff = f"{100 * (ours['success_rate'] - r['success_rate']):+.1f} points"
-                how = RELATION_WORDS[separated(ours["ci95"], r["ci95"])]
-                rel.append((w, name, how))
+                side = separated(ours["ci95"], r["ci95"])
+                how = compared(ours["ci95"], r["ci95"], "ours", "it")
+                rel.append((w, name, side))
             lines.append(f"| {label} | {METHOD_LABELS.get(name, name)} | {_pct(r['success_rate'])} | {r['n_trials']} | "
                          f"{_ci(r['ci95'])} | {diff} | {how} |")
     return "\n".join(lines) + "\n", rel
@@ -601,9 +603,9 @@ def methods_sentence(rel: list[tuple[str, str, str]]) -> str:
         return "No method comparison was measured."
     def names(which):
         return "; ".join(f"{METHOD_LABELS.get(m, m)} on {SET_LABELS[w]}" for w, m, h in rel if h == which) or "none"
-    return (f"Ours is above, with the intervals apart: {names('above, intervals apart')}. Ours is below, with the "
-            f"intervals apart: {names('below, intervals apart')}. Not separated at these trial counts (the intervals "
-            f"overlap): {names('intervals overlap')}.")
+    return (f"Ours is above, with the intervals apart: {names('above')}. Ours is below, with the "
+            f"intervals apart: {names('below')}. Not separated at these trial counts (the intervals "
+            f"overlap): {names('not separated')}.")
 
 
 def shortfall_rows(s: Sources) -> list[list[str]]:
@@ -864,6 +866,29 @@ def deviations_section(root: str | Path = ".") -> str:
     return DEVIATIONS_HEADING + "\n\n" + DEVIATIONS_INTRO + "\n\n" + "\n".join(lines) + "\n\n"
 
 
+def size_table(methods: dict) -> str:
+    """Every method's success on each set per size band of the objects (``by_size`` of each method's
+    sets in ``metrics/evaluation.json: methods``: the longest extent, ``evaluation.SIZE_BANDS_M``),
+    each with its 95 % Wilson interval and n; a markdown table with one row per set and band, one
+    column per method (empty when no run measured the bands)."""
+    from dyngrasp.evaluate.evaluation import SIZE_BANDS_M
+
+    names = [m for m in ("ours",) + BASELINES if m in methods]
+    lines = []
+    for w, label in SET_LABELS.items():
+        measured = ((methods.get("ours") or {}).get(w) or {}).get("by_size", {})
+        for b in (name for name, _, _ in SIZE_BANDS_M if name in measured):  # smallest first, not as the JSON sorts them
+            cells = []
+            for m in names:
+                r = ((methods[m].get(w) or {}).get("by_size") or {}).get(b)
+                cells.append(f"{_pct(r['success_rate'])} {_ci(r['ci95'])} (n={r['n_trials']})" if r else "")
+            lines.append(f"| {label} | {b} | " + " | ".join(cells) + " |")
+    if not lines:
+        return ""
+    head = "| set | longest extent | " + " | ".join(METHOD_LABELS.get(m, m) for m in names) + " |"
+    return head + "\n|" + "---|" * (len(names) + 2) + "\n" + "\n".join(lines) + "\n"
+
+
 def comparison_section(root: str | Path = ".") -> str:
     """RESULTS.md's section with every method on every set and every shortfall of ours."""
     s = Sources(root)
@@ -874,6 +899,8 @@ def comparison_section(root: str | Path = ".") -> str:
     return ("## Every method on every set\n\n"
             "Success of each method on each test set (95 % Wilson intervals; `metrics/evaluation.json`, `dvc repro "
             "evaluate`). " + methods_sentence(rel) + "\n\n" + table
+            + (("\nThe same trials by the size of the object (its longest extent; the bands `evaluation.SIZE_BANDS_M`), "
+                "every method on every set with its 95 % Wilson interval and n:\n\n" + sizes) if (sizes := size_table(s.get("metrics/evaluation.json", "methods") or {})) else "")
             + "\n## Where the method falls short\n\n"
             "Each row is measured on the run above; the column *against* gives what it is measured against.\n\n"
             + "\n".join(lines) + "\n\n")

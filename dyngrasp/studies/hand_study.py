@@ -38,6 +38,7 @@ from dyngrasp.sim import episode, gestures, hand, objects, testsets
 from dyngrasp.datasets.dataset import GenConfig
 from dyngrasp.infra.checks import check_count
 from dyngrasp.infra.parallel import pmap
+from dyngrasp.infra.metrics import wilson_interval
 from dyngrasp.infra.rng import AGREEMENT_ACTION, AGREEMENT_PUSH, PUSH, grasp_key, stream
 from dyngrasp.studies.probes import CARD_SIZES
 from dyngrasp.datasets.dataset import place
@@ -292,12 +293,10 @@ def closing_sequence(cfg: GenConfig, n_shapes: int, seed: int, n_workers: int = 
 
 def closing_summary(df: pd.DataFrame) -> dict:
     """Success per closing sequence (overall and per gesture) with n and a 95 % Wilson interval."""
-    from dyngrasp.infra.metrics import wilson_interval as wilson
-
     out = {}
     for c, g in df.groupby("closing"):
         out[c] = {"success": float(g.success.mean()), "n": int(len(g)),
-                  "ci95": [round(v, 4) for v in wilson(int(g.success.sum()), len(g))],
+                  "ci95": [round(v, 4) for v in wilson_interval(int(g.success.sum()), len(g))],
                   "by_gesture": {k: float(v) for k, v in g.groupby("gesture").success.mean().items()}}
     return out
 
@@ -374,31 +373,35 @@ def timestep_agreement(cfg: GenConfig, per_class: int, seed: int, n_workers: int
 
 
 def timestep_summary(df: pd.DataFrame) -> dict:
-    """Per size class: agreement of the labels at dt and dt/2, successes at each, n, and the agreement
-    of the labels at dt with those of the shifted placement (the grasps' own sensitivity, when
-    ``df`` has it; results only: the wall-time cost of the half timestep is a timing,
-    :func:`timestep_cost`)."""
+    """Per size class: agreement of the labels at dt and dt/2 with its 95 % Wilson interval and the
+    number of labels that changed, successes at each, n, and the agreement of the labels at dt with
+    those of the shifted placement (the grasps' own sensitivity, when ``df`` has it; results only:
+    the wall-time cost of the half timestep is a timing, :func:`timestep_cost`)."""
     out = {}
     for cls in SIZE_CLASSES:
         g = df[df["class"] == cls]
         if not len(g):
             continue
-        out[cls] = {"agreement": float((g.dt_success == g.half_dt_success).mean()), "n": int(len(g)),
+        half = g.dt_success != g.half_dt_success
+        n, kept = int(len(g)), int((~half).sum())
+        out[cls] = {"agreement": float(kept / n), "agreement_ci95": [round(v, 6) for v in wilson_interval(kept, n)],
+                    "n": n, "changed_half_dt": int(half.sum()),
                     "successes_dt_half_dt": [int(g.dt_success.sum()), int(g.half_dt_success.sum())]}
         if "shifted_success" in g:
-            half, shift = g.dt_success != g.half_dt_success, g.dt_success != g.shifted_success
+            shift = g.dt_success != g.shifted_success
             b, c = int((half & ~shift).sum()), int((shift & ~half).sum())
-            out[cls] |= {"shifted_agreement": float((~shift).mean()), "changed_half_dt_only": b,
-                         "changed_shifted_only": c, "sign_test_p": sign_test_p(b, c)}
+            out[cls] |= {"shifted_agreement": float((~shift).mean()), "changed_shifted": int(shift.sum()),
+                         "changed_half_dt_only": b, "changed_shifted_only": c, "sign_test_p": sign_test_p(b, c)}
     return out
 
 
 def sign_test_p(b: int, c: int) -> float:
-    """One-sided sign test on paired labels: the probability of at least ``b`` of the ``b + c``
-    grasps whose label changes under exactly one of two perturbations changing under the first, if
-    each were as likely to change under either (1.0 when none differs)."""
-    n = b + c
-    return float(sum(math.comb(n, k) for k in range(b, n + 1)) / 2 ** n) if n else 1.0
+    """One-sided exact sign test on paired labels (``scipy.stats.binomtest``): the probability of at
+    least ``b`` of the ``b + c`` grasps whose label changes under exactly one of two perturbations
+    changing under the first, if each were as likely to change under either (1.0 when none differs)."""
+    from scipy.stats import binomtest
+
+    return float(binomtest(b, b + c, alternative="greater").pvalue) if b + c else 1.0
 
 
 def sensitivity_sentence(summary: dict, alpha: float = 0.05) -> str:
@@ -410,8 +413,7 @@ def sensitivity_sentence(summary: dict, alpha: float = 0.05) -> str:
     for cls, v in summary.items():
         if "shifted_agreement" not in v:
             continue
-        half = round(v["n"] * (1 - v["agreement"]))
-        shift = round(v["n"] * (1 - v["shifted_agreement"]))
+        half, shift = v["changed_half_dt"], v["changed_shifted"]
         text = f"{cls} ({half} vs {shift} of {v['n']} labels changed"
         if half <= shift:
             groups["within"].append(text + ")")
@@ -843,6 +845,7 @@ def acceptance_table(metrics: dict, timestep: pd.DataFrame) -> list[dict]:
         rows.append({"measure": f"labels equal at half the timestep: {cls}", "value": v["agreement"], "n": v["n"],
                      "target": 0.95, "verdict": ("reached" if v["agreement"] >= 0.95 else "not reached")
                      if informative else "no successes"}
+                    | ({"ci95": v["agreement_ci95"]} if "agreement_ci95" in v else {})
                     | ({"shifted_agreement": v["shifted_agreement"]} if "shifted_agreement" in v else {}))
     row("unstable_simulation among the stage's episodes", metrics["unstable_simulation_fraction"],
         metrics["unstable_simulation_n"][1], 0.002, ok=metrics["unstable_simulation_fraction"] <= 0.002)
