@@ -1,5 +1,6 @@
-"""How the hand's tendon-servo stiffness was chosen, and what moving the thumb forward does: on
-development grasps only (random training shapes and the YCB objects outside test50).
+"""Variants of the hand and of its episode, measured on development grasps only (random training
+shapes and cards, the YCB objects outside test50): how the tendon-servo stiffness was chosen, what
+moving the thumb, stiffer finger springs, slower closing ramps, another timestep or contact impedance do.
 
     python benchmarks/hand_dev_selection.py [--per-class 50] [--ycb-per-object 3] [--pinch-objects 30]
                                             [--variant kp=1] [--variant kp=5] [--variant thumb_x=-0.02] ...
@@ -24,7 +25,8 @@ with the pipeline's own code in a subprocess on that copy:
 
 It prints, per variant: success per class at the timestep, label agreement at half the timestep per
 class and under the 0.1 mm shift, and the YCB development success per gesture. Seeded: the same table on every run of one
-machine. The edits apply to this checkout's ``hand.xml``: ``kp=1`` is the model as it is (20 kN/m on
+machine. The edits apply to a copy of this checkout (its ``hand.xml``, and for the episode keys its
+``dyngrasp/sim/episode/cpu.py`` or ``params.yaml``): ``kp=1`` is the model as it is (20 kN/m on
 a finger tendon), ``kp=0.2`` the earlier 4 kN/m, ``kp=2`` 40 kN/m (the defaults, with the thumb
 moved 2 cm forward).
 """
@@ -66,7 +68,13 @@ def edit_hand(xml: str, variant: str) -> str:
                 return f'{m.group(1)}stiffness="{float(m.group(2)) * k:.4g}"'
             xml, n = re.subn(rf'(<default class="{key[:3]}"><joint range="[^"]+" )stiffness="([0-9.]+)"', stiffen, xml)
         elif key.endswith("_solimp") and key[:-7] in ("collision", "phalanx", "pad", "nail"):
-            imp = " ".join(value.split(":"))
+            try:
+                d0, dmax, width = (float(v) for v in value.split(":"))
+            except ValueError:
+                raise SystemExit(f"{part!r}: expected D0:DMAX:WIDTH, three numbers") from None
+            if not (0 < d0 <= dmax < 1 and width > 0):
+                raise SystemExit(f"{part!r}: expected 0 < D0 <= DMAX < 1 and WIDTH > 0")
+            imp = f"{d0:g} {dmax:g} {width:g}"
             xml, n = re.subn(rf'(<default class="{key[:-7]}"><geom [^>]*?)solimp="[^"]+"', rf'\g<1>solimp="{imp}"', xml)
         elif key == "thumb_x":
             xml, n = re.subn(r'<body name="thumb_base" pos="[^ ]+ ', f'<body name="thumb_base" pos="{float(value):.4f} ', xml)
@@ -87,7 +95,12 @@ def split_variant(variant: str) -> tuple[str, dict]:
     for part in filter(None, variant.split(",")):
         key, _, value = part.partition("=")
         if key in EPISODE_KEYS:
-            episode[key] = float(value)
+            try:
+                episode[key] = float(value)
+            except ValueError:
+                raise SystemExit(f"{part!r}: {key} must be a number of seconds") from None
+            if not episode[key] > 0:
+                raise SystemExit(f"{part!r}: {key} must be positive")
         else:
             hand.append(part)
     return ",".join(hand), episode

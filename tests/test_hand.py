@@ -303,6 +303,20 @@ def test_the_hand_selection_benchmark_edits_what_it_names():
     assert mod.edit_hand(xml, "mcp_k=1") == xml
     with pytest.raises(SystemExit, match="unknown edit"):
         mod.edit_hand(xml, "stiffness=2")
+    nails = mod.edit_hand(xml, "nail_solimp=0.99:0.999:0.001")  # one geom class's contact impedance, no other
+    assert 'density="2700" solref="0.004 1" solimp="0.99 0.999 0.001"/>' in nails
+    assert nails.count('solimp="0.95 0.99 0.001"') == xml.count('solimp="0.95 0.99 0.001"') - 1
+    for bad in ("nail_solimp=0.9:0.99", "pad_solimp=0.99:0.9:0.001"):
+        with pytest.raises(SystemExit, match="D0"):
+            mod.edit_hand(xml, bad)
+    # the episode's keys are split off the hand's and edit the episode module's one home of the durations
+    hand_edits, episode_edits = mod.split_variant("dip_k=6,close_fingers_s=0.5,close_thumb_s=0.4,timestep_s=0.001")
+    assert hand_edits == "dip_k=6" and episode_edits == {"close_fingers_s": 0.5, "close_thumb_s": 0.4, "timestep_s": 0.001}
+    cpu = (Path(__file__).parents[1] / "dyngrasp/sim/episode/cpu.py").read_text()
+    slow = mod.edit_episode(cpu, {"close_fingers_s": 0.5})
+    assert "    close_fingers_s: float = 0.5\n" in slow and slow.count("\n") == cpu.count("\n")
+    with pytest.raises(SystemExit, match="positive"):
+        mod.split_variant("close_thumb_s=0")
 
 
 def test_hand_spec_is_a_fresh_copy_of_the_file_parsed_again_when_it_changes(tmp_path, monkeypatch):
