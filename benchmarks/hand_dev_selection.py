@@ -109,13 +109,19 @@ def split_variant(variant: str) -> tuple[str, dict]:
 def edit_episode(cpu_py: str, edits: dict) -> str:
     """The episode module's source (``dyngrasp/sim/episode/cpu.py``) with the closing durations of
     ``EpisodeConfig`` (the episode's one home of them) set to ``edits`` (key -> seconds)."""
-    for key, value in edits.items():
-        if not value > 0:
-            raise SystemExit(f"{key} must be positive, got {value}")
+    for key, value in edits.items():  # positive: split_variant checked them
         cpu_py, n = re.subn(rf"(?m)^(    {key}: float = )[0-9.]+", rf"\g<1>{value!r}", cpu_py, count=1)
         if not n:
             raise SystemExit(f"EpisodeConfig has no field {key} to edit")
     return cpu_py
+
+
+def edit_timestep(params_text: str, seconds: float) -> str:
+    """``params.yaml`` with the episode's timestep (``episode.timestep_s``) set to ``seconds``."""
+    text, n = re.subn(r"(?m)^(  timestep_s:\s*)[0-9.eE+-]+", rf"\g<1>{seconds!r}", params_text, count=1)
+    if not n:
+        raise SystemExit("params.yaml has no episode.timestep_s")
+    return text
 
 
 def worker(per_class: int, ycb_per_object: int, pinch_objects: int) -> dict:
@@ -155,10 +161,7 @@ def run_variant(variant: str, per_class: int, ycb_per_object: int, pinch_objects
         cpu.write_text(edit_episode(cpu.read_text(), episode_edits))
         if timestep is not None:
             params = tmp / "params.yaml"
-            text, n = re.subn(r"(?m)^(  timestep_s:\s*)[0-9.eE+-]+", rf"\g<1>{timestep!r}", params.read_text(), count=1)
-            if not n:
-                raise SystemExit("params.yaml has no episode.timestep_s")
-            params.write_text(text)
+            params.write_text(edit_timestep(params.read_text(), timestep))
         env = {**os.environ, "PYTHONPATH": str(tmp), "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
         r = subprocess.run([sys.executable, __file__, "--worker", "--per-class", str(per_class),
                             "--ycb-per-object", str(ycb_per_object), "--pinch-objects", str(pinch_objects)],
