@@ -360,6 +360,7 @@ stages:
       - dyngrasp/infra/stagerun.py
       - dyngrasp/infra/timings.py
       - dyngrasp/learn/__init__.py
+      - dyngrasp/learn/calibration.py
       - dyngrasp/learn/checkpoints.py
       - dyngrasp/learn/inputs.py
       - dyngrasp/learn/nets.py

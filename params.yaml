@@ -116,7 +116,7 @@ evaluate:                    # simulated evaluation on unseen objects (paper 4.1
   sets: [unseen, ycb, thin]
   trials: 8                  # random placements per object, the same for every method (YCB: 400, CI <= +-5 points)
   seed: 11
-  methods: [paper, ours, ours_argmax, ours_round0, random, centroid, static]
+  methods: [paper, ours, ours_argmax, ours_round0, random, centroid, static, ours_best_gesture]
   n_candidates: 1000         # the paper's 1000 sampled actions
   cem_iterations: 3          # ours refines its best candidates by GQ-CNN's cross-entropy method (beyond the paper;
                              # ours_argmax: none); kept because the development set supports it (selection_trials)

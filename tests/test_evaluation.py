@@ -276,7 +276,7 @@ def test_each_method_plans_from_its_own_stream_whatever_the_vocabulary_order(mon
     from dyngrasp.evaluate import methods
 
     assert methods.PLAN_STREAM_IDS == {"paper": 0, "ours_argmax": 1, "ours": 2, "ours_round0": 3, "random": 4,
-                                       "centroid": 5, "static": 6}
+                                       "centroid": 5, "static": 6, "ours_best_gesture": 7}
     assert set(methods.PLAN_STREAM_IDS) == set(methods.METHODS)
     assert len(set(methods.PLAN_STREAM_IDS.values())) == len(methods.PLAN_STREAM_IDS)
     assert set(methods.PLANNER_METHODS) <= set(methods.METHODS)
@@ -301,3 +301,23 @@ def test_write_trials_keeps_the_wall_times_apart(tmp_path):
     assert list(times.columns) == ["test_set", "object", "trial", "method", "draw", "plan_time_s", "time_settle_s"]
     evaluation.write_trials(df, tmp_path / "u.csv")
     assert (tmp_path / "u.csv").read_bytes() == (tmp_path / "t.csv").read_bytes()
+
+
+def test_the_best_gesture_method_plans_with_ours_networks_for_every_gesture(cfg, checkpoints):
+    """`ours_best_gesture` runs on the same placement as `ours`, with ours' planner, and executes the
+    gesture of the best-scored action over all three gestures; it loads no planner of its own."""
+    from dyngrasp.sim import gestures
+
+    evaluation.PLANNER_CACHE.clear()  # what the process has loaded so far is not this test's
+    both = replace(cfg, methods=("ours", "ours_best_gesture"))
+    rows = evaluation.run_trial((evaluation.set_sources("unseen")[0], both, 0, 0, 0))
+    assert [r["method"] for r in rows] == ["ours", "ours_best_gesture"]
+    assert len({(r["x0"], r["yaw0"]) for r in rows}) == 1
+    ours, best = rows
+    assert best["gesture"] in gestures.GESTURES and best["failure"] != "planning_failed"
+    assert set(evaluation.planners(both)) == {"ours", "ours_argmax"}  # ours' networks, loaded once
+    # adding the method changes nothing of ours' trial (its own stream, the trial's pushes)
+    alone = evaluation.run_trial((evaluation.set_sources("unseen")[0], replace(cfg, methods=("ours",)), 0, 0, 0))[0]
+    drop = ("wall_time_s", "plan_time_s", "timings")
+    assert {k: v for k, v in alone.items() if k not in drop and not k.startswith("time_")} == \
+        {k: v for k, v in ours.items() if k not in drop and not k.startswith("time_")}

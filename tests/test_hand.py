@@ -378,5 +378,49 @@ def test_timestep_summary_sets_the_shifted_placement_beside_the_half_timestep():
     rows = [r for r in hand_study.acceptance_table(metrics | {"timestep_agreement_by_class": s}, df)
             if "half the timestep" in r["measure"]]
     assert [(r["measure"], r["value"], r["verdict"], r["shifted_agreement"]) for r in rows] == [
-        ("labels equal at half the timestep: medium", 0.75, "not reached", 0.5),
-        ("labels equal at half the timestep: thin", 1.0, "reached", 1.0)]
+        ("labels equal at half the timestep: medium", 0.75, hand_study.UNDECIDED, 0.5),
+        ("labels equal at half the timestep: thin", 1.0, hand_study.UNDECIDED, 1.0)]  # 3 of 4, 2 of 2: too few
+    assert rows[0]["ci95"] == [round(v, 6) for v in ci]
+
+
+def test_acceptance_rates_are_judged_by_their_interval():
+    """A rate reaches its target only when its whole 95 % interval does, misses it only when the whole
+    interval lies below, and is undecided when the target lies inside."""
+    from dyngrasp.studies import hand_study
+
+    assert hand_study.interval_verdict([0.96, 0.99], 0.95) == "reached"
+    assert hand_study.interval_verdict([0.80, 0.94], 0.95) == "not reached"
+    assert hand_study.interval_verdict([0.87, 0.96], 0.95) == hand_study.UNDECIDED
+    assert hand_study.interval_verdict([0.95, 1.0], 0.95) == "reached"
+    assert hand_study.rate_judgement(0, 0, 0.95) == (None, hand_study.NOT_MEASURED)
+    ci, v = hand_study.rate_judgement(139, 150, 0.95)
+    assert v == hand_study.UNDECIDED and ci[0] < 0.95 < ci[1]
+    assert hand_study.judged_rate(139 / 150, 150, 0.95) == f"{hand_study.UNDECIDED}, interval {100 * ci[0]:.1f}-{100 * ci[1]:.1f} %"
+    assert hand_study.judged_rate(float("nan"), 0, 0.6) == hand_study.NOT_MEASURED
+    rows = hand_study.acceptance_table(_metrics() | {"card_n_trials": 0, "card_n_successes": 0, "card_n_placements_held": 0},
+                                       _no_small())
+    card = next(r for r in rows if r["measure"] == "cards: sampled-action success")
+    assert card["verdict"] == hand_study.NOT_MEASURED and "ci95" not in card and card["n"] == 0
+    small = next(r for r in rows if r["measure"].startswith("small objects"))
+    assert small["verdict"] == hand_study.NOT_MEASURED
+    assert hand_study.judged(rows, "cards: sampled-action success") == hand_study.NOT_MEASURED
+    sentence = hand_study.sensitivity_sentence({"medium": {"agreement": 0.93, "n": 150, "shifted_agreement": 0.95,
+                                                          "changed_half_dt": 11, "changed_shifted": 7,
+                                                          "changed_half_dt_only": 8, "changed_shifted_only": 4,
+                                                          "sign_test_p": hand_study.sign_test_p(8, 4)}})
+    # the totals, and the exclusive counts the sign test is computed from
+    assert "medium (11 vs 7 of 150 labels changed; 8 vs 4 under one of the two only; sign test p = 0.19)" in sentence
+
+
+def _metrics():
+    """The committed hand metrics (what acceptance_table reads)."""
+    import json
+    from pathlib import Path
+
+    return json.loads((Path(__file__).resolve().parents[1] / "metrics" / "hand.json").read_text())
+
+
+def _no_small():
+    import pandas as pd
+
+    return pd.DataFrame({"class": ["medium"], "i": [1], "dt_success": [True], "half_dt_success": [True]})

@@ -230,3 +230,38 @@ def test_spheres_are_ordered_by_class_and_cover_the_same_set(pl):
              and not np.all(np.diff(planner.footprint_class_px(r, pl.camera)) >= 0))
     with pytest.raises(ValueError, match="sorted_by_class"):  # unsorted spheres are refused, not grouped by copies
         planner.radius_classes(raw.radii[g], pl.camera)
+
+
+def test_best_gesture_plan_takes_the_gesture_whose_best_action_scores_highest(nets, box_scene):
+    """The outcome-driven gesture choice runs the same action selection for every gesture, from one
+    generator in the order of GESTURES, and keeps the gesture with the highest score; it still
+    reports the GSNN's probabilities, and the GSNN's own plan is that of its gesture alone."""
+    from dyngrasp.sim import gestures
+
+    _, depth = box_scene
+    pl = planner.Planner(*nets, config=planner.PlannerConfig(cem_iterations=2), seed=0)
+    best = pl.plan_best_gesture(depth, np.random.default_rng(3))
+    images, est, _, probs, occ, _ = pl.observe(depth)
+    features = pl.image_features(images)
+    rng = np.random.default_rng(3)
+    each = {g: pl.select_action(rng, images, est, g, occ, features) for g in gestures.GESTURES}
+    g_best = max(each, key=lambda g: each[g][1])
+    assert best.gesture == g_best
+    np.testing.assert_array_equal(best.action, each[g_best][0])
+    assert best.predicted_quality == each[g_best][1] == max(v[1] for v in each.values())
+    assert best.n_feasible == sum(v[2] for v in each.values()) and best.n_candidates == 3 * pl.config.n_candidates
+    np.testing.assert_allclose(best.gesture_probs, probs)
+    assert set(best.timings) == {"image_processing", "gesture_selection", "action_selection", "total"}
+    # the GSNN's plan: its own gesture's selection from a fresh generator
+    own = pl.plan(depth, np.random.default_rng(3))
+    u, s, _, _ = pl.select_action(np.random.default_rng(3), images, est, own.gesture, occ, features)
+    np.testing.assert_array_equal(own.action, u)
+    assert own.predicted_quality == s
+
+
+def test_best_gesture_plan_needs_some_gesture_in_c(nets, box_scene, monkeypatch):
+    _, depth = box_scene
+    pl = planner.Planner(*nets, seed=0)
+    monkeypatch.setattr(pl, "feasible", lambda actions, *a, **k: np.zeros(len(actions), bool))
+    with pytest.raises(planner.PlanningError, match="for no gesture"):
+        pl.plan_best_gesture(depth, np.random.default_rng(0))

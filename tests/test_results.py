@@ -464,3 +464,67 @@ def test_compared_names_both_sides_in_the_one_wording_of_the_reports():
     assert results.compared([float("nan")] * 2, [0.4, 0.6], "ours", "static") == "ours and static without intervals to compare"
     # every relation separated() can answer has its words
     assert set(results.RELATION_WORDS) == {"above", "below", "not separated", "no interval"}
+
+
+def test_failure_table_gives_every_method_on_every_set():
+    """Each set's trials of each method: the successes plus the failure counts add up to the trials,
+    the most frequent reason first, a reason a method never had counted as 0."""
+    from dyngrasp.report import results
+
+    methods = {"ours": {"unseen": {"n_trials": 10, "n_successes": 6, "failures": {"not_lifted": 3, "penetration": 1}},
+                        "thin": {"n_trials": 4, "n_successes": 1, "failures": {"not_lifted": 3}}},
+               "centroid": {"unseen": {"n_trials": 10, "n_successes": 5,
+                                       "failures": {"dropped_during_push": 1, "not_lifted": 4}}}}
+    df = results.failure_frame(methods)
+    assert list(df.columns) == ["set", "method", "trials", "successes", "not_lifted", "dropped_during_push", "penetration"]
+    assert len(df) == 3
+    reasons = df[["not_lifted", "dropped_during_push", "penetration"]].sum(axis=1)
+    assert (df["successes"] + reasons == df["trials"]).all()
+    assert df.iloc[1].tolist() == ["unseen", results.METHOD_LABELS["centroid"], 10, 5, 4, 1, 0]
+    table = results.failure_table(methods)
+    assert table.splitlines()[0] == "| set | method | trials | successes | not lifted | dropped during push | penetration |"
+    assert results.failure_table({}) == ""
+
+
+def test_hand_values_show_rare_events():
+    from dyngrasp.report import results
+
+    assert results._hand_value("unstable", 1 / 14494) == "0.0069 %"
+    assert results._hand_value("unstable", 0.00015) == "0.015 %"
+    assert results._hand_value("unstable", 0.0) == "0.0 %"
+    assert results._hand_value("tip gap [m]", 0.0399) == "4.0 cm"
+
+
+def test_gesture_choice_table_and_sentence():
+    """The GSNN's gesture choice beside the DGQNN's on each set: success, n, the gestures chosen with
+    their success, and one comparison of the two intervals per set."""
+    from dyngrasp.report import results
+
+    def rate(k, n, by):
+        return {"success_rate": k / n, "n_trials": n, "n_successes": k, "ci95": list(results.wilson_interval(k, n)),
+                "by_gesture": {g: {"n_trials": t, "success_rate": s} for g, (t, s) in by.items()}}
+
+    methods = {"ours": {"unseen": rate(60, 100, {"power": (70, 0.6), "precision": (30, 0.6)}),
+                        "gesture_rule_agreement": {"unseen": 0.8}},
+               "ours_best_gesture": {"unseen": rate(90, 100, {"power": (100, 0.9)}),
+                                     "gesture_rule_agreement": {"unseen": 0.7}}}
+    df = results.gesture_choice_frame(methods)
+    assert df["n"].tolist() == [100, 100]
+    assert df["power chosen (success)"].tolist() == ["70 (60.0 %)", "100 (90.0 %)"]
+    assert df["medium wrap chosen (success)"].tolist() == ["0", "0"]
+    assert df["= labelling rule"].tolist() == ["80.0 %", "70.0 %"]
+    s = results.gesture_choice_sentence(methods)
+    assert s == "On unseen, the DGQNN's choice above the GSNN's, intervals apart (90.0 % against 60.0 %, n = 100 each)."
+    assert results.gesture_choice_sentence({"ours": methods["ours"]}) == ""
+    assert results.gesture_choice_frame({}).empty
+
+
+def test_data_cache_note_says_when_the_shards_came_from_the_cache():
+    from dyngrasp.report import results
+
+    made = {"grasp_worker_s": 1400.0, "gesture_worker_s": 400.0}
+    assert results.data_cache_note(made | {"grasp_generation_this_run_s": 700.0,
+                                           "gesture_generation_this_run_s": 200.0}, 2) == "shards generated this run"
+    note = results.data_cache_note(made | {"grasp_generation_this_run_s": 0.6, "gesture_generation_this_run_s": 0.9}, 2)
+    assert note == "shards from the cache (2 s this run); generating them took 15.0 min on 2 workers when computed"
+    assert results.data_cache_note(None, 2) == "" and results.data_cache_note({}, 2) == ""

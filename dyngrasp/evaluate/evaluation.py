@@ -25,6 +25,9 @@ Methods:
 * ``ours_argmax``: the same networks without the refinement (sample, filter, argmax);
 * ``ours_round0``: ``ours`` with the DGQNN trained on the uniform data alone, before the
   on-policy rounds (:mod:`dyngrasp.datasets.onpolicy`): what the hard examples add;
+* ``ours_best_gesture``: ``ours``'s networks and refinement, but the gesture chosen by outcome:
+  the action selection run for each of the three gestures and the gesture whose best action the
+  DGQNN scores highest (``Planner.plan_best_gesture``), beyond the paper;
 * ``random``: the GSNN gesture and a uniformly random action in C;
 * ``centroid``: the GSNN gesture, the reference point at the perceived centroid, the hand
   aligned with phi0, fully closed (q = 1);
@@ -364,8 +367,9 @@ def static_planner(sc, state, obj, cfg: EvalConfig):
 def _plan(method, cfg, planners, sc, d, state, obj, depth, rng):
     """(gesture, action, centroid, predicted, plan_time, timings, extra) of one method."""
     extra = {}
-    if method in PLANNER_METHODS:
-        p = planners[method].plan(depth, rng)
+    if method in PLANNER_METHODS or method == "ours_best_gesture":
+        p = (planners[method].plan(depth, rng) if method in PLANNER_METHODS
+             else planners["ours"].plan_best_gesture(depth, rng))
         return p.gesture, p.action, p.centroid, p.predicted_quality, p.timings["total"], p.timings, extra
     if method == "random":
         p = planners["ours"].random_feasible(depth, rng)

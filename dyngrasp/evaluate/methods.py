@@ -4,10 +4,13 @@
 1000 sampled candidates, then the cross-entropy refinement of the best ones (GQ-CNN's CEM,
 ``evaluate.cem_iterations`` rounds), chosen over the plain argmax on the development set
 (``evaluation.planner_selection``). ``ours_argmax`` is the same networks without the refinement:
-the paper's sample-filter-argmax.
+the paper's sample-filter-argmax. ``ours_best_gesture`` goes beyond the paper in the choice of the
+gesture: ``ours``'s action selection for each of the three gestures, and the gesture whose best
+action the DGQNN scores highest instead of the GSNN's (``Planner.plan_best_gesture``).
 """
 
-METHODS = ("paper", "ours", "ours_argmax", "ours_round0", "random", "centroid", "static")  # evaluation methods
+METHODS = ("paper", "ours", "ours_argmax", "ours_round0", "ours_best_gesture", "random", "centroid",
+           "static")  # evaluation methods
 SETS = ("unseen", "ycb", "thin")  # evaluation sets
 
 # The learned planners among METHODS: each plans with a GSNN and a DGQNN (``evaluation.Planners``).
@@ -22,7 +25,7 @@ DRAWN_METHODS = tuple(m for m in METHODS if m != "centroid")
 # anew. A new method takes the next unused number (7). The refined planner (``ours``) has drawn
 # from stream 2 and the plain argmax (``ours_argmax``) from stream 1 since both were first evaluated.
 PLAN_STREAM_IDS = {"paper": 0, "ours_argmax": 1, "ours": 2, "ours_round0": 3, "random": 4, "centroid": 5,
-                   "static": 6}
+                   "static": 6, "ours_best_gesture": 7}
 
 
 def plan_stream_id(method: str) -> int:

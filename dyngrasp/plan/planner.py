@@ -514,19 +514,59 @@ class Planner:
         rng = rng if rng is not None else self.rng
         torch.set_num_threads(self.config.threads)
         images, est, gesture, probs, occ, (t0, t1, t2) = self.observe(depth)
-        cand, n_drawn = self.candidates(rng, est, gesture, occ)
         features = self.image_features(images)  # one image pass per plan, whatever the rounds
-        scores = self.score(images, cand, est.phi0, gesture, features)
-        k = int(np.argmax(scores))
-        best_u, best_s = cand[k], float(scores[k])
-        if self.config.cem_iterations:
-            best_u, best_s = self._refine(rng, images, occ, est, gesture, best_u, best_s, cand, scores, features)
+        best_u, best_s, n_ok, n_drawn = self.select_action(rng, images, est, gesture, occ, features)
         t3 = time.perf_counter()
         timings = {"image_processing": t1 - t0, "gesture_selection": t2 - t1, "action_selection": t3 - t2,
                    "total": t3 - t0}
         return Plan(gesture=gesture, action=np.asarray(best_u, float), predicted_quality=best_s,
                     timings=timings, centroid=est.centroid, phi0=est.phi0, gesture_probs=probs,
-                    n_feasible=len(cand), n_candidates=n_drawn)
+                    n_feasible=n_ok, n_candidates=n_drawn)
+
+    def select_action(self, rng, images, est, gesture, occ, features) -> tuple[np.ndarray, float, int, int]:
+        """The best action of ``gesture``: ``n_candidates`` sampled and filtered to C, scored by the
+        DGQNN, the argmax (then ``cem_iterations`` refinement rounds): ``(action, score, feasible,
+        drawn)``; PlanningError if no candidate is in C."""
+        cand, n_drawn = self.candidates(rng, est, gesture, occ)
+        scores = self.score(images, cand, est.phi0, gesture, features)
+        k = int(np.argmax(scores))
+        best_u, best_s = cand[k], float(scores[k])
+        if self.config.cem_iterations:
+            best_u, best_s = self._refine(rng, images, occ, est, gesture, best_u, best_s, cand, scores, features)
+        return best_u, best_s, len(cand), n_drawn
+
+    def plan_best_gesture(self, depth: np.ndarray, rng: np.random.Generator | None = None) -> Plan:
+        """An outcome-driven gesture choice: :meth:`plan`'s action selection run for every gesture
+        (each with its own ``n_candidates``, in the order of ``gestures.GESTURES``, from ``rng``) and
+        the gesture whose best action the DGQNN scores highest, instead of the GSNN's argmax. The
+        GSNN's probabilities are still computed and returned (its choice is then comparable trial by
+        trial). The timings: image processing, the GSNN (``gesture_selection``) and the selection of
+        all three gestures' actions together (``action_selection``); n feasible / drawn: summed over
+        the gestures. A gesture with no candidate in C is skipped; PlanningError if none has one or
+        the planner has no GSNN."""
+        rng = rng if rng is not None else self.rng
+        torch.set_num_threads(self.config.threads)
+        images, est, _, probs, occ, (t0, t1, t2) = self.observe(depth)
+        features = self.image_features(images)
+        best, n_ok, n_drawn = None, 0, 0
+        for g in gestures.GESTURES:
+            try:
+                u, s, ok, drawn = self.select_action(rng, images, est, g, occ, features)
+            except PlanningError:
+                n_drawn += self.config.n_candidates
+                continue
+            n_ok, n_drawn = n_ok + ok, n_drawn + drawn
+            if best is None or s > best[2]:
+                best = (g, u, s)
+        if best is None:
+            raise PlanningError(f"for no gesture is any of the {self.config.n_candidates} candidate grasps in the "
+                                "constraint set")
+        t3 = time.perf_counter()
+        timings = {"image_processing": t1 - t0, "gesture_selection": t2 - t1, "action_selection": t3 - t2,
+                   "total": t3 - t0}
+        return Plan(gesture=best[0], action=np.asarray(best[1], float), predicted_quality=float(best[2]),
+                    timings=timings, centroid=est.centroid, phi0=est.phi0, gesture_probs=probs,
+                    n_feasible=n_ok, n_candidates=n_drawn)
 
     def random_feasible(self, depth: np.ndarray, rng: np.random.Generator) -> Plan:
         """The 'random' baseline: the GSNN gesture and a uniformly random action in C."""

@@ -511,7 +511,23 @@ def _hand_value(measure: str, v) -> str:
         return f"{100 * v:.1f} cm"
     if measure.endswith("[N]"):
         return f"{v:.2f} N"
+    if 0 < v < 0.001:  # a rare event (e.g. 1 unstable episode in 14,000) is not "0.0 %"
+        return f"{100 * v:.2g} %"
     return f"{100 * v:.1f} %"
+
+
+def data_cache_note(data_t: dict | None, n_workers: int) -> str:
+    """For the run-time table: whether the dataset shards of the ``generate_data`` stage were made
+    this run or came from the shard cache, with the generation time of the run that made them (the
+    shards' recorded worker time on ``n_workers`` workers); empty without ``timings/data.json``."""
+    if not data_t or "grasp_worker_s" not in data_t:
+        return ""
+    made_s = data_t["grasp_worker_s"] + data_t.get("gesture_worker_s", 0.0)
+    now_s = data_t.get("grasp_generation_this_run_s", 0.0) + data_t.get("gesture_generation_this_run_s", 0.0)
+    if now_s * n_workers >= 0.5 * made_s:
+        return "shards generated this run"
+    return (f"shards from the cache ({now_s:.0f} s this run); generating them took {made_s / n_workers / 60:.1f} min "
+            f"on {n_workers} workers when computed")
 
 
 def hand_section(root: str | Path = ".") -> str:
@@ -522,9 +538,14 @@ def hand_section(root: str | Path = ".") -> str:
         return ""
     acc = hand["acceptance"]
     reached = sum(r["verdict"] == "reached" for r in acc)
+    undecided = sum(r["verdict"].startswith("undecided") for r in acc)
     lines = ["", "## The hand: what it reaches before any learning", "",
              f"Measured by the `hand` stage (`notebooks/00b_hand.ipynb`, `dyngrasp.studies.hand_study`; "
-             f"`metrics/hand.json: acceptance`, `dvc repro hand`): {reached} of {len(acc)} criteria reached. "
+             f"`metrics/hand.json: acceptance`, `dvc repro hand`): {reached} of {len(acc)} criteria reached"
+             + (f", {undecided} undecided at their n" if undecided else "") + ". "
+             "A success or agreement rate is judged by its 95 % Wilson interval (the rows that show one): reached "
+             "when the whole interval lies at or above the target, not reached when it lies wholly below, undecided "
+             "when the target lies inside it; the other rows compare the measured value with the target. "
              "A class whose grasps never succeed at either timestep is reported as \"no successes\", not as converged.",
              "", "| " + " | ".join(HAND_COLUMNS) + " |", "|" + "---|" * len(HAND_COLUMNS)]
     for r in acc:
@@ -569,7 +590,7 @@ def verdict_legend() -> str:
             f"paper*: this artifact's own claims. Rows resting on fewer than {FEW_TRIALS} trials say so.\n\n")
 
 
-BASELINES = ("paper", "ours_argmax", "ours_round0", "centroid", "static", "random")
+BASELINES = ("paper", "ours_argmax", "ours_round0", "ours_best_gesture", "centroid", "static", "random")
 """The methods every set compares ours with (in this order)."""
 
 
@@ -611,7 +632,8 @@ def methods_sentence(rel: list[tuple[str, str, str]]) -> str:
 def shortfall_rows(s: Sources) -> list[list[str]]:
     """Where ours falls short, each with n and its source: success per gesture and set, the GSNN's
     agreement with the paper's labelling rule on the test objects, the first choice against the best of
-    the executed candidates, and the DGQNN's accuracy against always predicting failure."""
+    the executed candidates, and the DGQNN's accuracy against always predicting failure (raw and
+    Platt-scaled on the validation split)."""
     ev, rows = "metrics/evaluation.json", []
     ours = (s.get(ev, "methods") or {}).get("ours") or {}
     for w, label in SET_LABELS.items():
@@ -640,6 +662,17 @@ def shortfall_rows(s: Sources) -> list[list[str]]:
         rows.append(["DGQNN test accuracy (threshold 0.5)", _pct(acc), "",
                      f"always predicting failure: {_pct(1 - base)} (ROC AUC {s.get('metrics/dgqnn.json', 'roc_auc'):.3f})",
                      "metrics/dgqnn.json: test_accuracy"])
+    cal = s.get("metrics/dgqnn.json", "calibration") or {}
+    if all(_ok(cal.get(k)) for k in ("test_accuracy_calibrated", "test_majority_accuracy", "test_ece_raw",
+                                      "test_ece_calibrated")):
+        how = ("a constant map (no increasing map fits the scores)" if cal.get("constant")
+               else "an increasing map: the same ranking and plans")
+        rows.append([f"DGQNN score Platt-scaled on the validation split (n = {cal['n_fit']}): test accuracy (threshold 0.5)",
+                     _pct(cal["test_accuracy_calibrated"]), "",
+                     f"always predicting the majority class: {_pct(cal['test_majority_accuracy'])}; test calibration "
+                     f"error (ECE) {cal['test_ece_raw']:.3f} raw, {cal['test_ece_calibrated']:.3f} scaled (n = {cal['n_test']}); "
+                     f"{how}; fitted on uniformly sampled grasps, not on the planner's first choices",
+                     "metrics/dgqnn.json: calibration.test_accuracy_calibrated"])
     below = validation_below_majority(s)
     if below:
         k, n, best, maj = below
@@ -889,6 +922,75 @@ def size_table(methods: dict) -> str:
     return head + "\n|" + "---|" * (len(names) + 2) + "\n" + "\n".join(lines) + "\n"
 
 
+def failure_frame(methods: dict) -> pd.DataFrame:
+    """How each method's trials fail on each set: one row per set and method (``failures`` of each
+    method's sets in ``metrics/evaluation.json: methods``), one column per failure reason (the most
+    frequent first), the trials and the successes beside them."""
+    names = [m for m in ("ours",) + BASELINES if m in methods]
+    rows = []
+    for w, label in SET_LABELS.items():
+        for m in names:
+            r = methods[m].get(w)
+            if r:
+                rows.append({"set": label, "method": METHOD_LABELS.get(m, m), "trials": int(r["n_trials"]),
+                             "successes": int(r["n_successes"])} | dict(r.get("failures") or {}))
+    df = pd.DataFrame(rows)
+    if df.empty:
+        return df
+    reasons = [c for c in df.columns if c not in ("set", "method", "trials", "successes")]
+    reasons.sort(key=lambda c: (-df[c].fillna(0).sum(), c))
+    df[reasons] = df[reasons].fillna(0).astype(int)
+    return df[["set", "method", "trials", "successes", *reasons]]
+
+
+def gesture_choice_frame(methods: dict, choosers=("ours", "ours_best_gesture")) -> pd.DataFrame:
+    """The GSNN's gesture choice (``ours``) beside the outcome-driven one (``ours_best_gesture``) on the
+    same placements: per set and method, the success with its 95 % interval and n, how often each
+    gesture was chosen (and its success), and the agreement of the chosen gesture with the paper's
+    labelling rule (``metrics/evaluation.json: methods``; empty when neither method ran)."""
+    rows = []
+    for w, label in SET_LABELS.items():
+        for m in choosers:
+            r = (methods.get(m) or {}).get(w)
+            if not r:
+                continue
+            row = {"set": label, "method": METHOD_LABELS.get(m, m), "success": _pct(r["success_rate"]),
+                   "95 % CI": _ci(r["ci95"]), "n": int(r["n_trials"])}
+            for g in gestures.GESTURES:
+                b = (r.get("by_gesture") or {}).get(g)
+                row[f"{g.replace('_', ' ')} chosen (success)"] = (f"{b['n_trials']} ({_pct(b['success_rate'])})"
+                                                                  if b else "0")
+            agree = (methods[m].get("gesture_rule_agreement") or {}).get(w)
+            row["= labelling rule"] = _pct(agree) if agree is not None else ""
+            rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def gesture_choice_sentence(methods: dict) -> str:
+    """Per set, the outcome-driven gesture choice against the GSNN's, in :func:`compared`'s words
+    with both rates and n (empty when either method did not run)."""
+    a, b = methods.get("ours_best_gesture") or {}, methods.get("ours") or {}
+    parts = []
+    for w, label in SET_LABELS.items():
+        if w in a and w in b:
+            ra, rb = a[w], b[w]
+            parts.append(f"on {label}, " + compared(ra["ci95"], rb["ci95"], "the DGQNN's choice", "the GSNN's")
+                         + f" ({_pct(ra['success_rate'])} against {_pct(rb['success_rate'])}, n = {ra['n_trials']} each)")
+    text = "; ".join(parts)
+    return (text[:1].upper() + text[1:] + ".") if parts else ""
+
+
+def failure_table(methods: dict) -> str:
+    """:func:`failure_frame` as a markdown table (empty when no method has per-set failures)."""
+    df = failure_frame(methods)
+    if df.empty:
+        return ""
+    cols = [c.replace("_", " ") for c in df.columns]
+    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    lines += ["| " + " | ".join(str(v) for v in r) + " |" for r in df.itertuples(index=False)]
+    return "\n".join(lines) + "\n"
+
+
 def comparison_section(root: str | Path = ".") -> str:
     """RESULTS.md's section with every method on every set and every shortfall of ours."""
     s = Sources(root)
@@ -901,6 +1003,9 @@ def comparison_section(root: str | Path = ".") -> str:
             "evaluate`). " + methods_sentence(rel) + "\n\n" + table
             + (("\nThe same trials by the size of the object (its longest extent; the bands `evaluation.SIZE_BANDS_M`), "
                 "every method on every set with its 95 % Wilson interval and n:\n\n" + sizes) if (sizes := size_table(s.get("metrics/evaluation.json", "methods") or {})) else "")
+            + (("\nHow the trials that did not succeed ended, every method on every set (`dyngrasp.sim.episode.schedule."
+                "FAILURE_REASONS`; `planning_failed`: no object in the image or no candidate in C):\n\n" + fails)
+               if (fails := failure_table(s.get("metrics/evaluation.json", "methods") or {})) else "")
             + "\n## Where the method falls short\n\n"
             "Each row is measured on the run above; the column *against* gives what it is measured against.\n\n"
             + "\n".join(lines) + "\n\n")
@@ -972,6 +1077,7 @@ def update_readme(readme: str | Path = "README.md", results: str | Path = "RESUL
 
 METHOD_LABELS = {"paper": "the paper's method as published", "ours": "ours (GSNN + DGQNN + CEM)",
                  "ours_argmax": "ours without CEM (argmax)", "ours_round0": "ours before on-policy data",
+                 "ours_best_gesture": "ours, gesture chosen by the DGQNN",
                  "random": "random in C", "centroid": "centroid heuristic", "static": "static (GraspIt!-style)"}
 
 

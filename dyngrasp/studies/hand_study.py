@@ -418,8 +418,10 @@ def sensitivity_sentence(summary: dict, alpha: float = 0.05) -> str:
         if half <= shift:
             groups["within"].append(text + ")")
         else:
-            p = v["sign_test_p"]
-            groups["beyond" if p < alpha else "unresolved"].append(text + f"; sign test p = {p:.2f})")
+            p, only = v["sign_test_p"], ""
+            if "changed_half_dt_only" in v:
+                only = f"; {v['changed_half_dt_only']} vs {v['changed_shifted_only']} under one of the two only"
+            groups["beyond" if p < alpha else "unresolved"].append(text + f"{only}; sign test p = {p:.2f})")
     parts = []
     if groups["within"]:
         parts.append("at half the timestep no more labels change than under the shift in " + ", ".join(groups["within"])
@@ -778,6 +780,50 @@ class Acceptance:
     label_agreement: float = 0.95
 
 
+UNDECIDED = "undecided at this n"
+
+
+def interval_verdict(ci, target: float) -> str:
+    """How a rate with 95 % interval ``ci`` stands against a ``target`` it should reach: ``reached``
+    when the whole interval lies at or above it, ``not reached`` when the whole interval lies below,
+    else :data:`UNDECIDED` (the target inside the interval: more trials would tell)."""
+    lo, hi = ci
+    return "reached" if lo >= target else "not reached" if hi < target else UNDECIDED
+
+
+NOT_MEASURED = "not measured"
+
+
+def rate_judgement(k: int, n: int, target: float) -> tuple[list | None, str]:
+    """``(95 % Wilson interval, verdict)`` of ``k`` successes in ``n`` trials against ``target``
+    (:func:`interval_verdict`); ``(None, "not measured")`` without trials."""
+    if not n:
+        return None, NOT_MEASURED
+    ci = [round(v, 6) for v in wilson_interval(int(k), int(n))]
+    return ci, interval_verdict(ci, target)
+
+
+def phrase(verdict_: str, ci) -> str:
+    """A verdict with its interval in words: e.g. ``undecided at this n, interval 87.3-95.9 %``."""
+    return verdict_ + (f", interval {100 * ci[0]:.1f}-{100 * ci[1]:.1f} %" if ci else "")
+
+
+def judged(rows: list[dict], measure: str) -> str:
+    """The verdict of the :func:`acceptance_table` row ``measure`` with its 95 % interval where it
+    has one (:func:`phrase`; the hand notebook's conclusion)."""
+    r = next((r for r in rows if r["measure"] == measure), None)
+    if r is None:
+        raise KeyError(f"no acceptance row {measure!r}")
+    return phrase(r["verdict"], r.get("ci95"))
+
+
+def judged_rate(fraction: float, n: int, target: float) -> str:
+    """:func:`phrase` of a measured fraction of ``n`` trials against ``target`` (its count is
+    ``round(fraction * n)``; the conclusion's rates that are not acceptance rows)."""
+    ci, v = rate_judgement(round(fraction * n) if n else 0, n, target)
+    return phrase(v, ci)
+
+
 def verdict(value: float, target: float) -> str:
     """How a measured fraction ``value`` stands against its ``target`` (the hand notebook's
     conclusion): ``reached``, else ``not reached (v against t)`` in percent."""
@@ -816,6 +862,8 @@ def summarize(geometry: pd.DataFrame, plausible: pd.DataFrame, agreement: pd.Dat
         "card_lift_fraction": float(cards.lifted.mean()),
         "card_best_action_placement_fraction": float(per_card.mean()),
         "card_n_placements": int(len(per_card)),
+        "card_n_placements_held": int(per_card.sum()),
+        "card_n_trials": int(len(cards)), "card_n_successes": int(cards.success.sum()),
         "card_actions_per_placement": int(cards.groupby("card").size().max()) if len(cards) else 0,
         "card_half_timestep_agreement": float(succ.half_dt_success.mean()) if len(succ) else float("nan"),
         "card_half_timestep_n": int(len(succ)),
@@ -824,8 +872,10 @@ def summarize(geometry: pd.DataFrame, plausible: pd.DataFrame, agreement: pd.Dat
 
 def acceptance_table(metrics: dict, timestep: pd.DataFrame) -> list[dict]:
     """The hand's measured acceptance: one row per criterion with the value, its n, the target and
-    the verdict (``reached``/``not reached``; a class whose grasps never succeed at either timestep
-    is ``no successes`` rather than converged)."""
+    the verdict. A rate of n trials carries its 95 % Wilson interval and is judged by it
+    (:func:`interval_verdict`: ``reached``, ``not reached`` or :data:`UNDECIDED`); a class whose
+    grasps never succeed at either timestep is ``no successes`` rather than converged; the other
+    rows (counts, forces, distances) compare their value with the target."""
     rows = []
 
     def row(measure, value, n, target, ok=None):
@@ -833,20 +883,22 @@ def acceptance_table(metrics: dict, timestep: pd.DataFrame) -> list[dict]:
         rows.append({"measure": measure, "value": value, "n": n, "target": target,
                      "verdict": "reached" if ok else "not reached"})
 
+    def rate_row(measure, k, n, target, extra=None, informative=True):
+        """A rate of ``k`` in ``n`` trials, judged by its interval (:func:`rate_judgement`)."""
+        ci, v = rate_judgement(k, n, target)
+        rows.append({"measure": measure, "value": k / n if n else float("nan"), "n": n, "target": target,
+                     "verdict": v if informative or not n else "no successes"} | ({"ci95": ci} if ci else {})
+                    | (extra or {}))
+
     small = timestep[(timestep["class"] == "small") & (timestep.i % 2 == 1)]  # the sampled actions
-    row("small objects (<= 3 cm): sampled-action success", float(small.dt_success.mean()) if len(small) else float("nan"),
-        int(len(small)), 0.05)
-    row("cards: sampled-action success", metrics["card_sampled_success_fraction"],
-        metrics["card_n_placements"] * metrics["card_actions_per_placement"], 0.05)
-    row("cards: placements with a successful sampled action", metrics["card_best_action_placement_fraction"],
-        metrics["card_n_placements"], 0.90)
+    rate_row("small objects (<= 3 cm): sampled-action success", int(small.dt_success.sum()), int(len(small)), 0.05)
+    rate_row("cards: sampled-action success", metrics["card_n_successes"], metrics["card_n_trials"], 0.05)
+    rate_row("cards: placements with a successful sampled action", metrics["card_n_placements_held"],
+             metrics["card_n_placements"], 0.90)
     for cls, v in metrics["timestep_agreement_by_class"].items():
-        informative = sum(v["successes_dt_half_dt"]) > 0
-        rows.append({"measure": f"labels equal at half the timestep: {cls}", "value": v["agreement"], "n": v["n"],
-                     "target": 0.95, "verdict": ("reached" if v["agreement"] >= 0.95 else "not reached")
-                     if informative else "no successes"}
-                    | ({"ci95": v["agreement_ci95"]} if "agreement_ci95" in v else {})
-                    | ({"shifted_agreement": v["shifted_agreement"]} if "shifted_agreement" in v else {}))
+        rate_row(f"labels equal at half the timestep: {cls}", v["n"] - v["changed_half_dt"], v["n"], 0.95,
+                 {"shifted_agreement": v["shifted_agreement"]} if "shifted_agreement" in v else None,
+                 informative=sum(v["successes_dt_half_dt"]) > 0)
     row("unstable_simulation among the stage's episodes", metrics["unstable_simulation_fraction"],
         metrics["unstable_simulation_n"][1], 0.002, ok=metrics["unstable_simulation_fraction"] <= 0.002)
     n_held = metrics.get("prism_held_n", 0)
@@ -854,7 +906,8 @@ def acceptance_table(metrics: dict, timestep: pd.DataFrame) -> list[dict]:
         n_held, 0.5,
         ok=bool(n_held >= 20 and metrics["prism_resting_face_touch_fraction_held"] >= 0.5))
     for g, v in metrics["plausible_by_gesture"].items():
-        row(f"plausible actions succeed: {g}", v, metrics["plausible_n_by_gesture"][g], 0.6)
+        n = metrics["plausible_n_by_gesture"][g]
+        rate_row(f"plausible actions succeed: {g}", round(v * n), n, 0.6)
     reach = metrics.get("test50_reach")
     if reach and reach["n_objects"]:
         # every object held by some sampled action, or its exception proved by the span bound
