@@ -182,12 +182,13 @@ def test_planner_selection_judges_both_additions_on_the_same_development_placeme
     assert not set(rows["object"]) & (set(testsets.test_set_names("ycb")) | set(testsets.test_set_names("thin")))
     assert sel["n_placements"] == 4 and all(sel[m]["n_trials"] == 4 for m in evaluation.SELECTION_METHODS)
     assert {w: v["n_placements"] for w, v in sel["sets"].items()} == {"ycb_dev": 2, "thin_dev": 2}
-    ours = rows[rows.method == "ours"].set_index(["test_set", "object", "trial"])["success"]
-    for name, without in evaluation.SELECTION_COMPARISONS.items():
+    assert set(evaluation.SELECTION_COMPARISONS) == {"refinement", "onpolicy", "outcome_gesture"}
+    for name, (without, with_) in evaluation.SELECTION_COMPARISONS.items():
         c = sel["comparisons"][name]
         a = rows[rows.method == without].set_index(["test_set", "object", "trial"])["success"]
-        assert c["without"] == without
-        assert c["lost"] == int((a & ~ours).sum()) and c["gained"] == int((~a & ours).sum())
+        b = rows[rows.method == with_].set_index(["test_set", "object", "trial"])["success"]
+        assert (c["without"], c["with"]) == (without, with_) and len(a) == len(b) == 4
+        assert c["lost"] == int((a & ~b).sum()) and c["gained"] == int((~a & b).sum())
         assert c["supported"] == (c["gained"] > c["lost"] and c["p_paired"] < evaluation.SELECTION_ALPHA)
         assert c["rejected"] == (c["lost"] > c["gained"] and c["p_paired"] < evaluation.SELECTION_ALPHA)
         assert sum(b["lost"] for b in c["by_set"].values()) == c["lost"]

@@ -404,6 +404,15 @@ def test_acceptance_rates_are_judged_by_their_interval():
     small = next(r for r in rows if r["measure"].startswith("small objects"))
     assert small["verdict"] == hand_study.NOT_MEASURED
     assert hand_study.judged(rows, "cards: sampled-action success") == hand_study.NOT_MEASURED
+    # a rate that should stay low (unstable episodes): judged by its interval's upper end
+    ci, v = hand_study.rare_judgement(0, 5000, 0.002)
+    assert v == "reached" and ci[0] == 0.0 and ci[1] < 0.002
+    assert hand_study.rare_judgement(30, 5000, 0.002)[1] == "not reached"
+    assert hand_study.rare_judgement(10, 5000, 0.002)[1] == hand_study.UNDECIDED
+    assert hand_study.rare_judgement(0, 0, 0.002) == (None, hand_study.NOT_MEASURED)
+    unstable = next(r for r in rows if r["measure"].startswith("unstable_simulation"))
+    k, n = _metrics()["unstable_simulation_n"]
+    assert unstable["ci95"] == hand_study.rare_judgement(k, n, 0.002)[0] and unstable["value"] == k / n
     sentence = hand_study.sensitivity_sentence({"medium": {"agreement": 0.93, "n": 150, "shifted_agreement": 0.95,
                                                           "changed_half_dt": 11, "changed_shifted": 7,
                                                           "changed_half_dt_only": 8, "changed_shifted_only": 4,

@@ -288,6 +288,7 @@ def test_every_method_on_every_set_and_the_shortfalls(tmp_path):
     assert by[("unseen", results.METHOD_LABELS["centroid"])]["ours against it"] == "ours and it not separated (the intervals overlap)"
     assert by[("unseen", results.METHOD_LABELS["ours_argmax"])]["ours against it"] == "ours below it, intervals apart"
     assert by[("unseen", results.METHOD_LABELS["static"])]["ours minus it"] == "+40.0 points"
+    assert "paired: ours gains / loses (sign test)" not in rows[0]  # not measured: no column
     sentence = sec.split("\n\n")[1]
     assert "below, with the intervals apart: ours without CEM (argmax) on unseen" in sentence
     assert "centroid heuristic on unseen" in sentence.split("overlap):")[1]
@@ -296,6 +297,21 @@ def test_every_method_on_every_set_and_the_shortfalls(tmp_path):
     assert "methods.ours.gesture_rule_agreement.thin" in short
     assert "fewer than 20" in short.split("first choice succeeds, thin")[1].split("\n")[0]
     assert "always predicting failure: 89.0 %" in short
+    # paired by placement (the evaluate stage's paired_with_ours): a column of its own
+    ev = json.loads((tmp_path / "metrics/evaluation.json").read_text())
+    ev["paired_with_ours"] = {"centroid": {"unseen": {"gained": 9, "lost": 6, "p_paired": 0.61}}}
+    (tmp_path / "metrics/evaluation.json").write_text(json.dumps(ev))
+    by = {(r["set"], r["method"]): r for r in _table(results.comparison_section(tmp_path))}
+    assert by[("unseen", results.METHOD_LABELS["centroid"])]["paired: ours gains / loses (sign test)"] == "+9 / -6, p = 0.61"
+    assert by[("thin", results.METHOD_LABELS["centroid"])]["paired: ours gains / loses (sign test)"] == ""
+    ev["paired_with_ours"]["static"] = {"unseen": {"gained": 30, "lost": 2, "p_paired": 1e-7},
+                                        "thin": {"gained": 1, "lost": 12, "p_paired": 0.003}}
+    (tmp_path / "metrics/evaluation.json").write_text(json.dumps(ev))
+    sentence = results.comparison_section(tmp_path).split("\n\n")[1]
+    assert sentence.endswith(
+        "ours gains more trials than it loses against: static (GraspIt!-style) on unseen; loses more than it gains "
+        "against: static (GraspIt!-style) on thin; not separated: centroid heuristic on unseen.")
+    assert results.paired_sentence(None) == "" and results.paired_sentence({}) == ""
 
 
 def test_readme_summary_takes_only_the_claims_table_and_the_profile_table():
@@ -327,7 +343,13 @@ def test_deviations_from_the_paper_come_from_the_metric_files(tmp_path):
                                                                "thin_dev": {"lost": 3, "gained": 6}}},
                   "onpolicy": {"without": "ours_round0", "lost": 30, "gained": 35, "p_paired": 0.62,
                                "supported": False, "by_set": {"ycb_dev": {"lost": 20, "gained": 30},
-                                                             "thin_dev": {"lost": 10, "gained": 5}}}}},
+                                                             "thin_dev": {"lost": 10, "gained": 5}}},
+                  "outcome_gesture": {"without": "ours", "with": "ours_best_gesture", "lost": 12, "gained": 40,
+                                      "p_paired": 0.0001, "supported": True, "rejected": False,
+                                      "by_set": {"ycb_dev": {"lost": 10, "gained": 30},
+                                                 "thin_dev": {"lost": 2, "gained": 10}}}},
+              "ours_best_gesture": {"success_rate": 0.774, "ci95": [0.739, 0.805]}},
+          "ours_best_gesture_headline": {"ycb_success_rate": 0.84, "ycb_trials": 400},
           "lever_ablation": {"canonical view": lever, "+ balanced loss": {"all": 0.65, "placements": 80.0}}}
     (tmp_path / "metrics" / "evaluation.json").write_text(json.dumps(ev))
     (tmp_path / "metrics" / "gsnn.json").write_text(json.dumps({
@@ -365,6 +387,15 @@ def test_deviations_from_the_paper_come_from_the_metric_files(tmp_path):
     off = dict(ev["planner_selection"], cem_iterations=0)
     assert results.planner_selection_sentence(off).endswith(
         "supports the refinement, so the configured planner is not the development set's choice")
+    og = rows["gesture choice"]
+    assert og[1:3] == ["the GSNN's argmax", "the same"]
+    assert og[3] == (
+        "success with the gesture chosen by the DGQNN (`ours_best_gesture`): YCB test50 84.0 % (n = 400); on the "
+        "development objects (YCB outside test50, 448; thin development set, 160 placements, the same for every "
+        "method) the GSNN's gesture holds 72.8 % [68.5, 76.7] % and the gesture chosen by the DGQNN 77.4 % "
+        "[73.9, 80.5] %; the gesture chosen by the DGQNN gains 40 placements and loses 12 (sign test p = 0.0001; YCB "
+        "outside test50 +30 / -10; thin development set +10 / -2): the development set supports the gesture chosen "
+        "by the DGQNN, so the configured planner is not the development set's choice")
     onp = results.planner_selection_sentence(ev["planner_selection"], "onpolicy")
     assert "the DGQNN before the on-policy round holds 70.0 % [66.0, 74.0] %" in onp
     assert onp.endswith("gains 35 placements and loses 30 (sign test p = 0.62; YCB outside test50 +30 / -20; thin "
@@ -373,7 +404,7 @@ def test_deviations_from_the_paper_come_from_the_metric_files(tmp_path):
     with pytest.raises(ValueError, match="unknown addition"):
         results.planner_selection_sentence(ev["planner_selection"], "magic")
     section = results.deviations_section(tmp_path)
-    assert section.startswith(results.DEVIATIONS_HEADING) and section.count("\n| ") == 12  # the header and 11 rows
+    assert section.startswith(results.DEVIATIONS_HEADING) and section.count("\n| ") == 13  # the header and 12 rows
     md = "| a | b | c | d | e | f |\n|---|---|---|---|---|---|\n\n" + section
     assert "| DGQNN loss |" in results.readme_summary(md)
 
@@ -528,3 +559,27 @@ def test_data_cache_note_says_when_the_shards_came_from_the_cache():
     note = results.data_cache_note(made | {"grasp_generation_this_run_s": 0.6, "gesture_generation_this_run_s": 0.9}, 2)
     assert note == "shards from the cache (2 s this run); generating them took 15.0 min on 2 workers when computed"
     assert results.data_cache_note(None, 2) == "" and results.data_cache_note({}, 2) == ""
+
+
+def test_gesture_choice_is_compared_paired_by_placement():
+    """The outcome-driven gesture against the GSNN's on the same placements: per set and over all,
+    the trials gained and lost and the sign test, computed from the trial rows and put in words."""
+    import pandas as pd
+
+    rows = []
+    for w, n, ours, best in (("unseen", 4, [1, 0, 0, 1], [1, 1, 1, 0]), ("ycb", 3, [0, 0, 0], [1, 1, 0])):
+        for t in range(n):
+            rows += [{"method": "ours", "test_set": w, "object": "o", "trial": t, "success": bool(ours[t])},
+                     {"method": "ours_best_gesture", "test_set": w, "object": "o", "trial": t, "success": bool(best[t])},
+                     {"method": "random", "test_set": w, "object": "o", "trial": t, "success": True}]
+    p = results.paired_by_set(pd.DataFrame(rows), "ours", "ours_best_gesture")
+    assert list(p) == ["unseen", "ycb", "all"]
+    assert (p["unseen"]["gained"], p["unseen"]["lost"]) == (2, 1) and (p["ycb"]["gained"], p["ycb"]["lost"]) == (2, 0)
+    assert (p["all"]["gained"], p["all"]["lost"]) == (4, 1) and p["all"]["p_paired"] == 0.375  # binomial, 5 changed
+    assert results.paired_by_set(pd.DataFrame(rows), "ours", "paper") == {}
+    rate = {"success_rate": 0.5, "ci95": [0.2, 0.8], "n_trials": 4}
+    text = results.gesture_choice_sentence({"ours": {"unseen": rate}, "ours_best_gesture": {"unseen": rate}}, p)
+    assert "n = 4 each), and paired by placement it gains 2 trials and loses 1 (sign test p = 1)" in text
+    assert text.endswith("Over every set, paired by placement, the DGQNN's choice gains 4 trials and loses 1 "
+                         "(sign test p = 0.38).")
+    assert results.gesture_choice_sentence({"ours": {"unseen": rate}}, p) == ""

@@ -367,9 +367,11 @@ def static_planner(sc, state, obj, cfg: EvalConfig):
 def _plan(method, cfg, planners, sc, d, state, obj, depth, rng):
     """(gesture, action, centroid, predicted, plan_time, timings, extra) of one method."""
     extra = {}
-    if method in PLANNER_METHODS or method == "ours_best_gesture":
-        p = (planners[method].plan(depth, rng) if method in PLANNER_METHODS
-             else planners["ours"].plan_best_gesture(depth, rng))
+    if method in PLANNER_METHODS:
+        p = planners[method].plan(depth, rng)
+        return p.gesture, p.action, p.centroid, p.predicted_quality, p.timings["total"], p.timings, extra
+    if method == "ours_best_gesture":
+        p = planners["ours"].plan_best_gesture(depth, rng)
         return p.gesture, p.action, p.centroid, p.predicted_quality, p.timings["total"], p.timings, extra
     if method == "random":
         p = planners["ours"].random_feasible(depth, rng)
@@ -457,12 +459,16 @@ def evaluate(sources_by_set: dict[str, list[ObjectSource]], cfg: EvalConfig, n_w
 
 SELECTION_ALPHA = 0.05  # an addition is kept when it gains significantly more placements than it loses
 
-SELECTION_METHODS = ("ours_argmax", "ours", "ours_round0")
-"""The methods the development set compares: ``ours`` and ``ours`` without each of its two
-planning-time additions (the CEM refinement, the on-policy round)."""
+SELECTION_METHODS = ("ours_argmax", "ours", "ours_round0", "ours_best_gesture")
+"""The methods the development set compares: ``ours``, ``ours`` without each of its two
+planning-time additions (the CEM refinement, the on-policy round) and ``ours`` with the gesture
+chosen by the DGQNN instead of the GSNN."""
 
-SELECTION_COMPARISONS = {"refinement": "ours_argmax", "onpolicy": "ours_round0"}
-"""Each addition of ``ours`` the development set judges, and the method without it."""
+SELECTION_COMPARISONS = {"refinement": ("ours_argmax", "ours"), "onpolicy": ("ours_round0", "ours"),
+                         "outcome_gesture": ("ours", "ours_best_gesture")}
+"""Each addition the development set judges: its name -> (the method without it, the method with
+it). The first two are additions of ``ours``; the third, the outcome-driven gesture choice, is one
+that ``ours`` does not make."""
 
 
 def _method_rates(by_method: dict[str, pd.DataFrame], methods, empty: pd.DataFrame) -> dict:
@@ -472,17 +478,18 @@ def _method_rates(by_method: dict[str, pd.DataFrame], methods, empty: pd.DataFra
 
 def planner_selection(cfg: EvalConfig, trials: int, max_objects: int = 0, n_workers: int = 0, progress: bool = True,
                       executor: ExecutorConfig | None = None) -> tuple[pd.DataFrame, dict]:
-    """The development set's verdict on ``ours``' two planning-time additions: ``ours`` (the
-    on-policy DGQNN, CEM refinement of ``cfg.cem_iterations`` rounds) against ``ours_argmax``
-    (the same networks, sample-filter-argmax) and against ``ours_round0`` (the same planner, the
-    DGQNN before the on-policy round), on ``trials`` placements of each development object
+    """The development set's verdict on ``ours``' two planning-time additions and on one further
+    addition (:data:`SELECTION_COMPARISONS`): ``ours`` (the on-policy DGQNN, CEM refinement of
+    ``cfg.cem_iterations`` rounds) against ``ours_argmax`` (the same networks, sample-filter-argmax)
+    and against ``ours_round0`` (the same planner, the DGQNN before the on-policy round), and
+    ``ours_best_gesture`` (the gesture chosen by the DGQNN) against ``ours``, on ``trials`` placements of each development object
     (:data:`dyngrasp.sim.testsets.DEVELOPMENT_SETS`: the YCB objects outside test50 and the thin
     set's development twin; the first ``max_objects`` of each, 0: all; never reported as a
     result), the same placements and pushes for every method.
 
     Returns the trial rows and ``{"n_placements", "cem_iterations", "sets": {set: {"n_placements",
-    "<method>": rate}}, "<method>": rate, "comparisons": {"refinement" | "onpolicy": {"without",
-    "lost", "gained", "p_paired", "supported", "rejected", "by_set": {set: {"lost", "gained",
+    "<method>": rate}}, "<method>": rate, "comparisons": {"refinement" | "onpolicy" | "outcome_gesture":
+    {"without", "with", "lost", "gained", "p_paired", "supported", "rejected", "by_set": {set: {"lost", "gained",
     "p_paired"}}}}}`` with ``rate`` as in the evaluation's summary (``{"success_rate", "n_trials",
     "n_successes", "ci95"}``; the top-level rates pool the sets): ``lost`` / ``gained`` count the
     placements the addition loses / gains, ``p_paired`` is the exact sign test, and an addition is supported (rejected) when, over
@@ -518,12 +525,12 @@ def planner_selection(cfg: EvalConfig, trials: int, max_objects: int = 0, n_work
            "sets": {which: {"n_placements": int(len(rows(which).get("ours", empty))),
                             **_method_rates(rows(which), SELECTION_METHODS, empty)} for which in dev},
            **_method_rates(by, SELECTION_METHODS, empty), "comparisons": {}}
-    for name, without in SELECTION_COMPARISONS.items():
-        pc = paired_change(by[without], by["ours"], key=key, outcome="success")
-        per_set = {which: paired_change(rows(which).get(without, empty), rows(which).get("ours", empty),
+    for name, (without, with_) in SELECTION_COMPARISONS.items():
+        pc = paired_change(by[without], by[with_], key=key, outcome="success")
+        per_set = {which: paired_change(rows(which).get(without, empty), rows(which).get(with_, empty),
                                         key=key, outcome="success")
                    for which in dev}
-        out["comparisons"][name] = {"without": without, **pc,
+        out["comparisons"][name] = {"without": without, "with": with_, **pc,
                                     "supported": bool(pc["gained"] > pc["lost"] and pc["p_paired"] < SELECTION_ALPHA),
                                     "rejected": bool(pc["lost"] > pc["gained"] and pc["p_paired"] < SELECTION_ALPHA),
                                     "by_set": per_set}

@@ -22,7 +22,7 @@ DRAWN_METHODS = tuple(m for m in METHODS if m != "centroid")
 
 # Each method's own random stream for planning a trial: a number fixed once per method, never reused
 # for another, so that adding, removing or reordering methods draws no other method's candidates
-# anew. A new method takes the next unused number (7). The refined planner (``ours``) has drawn
+# anew. A new method takes the next unused number (one above the largest here). The refined planner (``ours``) has drawn
 # from stream 2 and the plain argmax (``ours_argmax``) from stream 1 since both were first evaluated.
 PLAN_STREAM_IDS = {"paper": 0, "ours_argmax": 1, "ours": 2, "ours_round0": 3, "random": 4, "centroid": 5,
                    "static": 6, "ours_best_gesture": 7}

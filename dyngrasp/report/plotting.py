@@ -156,7 +156,8 @@ def reliability(curves: dict, title: str = ""):
         ok = c["n"] > 0
         ax.plot(c.loc[ok, "mean_predicted"], c.loc[ok, "observed"], style, label=label)
     ax.set(xlabel="predicted score", ylabel="observed success rate", xlim=(0, 1), ylim=(0, 1))
-    ax.legend(fontsize=8)
+    # beside the axes, where it covers no bin whatever the curves
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
     ax.grid(alpha=0.3)
     if title:
         ax.set_title(title, fontsize=9)

@@ -824,10 +824,12 @@ def judged_rate(fraction: float, n: int, target: float) -> str:
     return phrase(v, ci)
 
 
-def verdict(value: float, target: float) -> str:
-    """How a measured fraction ``value`` stands against its ``target`` (the hand notebook's
-    conclusion): ``reached``, else ``not reached (v against t)`` in percent."""
-    return "reached" if value >= target else f"not reached ({value:.1%} against {target:.0%})"
+def rare_judgement(k: int, n: int, limit: float) -> tuple[list | None, str]:
+    """``(95 % Wilson interval, verdict)`` of a rate that should stay at most ``limit`` (``k`` events
+    in ``n`` trials, e.g. unstable episodes): its complement judged against ``1 - limit`` by
+    :func:`rate_judgement`, the interval given for the rate itself."""
+    ci, v = rate_judgement(int(n) - int(k), n, 1.0 - limit)
+    return (None if ci is None else [round(1.0 - ci[1], 6), round(1.0 - ci[0], 6)]), v
 
 
 def summarize(geometry: pd.DataFrame, plausible: pd.DataFrame, agreement: pd.DataFrame,
@@ -899,8 +901,11 @@ def acceptance_table(metrics: dict, timestep: pd.DataFrame) -> list[dict]:
         rate_row(f"labels equal at half the timestep: {cls}", v["n"] - v["changed_half_dt"], v["n"], 0.95,
                  {"shifted_agreement": v["shifted_agreement"]} if "shifted_agreement" in v else None,
                  informative=sum(v["successes_dt_half_dt"]) > 0)
-    row("unstable_simulation among the stage's episodes", metrics["unstable_simulation_fraction"],
-        metrics["unstable_simulation_n"][1], 0.002, ok=metrics["unstable_simulation_fraction"] <= 0.002)
+    k_u, n_u = metrics["unstable_simulation_n"]
+    ci_u, v_u = rare_judgement(k_u, n_u, 0.002)
+    rows.append({"measure": "unstable_simulation among the stage's episodes (at most)",
+                 "value": k_u / n_u if n_u else float("nan"), "n": n_u, "target": 0.002, "verdict": v_u}
+                | ({"ci95": ci_u} if ci_u else {}))
     n_held = metrics.get("prism_held_n", 0)
     row("prism, sampled actions: held grasps touching the resting face", metrics["prism_resting_face_touch_fraction_held"],
         n_held, 0.5,
