@@ -16,8 +16,6 @@ stages:
       - dyngrasp/__init__.py
       - dyngrasp/config/__init__.py
       - dyngrasp/config/params.py
-      - dyngrasp/evaluate/__init__.py
-      - dyngrasp/evaluate/methods.py
       - dyngrasp/infra/__init__.py
       - dyngrasp/infra/checks.py
       - dyngrasp/infra/executors.py
@@ -82,9 +80,6 @@ stages:
       - dyngrasp/config/params.py
       - dyngrasp/datasets/__init__.py
       - dyngrasp/datasets/dataset.py
-      - dyngrasp/evaluate/__init__.py
-      - dyngrasp/evaluate/evaluation.py
-      - dyngrasp/evaluate/methods.py
       - dyngrasp/infra/__init__.py
       - dyngrasp/infra/checks.py
       - dyngrasp/infra/executors.py
@@ -98,15 +93,6 @@ stages:
       - dyngrasp/infra/rng.py
       - dyngrasp/infra/stagerun.py
       - dyngrasp/infra/timings.py
-      - dyngrasp/learn/__init__.py
-      - dyngrasp/learn/checkpoints.py
-      - dyngrasp/learn/nets.py
-      - dyngrasp/learn/schedule.py
-      - dyngrasp/learn/scores.py
-      - dyngrasp/plan/__init__.py
-      - dyngrasp/plan/baselines.py
-      - dyngrasp/plan/planner.py
-      - dyngrasp/plan/scoring.py
       - dyngrasp/report/__init__.py
       - dyngrasp/report/plotting.py
       - dyngrasp/report/words.py
@@ -175,8 +161,6 @@ stages:
       - dyngrasp/config/params.py
       - dyngrasp/datasets/__init__.py
       - dyngrasp/datasets/dataset.py
-      - dyngrasp/evaluate/__init__.py
-      - dyngrasp/evaluate/methods.py
       - dyngrasp/infra/__init__.py
       - dyngrasp/infra/checks.py
       - dyngrasp/infra/executors.py
@@ -210,6 +194,7 @@ stages:
       - dyngrasp/sim/hand.py
       - dyngrasp/sim/objects.py
       - dyngrasp/sim/perception.py
+      - dyngrasp/sim/quality.py
       - dyngrasp/sim/render.py
       - dyngrasp/sim/scene.py
       - dyngrasp/studies/__init__.py
@@ -264,8 +249,6 @@ stages:
       - dyngrasp/config/params.py
       - dyngrasp/datasets/__init__.py
       - dyngrasp/datasets/dataset.py
-      - dyngrasp/evaluate/__init__.py
-      - dyngrasp/evaluate/methods.py
       - dyngrasp/infra/__init__.py
       - dyngrasp/infra/checks.py
       - dyngrasp/infra/executors.py
@@ -344,8 +327,6 @@ stages:
       - dyngrasp/datasets/__init__.py
       - dyngrasp/datasets/dataset.py
       - dyngrasp/datasets/onpolicy.py
-      - dyngrasp/evaluate/__init__.py
-      - dyngrasp/evaluate/methods.py
       - dyngrasp/infra/__init__.py
       - dyngrasp/infra/checks.py
       - dyngrasp/infra/executors.py
@@ -448,7 +429,7 @@ stages:
           y: observed
   planner_benchmark:
     # planning time per plan on this CPU (1000 candidates; the static planner in the same run)
-    cmd: python -m dyngrasp.infra.stagerun planner_benchmark -- python benchmarks/planner.py --plans ${planner_benchmark.plans} --objects ${planner_benchmark.objects} --dev-objects ${planner_benchmark.dev_objects} --static-plans ${planner_benchmark.static_plans} --cem-iterations ${evaluate.cem_iterations} --out timings/planner_benchmark.json
+    cmd: python -m dyngrasp.infra.stagerun planner_benchmark -- python benchmarks/planner.py --plans ${planner_benchmark.plans} --objects ${planner_benchmark.objects} --dev-objects ${planner_benchmark.dev_objects} --static-plans ${planner_benchmark.static_plans} --cem-iterations ${evaluate.cem_iterations} --gesture-choice ${evaluate.gesture_choice} --out timings/planner_benchmark.json
     deps:
       - benchmarks/planner.py
       - dyngrasp/__init__.py
@@ -503,6 +484,7 @@ stages:
     params:
       - planner_benchmark
       - evaluate.cem_iterations  # our planner's refinement rounds
+      - evaluate.gesture_choice  # and its gesture choice
     outs:  # wall times: a timing file, not a result metric
       - timings/stages/planner_benchmark.json:  # its wall time and peak memory when it computed (infra/stagerun)
           cache: false
@@ -693,6 +675,7 @@ stages:
       - evaluate.dgqnn_checkpoint
       - evaluate.n_candidates
       - evaluate.cem_iterations  # ours plans with the CEM refinement
+      - evaluate.gesture_choice  # and its gesture choice
       - q1
     outs:
       - timings/stages/q1_comparison.json:  # its wall time and peak memory when it computed (infra/stagerun)
@@ -799,6 +782,7 @@ stages:
       - evaluate.dgqnn_checkpoint
       - evaluate.n_candidates
       - evaluate.cem_iterations  # ours plans with the CEM refinement
+      - evaluate.gesture_choice  # and its gesture choice
       - hardware_twin
     outs:
       - timings/stages/hardware_twin.json:  # its wall time and peak memory when it computed (infra/stagerun)

@@ -116,11 +116,15 @@ evaluate:                    # simulated evaluation on unseen objects (paper 4.1
   sets: [unseen, ycb, thin]
   trials: 8                  # random placements per object, the same for every method (YCB: 400, CI <= +-5 points)
   seed: 11
-  methods: [paper, ours, ours_argmax, ours_round0, random, centroid, static, ours_best_gesture]
-  n_candidates: 1000         # the paper's 1000 sampled actions
+  methods: [paper, ours, ours_argmax, ours_round0, ours_gsnn_gesture, random, centroid, static]
+  n_candidates: 1000         # the paper's 1000 sampled actions (per gesture tried)
   cem_iterations: 3          # ours refines its best candidates by GQ-CNN's cross-entropy method (beyond the paper;
                              # ours_argmax: none); kept because the development set supports it (selection_trials)
-  selection_trials: 16       # placements per development object (YCB outside test50, thin_dev) for ours, ours_argmax, ours_round0
+  gesture_choice: outcome    # ours (and ours_argmax, ours_round0) plan every gesture and take the one whose best
+                             # action the DGQNN scores highest (beyond the paper; gsnn: the GSNN's argmax, as
+                             # ours_gsnn_gesture does); kept because the development set supports it
+  selection_trials: 16       # placements per development object (YCB outside test50, thin_dev) for ours and ours
+                             # without each addition (ours_argmax, ours_round0, ours_gsnn_gesture)
   gsnn_checkpoint: models/gsnn.pt
   dgqnn_checkpoint: models/dgqnn.pt   # the planner's DGQNN ensemble (uniform and on-policy rows; schedule: train_dgqnn)
   dgqnn_round0_checkpoint: models/dgqnn_round0.pt  # of ours_round0: before the on-policy rounds

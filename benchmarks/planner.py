@@ -1,5 +1,6 @@
-"""Planning time: our planner (1000 candidates, one batched DGQNN pass, ``--cem-iterations`` CEM
-rounds; also without them) against the static
+"""Planning time: our planner (1000 candidates per gesture tried, one batched DGQNN pass each,
+``--cem-iterations`` CEM rounds, the gesture chosen as ``--gesture-choice`` says; also without the
+rounds) against the static
 GraspIt!-style baseline, measured in the same run on the same placements.
 
     python benchmarks/planner.py [--plans 30] [--objects 6] [--dev-objects 6] [--static-plans 1]
@@ -122,6 +123,8 @@ def main(argv=None) -> None:
     ap.add_argument("--static-plans", type=int, default=1, help="static plans per object")
     ap.add_argument("--cem-iterations", type=int, default=3,
                     help="CEM refinement rounds of our planner (params evaluate.cem_iterations; 0: the plain argmax)")
+    ap.add_argument("--gesture-choice", choices=planner.GESTURE_CHOICES, default="outcome",
+                    help="how our planner picks the gesture (params evaluate.gesture_choice; gsnn: the GSNN's argmax)")
     ap.add_argument("--out", type=Path, default=None, help="also write the figures to this JSON file")
     args = ap.parse_args(argv)
     for k in ("plans", "objects", "static_plans"):
@@ -131,10 +134,13 @@ def main(argv=None) -> None:
         ap.error("--cem-iterations must be a non-negative integer")
     if not 0 <= args.dev_objects <= len(testsets.test_set_names(testsets.DEVELOPMENT_SET)):
         ap.error(f"--dev-objects must be between 0 and {len(testsets.test_set_names(testsets.DEVELOPMENT_SET))}")
-    argmax, what = load_planner()  # the paper's sample-filter-argmax with our networks (ours_argmax)
+    loaded, what = load_planner()
+    # ours without the refinement (ours_argmax: sample-filter-argmax for each gesture tried), and ours
+    argmax = planner.Planner(loaded.gsnn, loaded.dgqnn,
+                             config=replace(loaded.config, gesture_choice=args.gesture_choice))
     pl = planner.Planner(argmax.gsnn, argmax.dgqnn, config=replace(argmax.config, cem_iterations=args.cem_iterations))
-    print(f"planner with {what}; {pl.config.n_candidates} candidates, {args.cem_iterations} CEM rounds; "
-          f"torch threads {pl.config.threads}")
+    print(f"planner with {what}; {pl.config.n_candidates} candidates per gesture tried, {args.cem_iterations} CEM "
+          f"rounds, gesture choice {args.gesture_choice}; torch threads {pl.config.threads}")
     sc = scenes(args.objects)
     dev = dev_scenes(args.dev_objects)
     workloads = {"training shapes": sc, **({"YCB development": dev} if dev else {})}
@@ -170,7 +176,7 @@ def main(argv=None) -> None:
         write_timings(args.out, {
             "median_s": r["median_s"], "p95_s": r["p95_s"], "breakdown": r["breakdown"],
             "dev": ({**d, "objects": [o.name for _, o, _ in dev]} if d else None),
-            "cem_iterations": args.cem_iterations,
+            "cem_iterations": args.cem_iterations, "gesture_choice": args.gesture_choice,
             "argmax": {"median_s": a["median_s"], "p95_s": a["p95_s"], "breakdown": a["breakdown"],
                        "dev": res.get(("argmax", "YCB development"))},
             "static_median_s": st, "static_over_ours": st / ours, "target_s": TARGET_S, "target_p95_s": TARGET_P95_S,

@@ -153,7 +153,7 @@ def main(argv=None) -> int:
                     help="CoACD preset for meshes without hull files (default: default; fast: coarser, quicker)")
     ev.add_argument("--checkpoints", default=None, help="folder with gsnn.pt and dgqnn.pt (default: models/)")
     ev.add_argument("--methods", default="ours",
-                    help="comma-separated: paper, ours, ours_argmax, ours_round0, ours_best_gesture, random, centroid, static "
+                    help="comma-separated: paper, ours, ours_argmax, ours_round0, ours_gsnn_gesture, random, centroid, static "
                          "(default: ours)")
     ev.add_argument("--params", default=str(REPO_ROOT / "params.yaml"), help="params.yaml to read settings from")
     ev.add_argument("--seed", type=int, default=11)

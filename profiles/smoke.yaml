@@ -4,7 +4,7 @@ world: {n_perception_objects: 4, settle_s: 0.2}
 data: {n_grasp_objects: 6, grasps_per_object: 2, n_gesture_images: 12, n_workers: 2, objects_per_shard: 3,
        heatmap_step_m: 0.03, heatmap_trials: 1, card_trials: 4}
 evaluate: {trials: 1, max_objects: 1, static_samples: 20, static_anneal: 10, n_workers: 2, selection_trials: 1,
-           methods: [paper, ours, random, static, ours_best_gesture], spread_draws: 1, spread_methods: [ours]}
+           methods: [paper, ours, random, static, ours_gsnn_gesture], spread_draws: 1, spread_methods: [ours]}
 q1: {prism_trials: 1, mu: [0.3, 0.8]}
 train:
   gsnn: {epochs: 2}

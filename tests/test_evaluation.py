@@ -113,7 +113,7 @@ def test_eval_params_are_validated():
     p = config.load_params()
     p["evaluate"]["methods"] = ["ours", "magic"]
     with pytest.raises(checks.ParamsError, match="evaluate.methods"):
-        config.validate(p)
+        EvalConfig.from_params(p)  # the names: where the evaluation's vocabulary lives
     p = config.load_params()
     p["evaluate"]["trials"] = 0
     with pytest.raises(checks.ParamsError, match="evaluate.trials"):
@@ -189,8 +189,8 @@ def test_planner_selection_judges_both_additions_on_the_same_development_placeme
         b = rows[rows.method == with_].set_index(["test_set", "object", "trial"])["success"]
         assert (c["without"], c["with"]) == (without, with_) and len(a) == len(b) == 4
         assert c["lost"] == int((a & ~b).sum()) and c["gained"] == int((~a & b).sum())
-        assert c["supported"] == (c["gained"] > c["lost"] and c["p_paired"] < evaluation.SELECTION_ALPHA)
-        assert c["rejected"] == (c["lost"] > c["gained"] and c["p_paired"] < evaluation.SELECTION_ALPHA)
+        assert c["supported"] == (c["gained"] > c["lost"] and c["p_paired"] < evaluation.PAIRED_ALPHA)
+        assert c["rejected"] == (c["lost"] > c["gained"] and c["p_paired"] < evaluation.PAIRED_ALPHA)
         assert sum(b["lost"] for b in c["by_set"].values()) == c["lost"]
         assert sum(b["gained"] for b in c["by_set"].values()) == c["gained"]
     assert sel["ours"]["n_successes"] == sum(v["ours"]["n_successes"] for v in sel["sets"].values())
@@ -209,7 +209,8 @@ def test_draw_spread_replans_the_same_placements_with_independent_draws(cfg, che
         b = rows[rows["draw"] == d].sort_values(["method", "object", "trial"]).reset_index(drop=True)
         assert a[keep].equals(b[keep])  # the same placements
         planned = a["u_x"].notna() & b["u_x"].notna()
-        assert (a.loc[planned, "u_x"] != b.loc[planned, "u_x"]).all()  # other candidates
+        u = [c for c in a.columns if c.startswith("u_")]  # the action (a coordinate may sit at its bound in both)
+        assert (a.loc[planned, u] != b.loc[planned, u]).any(axis=1).all()  # other candidates
     again, _ = evaluation.evaluate(srcs, replace(cfg, methods=("ours", "random"), draw=1), progress=False)
     d1 = rows[rows["draw"] == 1].drop(columns="draw").reset_index(drop=True)
     untimed = [c for c in again.columns if "time" not in c]
@@ -276,8 +277,8 @@ def test_each_method_plans_from_its_own_stream_whatever_the_vocabulary_order(mon
     independent of the order (or the length) of ``METHODS``; an unknown name is refused."""
     from dyngrasp.evaluate import methods
 
-    assert methods.PLAN_STREAM_IDS == {"paper": 0, "ours_argmax": 1, "ours": 2, "ours_round0": 3, "random": 4,
-                                       "centroid": 5, "static": 6, "ours_best_gesture": 7}
+    assert methods.PLAN_STREAM_IDS == {"paper": 0, "ours_argmax": 1, "ours_gsnn_gesture": 2, "ours_round0": 3,
+                                       "random": 4, "centroid": 5, "static": 6, "ours": 7}
     assert set(methods.PLAN_STREAM_IDS) == set(methods.METHODS)
     assert len(set(methods.PLAN_STREAM_IDS.values())) == len(methods.PLAN_STREAM_IDS)
     assert set(methods.PLANNER_METHODS) <= set(methods.METHODS)
@@ -304,21 +305,52 @@ def test_write_trials_keeps_the_wall_times_apart(tmp_path):
     assert (tmp_path / "u.csv").read_bytes() == (tmp_path / "t.csv").read_bytes()
 
 
-def test_the_best_gesture_method_plans_with_ours_networks_for_every_gesture(cfg, checkpoints):
-    """`ours_best_gesture` runs on the same placement as `ours`, with ours' planner, and executes the
-    gesture of the best-scored action over all three gestures; it loads no planner of its own."""
+def test_ours_chooses_the_gesture_by_outcome_and_the_gsnn_variant_by_the_gsnn(cfg, checkpoints):
+    """`ours` (gesture_choice outcome) and `ours_gsnn_gesture` run on the same placement with the same
+    networks (loaded once); ours executes the gesture of the best-scored action over all three
+    gestures, the variant the GSNN's argmax; adding the variant changes nothing of ours' trial."""
     from dyngrasp.sim import gestures
 
     evaluation.PLANNER_CACHE.clear()  # what the process has loaded so far is not this test's
-    both = replace(cfg, methods=("ours", "ours_best_gesture"))
+    assert cfg.gesture_choice == "outcome"
+    both = replace(cfg, methods=("ours", "ours_gsnn_gesture"))
     rows = evaluation.run_trial((evaluation.set_sources("unseen")[0], both, 0, 0, 0))
-    assert [r["method"] for r in rows] == ["ours", "ours_best_gesture"]
+    assert [r["method"] for r in rows] == ["ours", "ours_gsnn_gesture"]
     assert len({(r["x0"], r["yaw0"]) for r in rows}) == 1
-    ours, best = rows
-    assert best["gesture"] in gestures.GESTURES and best["failure"] != "planning_failed"
-    assert set(evaluation.planners(both)) == {"ours", "ours_argmax"}  # ours' networks, loaded once
-    # adding the method changes nothing of ours' trial (its own stream, the trial's pushes)
+    ours, gsnn = rows
+    assert ours["gesture"] in gestures.GESTURES and ours["failure"] != "planning_failed"
+    pls = evaluation.planners(both)
+    assert set(pls) == {"ours", "ours_argmax", "ours_gsnn_gesture"}
+    assert pls["ours"].gsnn is pls["ours_gsnn_gesture"].gsnn and pls["ours"].dgqnn is pls["ours_gsnn_gesture"].dgqnn
+    assert (pls["ours"].config.gesture_choice, pls["ours_gsnn_gesture"].config.gesture_choice) == ("outcome", "gsnn")
+    assert pls["ours"].config.cem_iterations == pls["ours_gsnn_gesture"].config.cem_iterations == cfg.cem_iterations
     alone = evaluation.run_trial((evaluation.set_sources("unseen")[0], replace(cfg, methods=("ours",)), 0, 0, 0))[0]
     drop = ("wall_time_s", "plan_time_s", "timings")
     assert {k: v for k, v in alone.items() if k not in drop and not k.startswith("time_")} == \
         {k: v for k, v in ours.items() if k not in drop and not k.startswith("time_")}
+    with pytest.raises(ValueError, match="gesture_choice must be one of"):
+        replace(cfg, gesture_choice="rule")
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda e: e.update(methods=["ours", "magic"]), "evaluate.methods must be a non-empty list of paper, ours"),
+    (lambda e: e.update(methods=[]), "evaluate.methods must be a non-empty list"),
+    (lambda e: e.update(sets=["moon"]), "evaluate.sets must be a non-empty list of unseen, ycb, thin"),
+    (lambda e: e.update(spread_methods=["centroid"]), "evaluate.spread_methods must be .*draw random numbers"),
+    (lambda e: e.update(spread_sets=["moon"]), "evaluate.spread_sets must be"),
+    (lambda e: e.update(gesture_choice="rule"), "evaluate.gesture_choice must be one of gsnn, outcome, got 'rule'"),
+])
+def test_the_evaluation_refuses_names_it_does_not_know(edit, message):
+    """params ``evaluate`` is checked against the evaluation's vocabulary where the vocabulary lives (the
+    stages that never evaluate do not depend on it); every default name passes."""
+    import copy
+
+    from dyngrasp.infra.checks import ParamsError
+
+    params = config.load_params()
+    evaluation.check_params(params["evaluate"])
+    bad = copy.deepcopy(params)
+    edit(bad["evaluate"])
+    config.validate(bad)  # the numbers are the loader's; the names are not
+    with pytest.raises(ParamsError, match=message):
+        EvalConfig.from_params(bad)

@@ -239,8 +239,8 @@ def test_best_gesture_plan_takes_the_gesture_whose_best_action_scores_highest(ne
     from dyngrasp.sim import gestures
 
     _, depth = box_scene
-    pl = planner.Planner(*nets, config=planner.PlannerConfig(cem_iterations=2), seed=0)
-    best = pl.plan_best_gesture(depth, np.random.default_rng(3))
+    pl = planner.Planner(*nets, config=planner.PlannerConfig(cem_iterations=2, gesture_choice="outcome"), seed=0)
+    best = pl.plan(depth, np.random.default_rng(3))
     images, est, _, probs, occ, _ = pl.observe(depth)
     features = pl.image_features(images)
     rng = np.random.default_rng(3)
@@ -253,7 +253,9 @@ def test_best_gesture_plan_takes_the_gesture_whose_best_action_scores_highest(ne
     np.testing.assert_allclose(best.gesture_probs, probs)
     assert set(best.timings) == {"image_processing", "gesture_selection", "action_selection", "total"}
     # the GSNN's plan: its own gesture's selection from a fresh generator
-    own = pl.plan(depth, np.random.default_rng(3))
+    gsnn = planner.Planner(*nets, config=planner.PlannerConfig(cem_iterations=2), seed=0)
+    assert gsnn.config.gesture_choice == "gsnn"  # the paper's, by default
+    own = gsnn.plan(depth, np.random.default_rng(3))
     u, s, _, _ = pl.select_action(np.random.default_rng(3), images, est, own.gesture, occ, features)
     np.testing.assert_array_equal(own.action, u)
     assert own.predicted_quality == s
@@ -261,7 +263,12 @@ def test_best_gesture_plan_takes_the_gesture_whose_best_action_scores_highest(ne
 
 def test_best_gesture_plan_needs_some_gesture_in_c(nets, box_scene, monkeypatch):
     _, depth = box_scene
-    pl = planner.Planner(*nets, seed=0)
+    pl = planner.Planner(*nets, config=planner.PlannerConfig(gesture_choice="outcome"), seed=0)
     monkeypatch.setattr(pl, "feasible", lambda actions, *a, **k: np.zeros(len(actions), bool))
     with pytest.raises(planner.PlanningError, match="for no gesture"):
-        pl.plan_best_gesture(depth, np.random.default_rng(0))
+        pl.plan(depth, np.random.default_rng(0))
+
+
+def test_an_unknown_gesture_choice_is_refused():
+    with pytest.raises(ValueError, match="gesture_choice must be one of gsnn, outcome, got 'rule'"):
+        planner.PlannerConfig(gesture_choice="rule")

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pytest
 
+from dyngrasp.evaluate import evaluation
 from dyngrasp.report import published, results
 
 REPO = Path(__file__).resolve().parents[1]
@@ -269,7 +270,9 @@ def test_every_method_on_every_set_and_the_shortfalls(tmp_path):
     apart) from the numbers, and lists the shortfalls with n and their source keys."""
     methods = {
         "ours": {"unseen": {**_rate(60, 100), "by_gesture": {"precision": _rate(1, 12), "power": _rate(59, 88)}},
-                 "thin": _rate(20, 80), "gesture_rule_agreement": {"unseen": 0.7, "thin": 0.8}},
+                 "thin": _rate(20, 80), "gesture_rule_agreement": {"unseen": 0.2, "thin": 0.1}},
+        "ours_gsnn_gesture": {"unseen": _rate(55, 100), "thin": _rate(15, 80),
+                              "gesture_rule_agreement": {"unseen": 0.7, "thin": 0.8}},
         "centroid": {"unseen": _rate(57, 100), "thin": _rate(8, 80)},
         "static": {"unseen": _rate(20, 100), "thin": _rate(1, 80)},
         "ours_argmax": {"unseen": _rate(80, 100), "thin": _rate(30, 80)},
@@ -282,7 +285,8 @@ def test_every_method_on_every_set_and_the_shortfalls(tmp_path):
     sec = results.comparison_section(tmp_path)
     rows = _table(sec)
     assert {(r["set"], r["method"]) for r in rows} == {
-        (w, results.METHOD_LABELS[m]) for w in ("unseen", "thin") for m in ("ours", "centroid", "static", "ours_argmax")}
+        (w, results.METHOD_LABELS[m]) for w in ("unseen", "thin")
+        for m in ("ours", "centroid", "static", "ours_argmax", "ours_gsnn_gesture")}
     by = {(r["set"], r["method"]): r for r in rows}
     assert by[("unseen", results.METHOD_LABELS["static"])]["ours against it"] == "ours above it, intervals apart"
     assert by[("unseen", results.METHOD_LABELS["centroid"])]["ours against it"] == "ours and it not separated (the intervals overlap)"
@@ -294,7 +298,8 @@ def test_every_method_on_every_set_and_the_shortfalls(tmp_path):
     assert "centroid heuristic on unseen" in sentence.split("overlap):")[1]
     short = sec.split("## Where the method falls short")[1]
     assert "ours, precision gesture chosen, unseen | 8.3 % (1 of 12)" in short
-    assert "methods.ours.gesture_rule_agreement.thin" in short
+    # the GSNN's agreement with the rule: of the variant with the GSNN's gesture (ours chooses by outcome)
+    assert "methods.ours_gsnn_gesture.gesture_rule_agreement.thin" in short and "| 80.0 % |" in short
     assert "fewer than 20" in short.split("first choice succeeds, thin")[1].split("\n")[0]
     assert "always predicting failure: 89.0 %" in short
     # paired by placement (the evaluate stage's paired_with_ours): a column of its own
@@ -332,7 +337,7 @@ def test_deviations_from_the_paper_come_from_the_metric_files(tmp_path):
           "paper_headline": {"ycb_success_rate": 0.55, "ycb_trials": 400},
           "ours_argmax_headline": {"ycb_success_rate": 0.66, "ycb_trials": 400},
           "planner_selection": {
-              "n_placements": 608, "cem_iterations": 3,
+              "n_placements": 608, "cem_iterations": 3, "gesture_choice": "outcome",
               "sets": {"ycb_dev": {"n_placements": 448}, "thin_dev": {"n_placements": 160}},
               "ours_argmax": {"success_rate": 0.654, "ci95": [0.609, 0.697]},
               "ours": {"success_rate": 0.728, "ci95": [0.685, 0.767]},
@@ -344,12 +349,13 @@ def test_deviations_from_the_paper_come_from_the_metric_files(tmp_path):
                   "onpolicy": {"without": "ours_round0", "lost": 30, "gained": 35, "p_paired": 0.62,
                                "supported": False, "by_set": {"ycb_dev": {"lost": 20, "gained": 30},
                                                              "thin_dev": {"lost": 10, "gained": 5}}},
-                  "outcome_gesture": {"without": "ours", "with": "ours_best_gesture", "lost": 12, "gained": 40,
+                  "outcome_gesture": {"without": "ours_gsnn_gesture", "with": "ours", "lost": 12, "gained": 40,
                                       "p_paired": 0.0001, "supported": True, "rejected": False,
                                       "by_set": {"ycb_dev": {"lost": 10, "gained": 30},
                                                  "thin_dev": {"lost": 2, "gained": 10}}}},
-              "ours_best_gesture": {"success_rate": 0.774, "ci95": [0.739, 0.805]}},
-          "ours_best_gesture_headline": {"ycb_success_rate": 0.84, "ycb_trials": 400},
+              "ours_gsnn_gesture": {"success_rate": 0.681, "ci95": [0.643, 0.717]}},
+          "ours_gsnn_gesture_headline": {"ycb_success_rate": 0.64, "ycb_trials": 400},
+          "paired_with_ours": {"ours_gsnn_gesture": {"all": {"gained": 33, "lost": 11, "p_paired": 0.0}}},
           "lever_ablation": {"canonical view": lever, "+ balanced loss": {"all": 0.65, "placements": 80.0}}}
     (tmp_path / "metrics" / "evaluation.json").write_text(json.dumps(ev))
     (tmp_path / "metrics" / "gsnn.json").write_text(json.dumps({
@@ -388,14 +394,18 @@ def test_deviations_from_the_paper_come_from_the_metric_files(tmp_path):
     assert results.planner_selection_sentence(off).endswith(
         "supports the refinement, so the configured planner is not the development set's choice")
     og = rows["gesture choice"]
-    assert og[1:3] == ["the GSNN's argmax", "the same"]
+    assert og[1:3] == ["the GSNN's argmax", "every gesture planned, the one whose best action the DGQNN scores highest"]
     assert og[3] == (
-        "success with the gesture chosen by the DGQNN (`ours_best_gesture`): YCB test50 84.0 % (n = 400); on the "
-        "development objects (YCB outside test50, 448; thin development set, 160 placements, the same for every "
-        "method) the GSNN's gesture holds 72.8 % [68.5, 76.7] % and the gesture chosen by the DGQNN 77.4 % "
-        "[73.9, 80.5] %; the gesture chosen by the DGQNN gains 40 placements and loses 12 (sign test p = 0.0001; YCB "
+        "success with the GSNN's gesture (`ours_gsnn_gesture`): YCB test50 64.0 % (n = 400) (on the "
+        "same test placements ours gains 33 trials and loses 11 (sign test p < 1e-06)); on the development objects "
+        "(YCB outside test50, 448; thin development set, 160 placements, the same for every "
+        "method) the GSNN's gesture holds 68.1 % [64.3, 71.7] % and the gesture chosen by the DGQNN 72.8 % "
+        "[68.5, 76.7] %; the gesture chosen by the DGQNN gains 40 placements and loses 12 (sign test p = 0.0001; YCB "
         "outside test50 +30 / -10; thin development set +10 / -2): the development set supports the gesture chosen "
-        "by the DGQNN, so the configured planner is not the development set's choice")
+        "by the DGQNN")
+    gsnn_only = dict(ev["planner_selection"], gesture_choice="gsnn")
+    assert results.planner_selection_sentence(gsnn_only, "outcome_gesture").endswith(
+        "supports the gesture chosen by the DGQNN, so the configured planner is not the development set's choice")
     onp = results.planner_selection_sentence(ev["planner_selection"], "onpolicy")
     assert "the DGQNN before the on-policy round holds 70.0 % [66.0, 74.0] %" in onp
     assert onp.endswith("gains 35 placements and loses 30 (sign test p = 0.62; YCB outside test50 +30 / -20; thin "
@@ -535,10 +545,9 @@ def test_gesture_choice_table_and_sentence():
         return {"success_rate": k / n, "n_trials": n, "n_successes": k, "ci95": list(results.wilson_interval(k, n)),
                 "by_gesture": {g: {"n_trials": t, "success_rate": s} for g, (t, s) in by.items()}}
 
-    methods = {"ours": {"unseen": rate(60, 100, {"power": (70, 0.6), "precision": (30, 0.6)}),
-                        "gesture_rule_agreement": {"unseen": 0.8}},
-               "ours_best_gesture": {"unseen": rate(90, 100, {"power": (100, 0.9)}),
-                                     "gesture_rule_agreement": {"unseen": 0.7}}}
+    methods = {"ours_gsnn_gesture": {"unseen": rate(60, 100, {"power": (70, 0.6), "precision": (30, 0.6)}),
+                                     "gesture_rule_agreement": {"unseen": 0.8}},
+               "ours": {"unseen": rate(90, 100, {"power": (100, 0.9)}), "gesture_rule_agreement": {"unseen": 0.7}}}
     df = results.gesture_choice_frame(methods)
     assert df["n"].tolist() == [100, 100]
     assert df["power chosen (success)"].tolist() == ["70 (60.0 %)", "100 (90.0 %)"]
@@ -547,6 +556,7 @@ def test_gesture_choice_table_and_sentence():
     s = results.gesture_choice_sentence(methods)
     assert s == "On unseen, the DGQNN's choice above the GSNN's, intervals apart (90.0 % against 60.0 %, n = 100 each)."
     assert results.gesture_choice_sentence({"ours": methods["ours"]}) == ""
+    assert df["method"].tolist() == ["ours with the GSNN's gesture", results.METHOD_LABELS["ours"]]
     assert results.gesture_choice_frame({}).empty
 
 
@@ -561,24 +571,37 @@ def test_data_cache_note_says_when_the_shards_came_from_the_cache():
     assert results.data_cache_note(None, 2) == "" and results.data_cache_note({}, 2) == ""
 
 
+def test_small_p_values_print_as_below_the_metric_files_precision():
+    """The metric files keep six decimals: a p-value stored as 0 prints as below 1e-6, never as 0."""
+    assert results.p_text(0.0) == "p < 1e-06" and results.p_text(4e-7) == "p < 1e-06"
+    assert results.p_text(1e-6) == "p = 1e-06" and results.p_text(0.0312) == "p = 0.031"
+    assert results.p_text(1.0) == "p = 1"
+
+
 def test_gesture_choice_is_compared_paired_by_placement():
     """The outcome-driven gesture against the GSNN's on the same placements: per set and over all,
     the trials gained and lost and the sign test, computed from the trial rows and put in words."""
     import pandas as pd
 
     rows = []
-    for w, n, ours, best in (("unseen", 4, [1, 0, 0, 1], [1, 1, 1, 0]), ("ycb", 3, [0, 0, 0], [1, 1, 0])):
+    for w, n, gsnn, ours in (("unseen", 4, [1, 0, 0, 1], [1, 1, 1, 0]), ("ycb", 3, [0, 0, 0], [1, 1, 0])):
         for t in range(n):
-            rows += [{"method": "ours", "test_set": w, "object": "o", "trial": t, "success": bool(ours[t])},
-                     {"method": "ours_best_gesture", "test_set": w, "object": "o", "trial": t, "success": bool(best[t])},
+            rows += [{"method": "ours_gsnn_gesture", "test_set": w, "object": "o", "trial": t, "success": bool(gsnn[t])},
+                     {"method": "ours", "test_set": w, "object": "o", "trial": t, "success": bool(ours[t])},
                      {"method": "random", "test_set": w, "object": "o", "trial": t, "success": True}]
-    p = results.paired_by_set(pd.DataFrame(rows), "ours", "ours_best_gesture")
+    df = pd.DataFrame(rows)
+    p = evaluation.paired_by_set(df, "ours_gsnn_gesture", "ours")
     assert list(p) == ["unseen", "ycb", "all"]
     assert (p["unseen"]["gained"], p["unseen"]["lost"]) == (2, 1) and (p["ycb"]["gained"], p["ycb"]["lost"]) == (2, 0)
     assert (p["all"]["gained"], p["all"]["lost"]) == (4, 1) and p["all"]["p_paired"] == 0.375  # binomial, 5 changed
-    assert results.paired_by_set(pd.DataFrame(rows), "ours", "paper") == {}
+    assert evaluation.paired_by_set(df, "ours", "paper") == {}
+    assert list(evaluation.paired_by_set(df, "ours_gsnn_gesture", "ours", sets=["ycb"])) == ["ycb", "all"]
+    # ours' comparison with every other method: the same pairing, from ours' side
+    mine = evaluation.paired_with(df, "ours", ["ours", "ours_gsnn_gesture", "random"])
+    assert list(mine) == ["ours_gsnn_gesture", "random"] and mine["ours_gsnn_gesture"] == p
+    assert (mine["random"]["all"]["gained"], mine["random"]["all"]["lost"]) == (0, 2)
     rate = {"success_rate": 0.5, "ci95": [0.2, 0.8], "n_trials": 4}
-    text = results.gesture_choice_sentence({"ours": {"unseen": rate}, "ours_best_gesture": {"unseen": rate}}, p)
+    text = results.gesture_choice_sentence({"ours": {"unseen": rate}, "ours_gsnn_gesture": {"unseen": rate}}, p)
     assert "n = 4 each), and paired by placement it gains 2 trials and loses 1 (sign test p = 1)" in text
     assert text.endswith("Over every set, paired by placement, the DGQNN's choice gains 4 trials and loses 1 "
                          "(sign test p = 0.38).")

@@ -15,7 +15,6 @@ from dyngrasp.infra.checks import ParamsError
 from dyngrasp.infra.checks import check_count
 from dyngrasp.infra.checks import check_number
 from dyngrasp.infra.checks import check_range
-from dyngrasp.evaluate.methods import DRAWN_METHODS, METHODS, SETS
 
 
 def load_params(path: str | Path | None = None) -> dict[str, Any]:
@@ -197,16 +196,9 @@ def _validate_evaluate(ev, src: str) -> None:
         check_count(ev.get(k), f"evaluate.{k}", 1, src=src)
     for k in ("seed", "cem_iterations", "n_workers", "max_objects"):
         check_count(ev.get(k), f"evaluate.{k}", 0, src=src)
-    for key, allowed in (("methods", METHODS), ("sets", SETS)):
-        v = ev.get(key)
-        if not isinstance(v, list) or not v or any(m not in allowed for m in v):
-            raise ParamsError(f"{src}: evaluate.{key} must be a non-empty list of {', '.join(allowed)}, got {v!r}")
-    for key, allowed in (("spread_methods", [m for m in ev["methods"] if m in DRAWN_METHODS]),
-                         ("spread_sets", ev["sets"])):
-        v = ev.get(key)
-        if not isinstance(v, list) or not v or any(m not in allowed for m in v):
-            raise ParamsError(f"{src}: evaluate.{key} must be a non-empty list of {', '.join(allowed)} (evaluated "
-                              f"{'methods that draw random numbers' if key == 'spread_methods' else 'sets'}), got {v!r}")
+    # the evaluation's vocabulary (methods, sets, gesture choice) is checked where it lives, by the evaluate layer
+    # (evaluation.check_params, when a stage reads the section), so that the stages that never evaluate do
+    # not depend on it
     for k in ("gsnn_checkpoint", "dgqnn_checkpoint", "dgqnn_round0_checkpoint"):
         if not isinstance(ev.get(k), str) or not ev[k]:
             raise ParamsError(f"{src}: evaluate.{k} must be a file path")

@@ -18,16 +18,16 @@ Methods:
 * ``paper``: the paper's method as published: its GSNN and one DGQNN trained with Table 2's
   schedules on the pooled 32 x 24 depth image and the uniform data (``train.gsnn_paper``,
   ``train.dgqnn_paper``), planning by sample, filter, argmax (the reproduction proper);
-* ``ours``: GSNN gesture, the DGQNN ensemble's scores of 1000 candidates in the constraint set C,
-  then a cross-entropy refinement of the best ones (``cem_iterations`` rounds; judged against the
-  plain argmax on the development sets, :func:`planner_selection`;
+* ``ours``: the DGQNN ensemble's scores of 1000 candidates in the constraint set C, then a
+  cross-entropy refinement of the best ones (``cem_iterations`` rounds), for each gesture, and the
+  gesture whose best action scores highest (``evaluate.gesture_choice``: ``outcome``; ``gsnn``, the
+  GSNN's argmax); each addition judged on the development sets (:func:`planner_selection`;
   :class:`dyngrasp.plan.planner.Planner`);
-* ``ours_argmax``: the same networks without the refinement (sample, filter, argmax);
+* ``ours_argmax``: the same networks and gesture choice without the refinement (sample, filter, argmax);
 * ``ours_round0``: ``ours`` with the DGQNN trained on the uniform data alone, before the
   on-policy rounds (:mod:`dyngrasp.datasets.onpolicy`): what the hard examples add;
-* ``ours_best_gesture``: ``ours``'s networks and refinement, but the gesture chosen by outcome:
-  the action selection run for each of the three gestures and the gesture whose best action the
-  DGQNN scores highest (``Planner.plan_best_gesture``), beyond the paper;
+* ``ours_gsnn_gesture``: ``ours`` with the GSNN's gesture (its argmax, as in the paper) instead of
+  the outcome-driven choice;
 * ``random``: the GSNN gesture and a uniformly random action in C;
 * ``centroid``: the GSNN gesture, the reference point at the perceived centroid, the hand
   aligned with phi0, fully closed (q = 1);
@@ -53,13 +53,14 @@ from dyngrasp.sim import objects, quality
 from dyngrasp.datasets.dataset import GenConfig, physics_state, settled_scene
 from dyngrasp.sim.gestures import gesture_label
 from dyngrasp.sim.episode.cpu import EpisodeConfig, run_episode
+from dyngrasp.sim.episode.recorders import LastOnly, Q1AfterLift
 from dyngrasp.infra.executors import ExecutorConfig, run_shards
 from dyngrasp.infra.parallel import pmap
 from dyngrasp.infra.rng import CANDIDATES, PLAN, PUSH, stream
 from dyngrasp.sim.perception import DepthCamera
 from dyngrasp.sim.scene import random_placement
-from dyngrasp.plan.planner import Planner, PlannerConfig, PlanningError
-from dyngrasp.infra.metrics import wilson_interval
+from dyngrasp.plan.planner import GESTURE_CHOICES, Planner, PlannerConfig, PlanningError
+from dyngrasp.infra.metrics import paired_change, wilson_interval
 from dyngrasp.datasets.dataset import Placed
 from dyngrasp.infra.checks import ParamsError
 from dyngrasp.evaluate.methods import DRAWN_METHODS, METHODS, PLANNER_METHODS, SETS, plan_stream_id
@@ -219,6 +220,7 @@ class EvalConfig:
     paper_dgqnn_checkpoint: str = "models/paper_dgqnn.pt"
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     cem_iterations: int = 3  # CEM refinement rounds of ours (and ours_round0); ours_argmax has none
+    gesture_choice: str = "outcome"  # of ours, ours_argmax and ours_round0 (planner.GESTURE_CHOICES)
     static_samples: int = 200
     static_anneal: int = 200
     gen: GenConfig = field(default_factory=lambda: GenConfig(kind="grasp", n_objects=1))
@@ -234,6 +236,9 @@ class EvalConfig:
                 raise ValueError(f"unknown evaluation method {m!r}; expected some of {', '.join(METHODS)}")
         if not self.methods:
             raise ValueError("evaluation needs at least one method")
+        if self.gesture_choice not in GESTURE_CHOICES:
+            raise ValueError(f"evaluation gesture_choice must be one of {', '.join(GESTURE_CHOICES)}, "
+                             f"got {self.gesture_choice!r}")
 
     @property
     def episode(self) -> EpisodeConfig:
@@ -241,10 +246,12 @@ class EvalConfig:
 
     @classmethod
     def from_params(cls, params: dict) -> "EvalConfig":
-        """The evaluation of params ``evaluate``, in the world of a one-object grasp dataset."""
+        """The evaluation of params ``evaluate`` (its vocabulary checked: :func:`check_params`), in the
+        world of a one-object grasp dataset."""
         ev = params.get("evaluate")
         if ev is None:
             raise ParamsError("params: missing section 'evaluate'")
+        check_params(ev)
         gen = GenConfig.from_params(params, "grasp", n_objects=1)
         return cls(trials=int(ev["trials"]), seed=int(ev["seed"]), methods=tuple(ev["methods"]),
                    gsnn_checkpoint=str(ev["gsnn_checkpoint"]), dgqnn_checkpoint=str(ev["dgqnn_checkpoint"]),
@@ -253,8 +260,30 @@ class EvalConfig:
                    paper_dgqnn_checkpoint=str(ev["paper_dgqnn_checkpoint"]),
                    planner=PlannerConfig(n_candidates=int(ev["n_candidates"]), action_space=gen.action_space,
                                          pregrasp_height=gen.episode.pregrasp_height),
-                   cem_iterations=int(ev["cem_iterations"]), static_samples=int(ev["static_samples"]),
-                   static_anneal=int(ev["static_anneal"]), gen=gen)
+                   cem_iterations=int(ev["cem_iterations"]), gesture_choice=str(ev["gesture_choice"]),
+                   static_samples=int(ev["static_samples"]), static_anneal=int(ev["static_anneal"]), gen=gen)
+
+
+def check_params(ev: dict, src: str = "params") -> None:
+    """Raise :class:`~dyngrasp.infra.checks.ParamsError` where params ``evaluate`` names something the
+    evaluation does not know: a method (:data:`~dyngrasp.evaluate.methods.METHODS`), a set
+    (:data:`~dyngrasp.evaluate.methods.SETS`), a spread method that is not evaluated or draws no random
+    numbers, a spread set that is not evaluated, or a gesture choice
+    (:data:`~dyngrasp.plan.planner.GESTURE_CHOICES`). (The section's numbers are checked when params are
+    loaded, ``dyngrasp.config``.)"""
+    for key, allowed in (("methods", METHODS), ("sets", SETS)):
+        v = ev.get(key)
+        if not isinstance(v, list) or not v or any(m not in allowed for m in v):
+            raise ParamsError(f"{src}: evaluate.{key} must be a non-empty list of {', '.join(allowed)}, got {v!r}")
+    for key, allowed in (("spread_methods", [m for m in ev["methods"] if m in DRAWN_METHODS]),
+                         ("spread_sets", ev["sets"])):
+        v = ev.get(key)
+        if not isinstance(v, list) or not v or any(m not in allowed for m in v):
+            raise ParamsError(f"{src}: evaluate.{key} must be a non-empty list of {', '.join(allowed)} (evaluated "
+                              f"{'methods that draw random numbers' if key == 'spread_methods' else 'sets'}), got {v!r}")
+    if ev.get("gesture_choice") not in GESTURE_CHOICES:
+        raise ParamsError(f"{src}: evaluate.gesture_choice must be one of {', '.join(GESTURE_CHOICES)}, "
+                          f"got {ev.get('gesture_choice')!r}")
 
 
 # --------------------------------------------------------------------------- one trial
@@ -274,11 +303,14 @@ class Planners(dict):
         if method not in PLANNER_METHODS:
             raise KeyError(f"no planner for method {method!r}; the planners are {', '.join(PLANNER_METHODS)}")
         cfg, cam = self.cfg, self.cfg.gen.scene.camera
-        refined = replace(cfg.planner, cem_iterations=cfg.cem_iterations)
+        argmax = replace(cfg.planner, gesture_choice=cfg.gesture_choice)
+        refined = replace(argmax, cem_iterations=cfg.cem_iterations)
         if method == "ours_argmax":
-            p = Planner.from_checkpoints(cfg.gsnn_checkpoint, cfg.dgqnn_checkpoint, camera=cam, config=cfg.planner)
+            p = Planner.from_checkpoints(cfg.gsnn_checkpoint, cfg.dgqnn_checkpoint, camera=cam, config=argmax)
         elif method == "ours":
             p = Planner(self["ours_argmax"].gsnn, self["ours_argmax"].dgqnn, camera=cam, config=refined)
+        elif method == "ours_gsnn_gesture":
+            p = Planner(self["ours"].gsnn, self["ours"].dgqnn, camera=cam, config=replace(refined, gesture_choice="gsnn"))
         elif method == "ours_round0":
             r0 = Planner.from_checkpoints(None, cfg.dgqnn_round0_checkpoint, camera=cam, config=refined)
             p = Planner(self["ours"].gsnn, r0.dgqnn, camera=cam, config=refined)
@@ -292,53 +324,12 @@ class Planners(dict):
 def planners(cfg: EvalConfig) -> Planners:
     """The planners of this process (each loaded once per worker, when first used)."""
     key = (cfg.gsnn_checkpoint, cfg.dgqnn_checkpoint, cfg.dgqnn_round0_checkpoint, cfg.paper_gsnn_checkpoint,
-           cfg.paper_dgqnn_checkpoint, repr(cfg.planner), cfg.cem_iterations, cfg.gen.scene.camera)
+           cfg.paper_dgqnn_checkpoint, repr(cfg.planner), cfg.cem_iterations, cfg.gesture_choice,
+           cfg.gen.scene.camera)
     if key not in PLANNER_CACHE:
         PLANNER_CACHE.clear()
         PLANNER_CACHE[key] = Planners(cfg)
     return PLANNER_CACHE[key]
-
-
-class Q1AfterLift:
-    """Episode recorder: the object-hand contacts at the end of the hold after the lift."""
-
-    def __init__(self, torque_scale: float):
-        self.torque_scale = torque_scale
-        self.contacts = (np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0))
-        self.center = np.zeros(3)
-        self.object_rotation = np.eye(3)  # object body frame (= its resting frame, yawed) in world
-
-    def __call__(self, phase, m, d):
-        if phase == sch.HOLD_LIFTED:
-            self.contacts = quality.mujoco_contacts(m, d)
-            self.center = d.body("object").xipos.copy()
-            self.object_rotation = d.body("object").xmat.reshape(3, 3).copy()
-
-    def resting_face_fraction(self, cos_min: float = 0.9) -> float:
-        """Fraction of the contacts on the face the object rested on the table with: their
-        inward normal, in the object's frame, points up (the dynamic grasp's scoop)."""
-        n = self.contacts[1]
-        if not len(n):
-            return 0.0
-        up = (n @ self.object_rotation)[:, 2]  # R^T n, z component
-        return float(np.mean(up > cos_min))
-
-    def q1(self) -> float:
-        p, n, mu = self.contacts
-        return quality.q1(p, n, mu, self.center, torque_scale=self.torque_scale) if len(p) else 0.0
-
-
-class LastOnly:
-    """Wraps a recorder so that it only sees the last step of each phase it asks for."""
-
-    def __init__(self, rec, phase=sch.HOLD_LIFTED, every=10):
-        self.rec, self.phase, self.every, self.k = rec, phase, every, 0
-
-    def __call__(self, phase, m, d):
-        if phase == self.phase:
-            self.k += 1
-            if self.k % self.every == 0:
-                self.rec(phase, m, d)
 
 
 def observed_scene(obj, xy, yaw: float, cfg: EvalConfig):
@@ -369,9 +360,6 @@ def _plan(method, cfg, planners, sc, d, state, obj, depth, rng):
     extra = {}
     if method in PLANNER_METHODS:
         p = planners[method].plan(depth, rng)
-        return p.gesture, p.action, p.centroid, p.predicted_quality, p.timings["total"], p.timings, extra
-    if method == "ours_best_gesture":
-        p = planners["ours"].plan_best_gesture(depth, rng)
         return p.gesture, p.action, p.centroid, p.predicted_quality, p.timings["total"], p.timings, extra
     if method == "random":
         p = planners["ours"].random_feasible(depth, rng)
@@ -457,18 +445,44 @@ def evaluate(sources_by_set: dict[str, list[ObjectSource]], cfg: EvalConfig, n_w
     return pd.DataFrame(run_trials(jobs, n_workers, progress, executor, client)), skipped
 
 
-SELECTION_ALPHA = 0.05  # an addition is kept when it gains significantly more placements than it loses
+PAIRED_ALPHA = 0.05
+"""The significance threshold of every paired comparison of two methods on the same placements (the
+exact sign test of :func:`paired_by_set`): the development set keeps an addition when it gains more
+placements than it loses with p below it, and the reports call a paired comparison separated there."""
 
-SELECTION_METHODS = ("ours_argmax", "ours", "ours_round0", "ours_best_gesture")
-"""The methods the development set compares: ``ours``, ``ours`` without each of its two
-planning-time additions (the CEM refinement, the on-policy round) and ``ours`` with the gesture
-chosen by the DGQNN instead of the GSNN."""
+
+def paired_by_set(trials: pd.DataFrame, before: str, after: str, sets=None) -> dict:
+    """``after`` against ``before`` on the same placements (the evaluation's trial rows, matched on
+    :data:`PLACEMENT_KEY`): per set that both ran and over all of them (``"all"``),
+    :func:`~dyngrasp.infra.metrics.paired_change` of ``success`` (the trials ``after`` gains and
+    loses, the exact sign test). ``sets``: the sets to pair, in this order (default: the evaluation
+    sets, then any other set ``before`` ran, sorted); an empty dict when no set has both methods."""
+    a, b = trials[trials["method"] == before], trials[trials["method"] == after]
+    if sets is None:
+        sets = list(SETS) + sorted(set(a["test_set"]) - set(SETS))
+    out = {}
+    for w in sets:
+        aw, bw = a[a["test_set"] == w], b[b["test_set"] == w]
+        if len(aw) and len(bw):
+            out[w] = paired_change(aw, bw, key=PLACEMENT_KEY, outcome="success")
+    if out:
+        out["all"] = paired_change(a, b, key=PLACEMENT_KEY, outcome="success")
+    return out
+
+
+def paired_with(trials: pd.DataFrame, reference: str, methods) -> dict:
+    """``reference`` against each of ``methods`` (itself excluded) on the same placements:
+    method -> :func:`paired_by_set` (``reference``'s trials gained and lost against the method's)."""
+    return {m: paired_by_set(trials, m, reference) for m in methods if m != reference}
+
+
+SELECTION_METHODS = ("ours_argmax", "ours", "ours_round0", "ours_gsnn_gesture")
+"""The methods the development set compares: ``ours`` and ``ours`` without each of its three
+planning-time additions (the CEM refinement, the on-policy round, the outcome-driven gesture choice)."""
 
 SELECTION_COMPARISONS = {"refinement": ("ours_argmax", "ours"), "onpolicy": ("ours_round0", "ours"),
-                         "outcome_gesture": ("ours", "ours_best_gesture")}
-"""Each addition the development set judges: its name -> (the method without it, the method with
-it). The first two are additions of ``ours``; the third, the outcome-driven gesture choice, is one
-that ``ours`` does not make."""
+                         "outcome_gesture": ("ours_gsnn_gesture", "ours")}
+"""Each addition the development set judges: its name -> (the method without it, the method with it)."""
 
 
 def _method_rates(by_method: dict[str, pd.DataFrame], methods, empty: pd.DataFrame) -> dict:
@@ -478,28 +492,28 @@ def _method_rates(by_method: dict[str, pd.DataFrame], methods, empty: pd.DataFra
 
 def planner_selection(cfg: EvalConfig, trials: int, max_objects: int = 0, n_workers: int = 0, progress: bool = True,
                       executor: ExecutorConfig | None = None) -> tuple[pd.DataFrame, dict]:
-    """The development set's verdict on ``ours``' two planning-time additions and on one further
-    addition (:data:`SELECTION_COMPARISONS`): ``ours`` (the on-policy DGQNN, CEM refinement of
-    ``cfg.cem_iterations`` rounds) against ``ours_argmax`` (the same networks, sample-filter-argmax)
-    and against ``ours_round0`` (the same planner, the DGQNN before the on-policy round), and
-    ``ours_best_gesture`` (the gesture chosen by the DGQNN) against ``ours``, on ``trials`` placements of each development object
+    """The development set's verdict on ``ours``' three planning-time additions
+    (:data:`SELECTION_COMPARISONS`): ``ours`` (the on-policy DGQNN, CEM refinement of
+    ``cfg.cem_iterations`` rounds, the gesture choice ``cfg.gesture_choice``) against ``ours_argmax``
+    (the same networks and gesture choice, sample-filter-argmax), against ``ours_round0`` (the same
+    planner, the DGQNN before the on-policy round) and against ``ours_gsnn_gesture`` (the same planner,
+    the GSNN's gesture), on ``trials`` placements of each development object
     (:data:`dyngrasp.sim.testsets.DEVELOPMENT_SETS`: the YCB objects outside test50 and the thin
     set's development twin; the first ``max_objects`` of each, 0: all; never reported as a
     result), the same placements and pushes for every method.
 
-    Returns the trial rows and ``{"n_placements", "cem_iterations", "sets": {set: {"n_placements",
+    Returns the trial rows and ``{"n_placements", "cem_iterations", "gesture_choice", "sets": {set: {"n_placements",
     "<method>": rate}}, "<method>": rate, "comparisons": {"refinement" | "onpolicy" | "outcome_gesture":
     {"without", "with", "lost", "gained", "p_paired", "supported", "rejected", "by_set": {set: {"lost", "gained",
     "p_paired"}}}}}`` with ``rate`` as in the evaluation's summary (``{"success_rate", "n_trials",
     "n_successes", "ci95"}``; the top-level rates pool the sets): ``lost`` / ``gained`` count the
     placements the addition loses / gains, ``p_paired`` is the exact sign test, and an addition is supported (rejected) when, over
     all development placements, it gains more (fewer) than it loses with ``p_paired`` below
-    :data:`SELECTION_ALPHA`; neither: the development set does not separate it from its absence.
+    :data:`PAIRED_ALPHA`; neither: the development set does not separate it from its absence.
 
     Raises:
         ValueError: ``trials`` is not a positive integer, or no development object could be built.
     """
-    from dyngrasp.infra.metrics import paired_change
     from dyngrasp.sim import testsets
 
     if isinstance(trials, bool) or not isinstance(trials, (int, np.integer)) or trials < 1:
@@ -512,7 +526,6 @@ def planner_selection(cfg: EvalConfig, trials: int, max_objects: int = 0, n_work
     if df.empty:
         raise ValueError("planner selection: no development object could be built ("
                          + "; ".join(f"{s['object']}: {s['error']}" for s in skipped) + ")")
-    key = PLACEMENT_KEY  # the same placement under two methods
     per = {which: dict(tuple(d.groupby("method"))) for which, d in df.groupby("test_set")}  # split once
     by = dict(tuple(df.groupby("method")))
     empty = df.iloc[:0]
@@ -522,17 +535,16 @@ def planner_selection(cfg: EvalConfig, trials: int, max_objects: int = 0, n_work
         return per.get(which, {})
 
     out = {"n_placements": int(len(by.get("ours", empty))), "cem_iterations": int(cfg.cem_iterations),
+           "gesture_choice": cfg.gesture_choice,
            "sets": {which: {"n_placements": int(len(rows(which).get("ours", empty))),
                             **_method_rates(rows(which), SELECTION_METHODS, empty)} for which in dev},
            **_method_rates(by, SELECTION_METHODS, empty), "comparisons": {}}
     for name, (without, with_) in SELECTION_COMPARISONS.items():
-        pc = paired_change(by[without], by[with_], key=key, outcome="success")
-        per_set = {which: paired_change(rows(which).get(without, empty), rows(which).get(with_, empty),
-                                        key=key, outcome="success")
-                   for which in dev}
+        per_set = paired_by_set(df, without, with_, sets=list(dev))
+        pc = per_set.pop("all")
         out["comparisons"][name] = {"without": without, "with": with_, **pc,
-                                    "supported": bool(pc["gained"] > pc["lost"] and pc["p_paired"] < SELECTION_ALPHA),
-                                    "rejected": bool(pc["lost"] > pc["gained"] and pc["p_paired"] < SELECTION_ALPHA),
+                                    "supported": bool(pc["gained"] > pc["lost"] and pc["p_paired"] < PAIRED_ALPHA),
+                                    "rejected": bool(pc["lost"] > pc["gained"] and pc["p_paired"] < PAIRED_ALPHA),
                                     "by_set": per_set}
     return df, out
 

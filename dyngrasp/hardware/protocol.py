@@ -8,7 +8,7 @@ event: wall time, device time, the commanded and the measured pose, the hand's m
   out of the camera's view;
 * **capture**: one depth frame, reprojected into the planner's virtual overhead camera
   (:mod:`.reprojection`) with the calibration;
-* **plan**: the project's :class:`dyngrasp.plan.planner.Planner` (GSNN gesture, DGQNN action);
+* **plan**: the project's :class:`dyngrasp.plan.planner.Planner` (the gesture and action its configuration picks);
 * the grasp pose is the episode's (:func:`dyngrasp.sim.episode.cpu.wrist_pose`); pre-grasp is 10 cm
   above it, the lift 30 cm; **every** pose of the run is checked by the
   :class:`.safety.SafetyGuard` and the arm's own inverse kinematics before the first motion

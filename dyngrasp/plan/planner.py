@@ -7,7 +7,9 @@ From one overhead depth image (native resolution, metric depth [m]) and the came
    paper's 32 x 24 and turned into the canonical height map (centred on the centroid, turned
    by ``phi0``: :func:`dyngrasp.sim.perception.canonical_heightmap`); each network takes the
    32 x 24 view it was trained on (``view_cell_m``), the DGQNN its actions in the same frame;
-2. **gesture selection**: the argmax of the GSNN;
+2. **gesture selection**: the argmax of the GSNN (``gesture_choice = "gsnn"``, the paper's), or, with
+   ``gesture_choice = "outcome"``, the gesture whose best action (step 3, run for every gesture) the
+   DGQNN scores highest;
 3. **action selection**: ``n_candidates`` (1000) actions are drawn uniformly from the
    paper's space around the centroid (x, y, z in [-3, 3] cm, phi in phi0 +- 1.57 rad,
    theta in [-0.1, 0.6] rad, psi in [-0.2, 0.2] rad, q in its range); for the precision and
@@ -59,6 +61,9 @@ from dyngrasp.plan.scoring import CandidateScorer
 MIN_SPHERE_RADIUS = 0.004  # m; the smallest sphere of the hand's sphere model
 ALIGNED_GESTURES = ("medium_wrap", "precision")
 """Gestures for which the hand is aligned with the object (phi = phi0), as in the paper."""
+GESTURE_CHOICES = ("gsnn", "outcome")
+"""How the planner picks the gesture: ``"gsnn"``, the GSNN's argmax (the paper's); ``"outcome"``, the
+action selection run for every gesture and the gesture whose best action the DGQNN scores highest."""
 
 
 @dataclass(frozen=True)
@@ -97,6 +102,7 @@ class PlannerConfig:
     cem_samples: int = 250  # candidates per refinement iteration
     cem_elite: int = 25  # best candidates the next Gaussian is fitted to
     threads: int = 1  # torch threads for the networks (small batches: 1 is fastest)
+    gesture_choice: str = "gsnn"  # one of GESTURE_CHOICES
 
     def __post_init__(self):
         if isinstance(self.action_space, dict):
@@ -114,6 +120,9 @@ class PlannerConfig:
             gestures.check_gesture(g)
         if self.pregrasp_height < 0:
             raise ValueError("planner pregrasp_height must be >= 0")
+        if self.gesture_choice not in GESTURE_CHOICES:
+            raise ValueError(f"planner gesture_choice must be one of {', '.join(GESTURE_CHOICES)}, "
+                             f"got {self.gesture_choice!r}")
 
 
 # --------------------------------------------------------------------------- hand spheres
@@ -492,6 +501,12 @@ class Planner:
     def plan(self, depth: np.ndarray, rng: np.random.Generator | None = None) -> Plan:
         """Plan a grasp from a native depth image (H, W) [m] of the overhead camera.
 
+        The gesture is chosen as ``config.gesture_choice`` says: ``"gsnn"``, the GSNN's argmax, then
+        :meth:`select_action` for it; ``"outcome"``, :meth:`select_action` for every gesture (each with
+        its own ``n_candidates``, in the order of ``gestures.GESTURES``, from ``rng``) and the gesture
+        whose best action the DGQNN scores highest (a gesture with no candidate in C is skipped). The
+        GSNN's probabilities are computed and returned either way.
+
         Args:
             depth: Metric depth image of the overhead camera at its native resolution,
                 shape ``(camera.height_px, camera.width)``, finite values in metres.
@@ -499,23 +514,26 @@ class Planner:
                 own (seeded by ``seed``), so that successive calls draw new candidates.
 
         Returns:
-            The :class:`Plan`: the GSNN's gesture, the best action (7,) ``(x, y, z, psi,
-            theta, phi, q)`` about the perceived centroid (phi absolute), the DGQNN's
-            predicted success probability, the timings (s) of image processing, gesture
-            selection, action selection and in total, the perceived centroid and yaw
-            ``phi0``, the GSNN's probabilities and how many candidates were feasible /
-            drawn. It unpacks as ``gesture, action, predicted_quality, timings``.
+            The :class:`Plan`: the gesture, the best action (7,) ``(x, y, z, psi, theta, phi, q)``
+            about the perceived centroid (phi absolute), the DGQNN's predicted success probability,
+            the timings (s) of image processing, gesture selection (the GSNN), action selection (of
+            every gesture tried, together) and in total, the perceived centroid and yaw ``phi0``, the
+            GSNN's probabilities and how many candidates were feasible / drawn (summed over the
+            gestures tried). It unpacks as ``gesture, action, predicted_quality, timings``.
 
         Raises:
             ValueError: The image has the wrong shape or non-finite values.
             PlanningError: No object is seen, there is no GSNN, or no candidate is in the
-                constraint set C.
+                constraint set C (for the outcome-driven choice: for no gesture).
         """
         rng = rng if rng is not None else self.rng
         torch.set_num_threads(self.config.threads)
         images, est, gesture, probs, occ, (t0, t1, t2) = self.observe(depth)
-        features = self.image_features(images)  # one image pass per plan, whatever the rounds
-        best_u, best_s, n_ok, n_drawn = self.select_action(rng, images, est, gesture, occ, features)
+        features = self.image_features(images)  # one image pass per plan, whatever the rounds and gestures
+        if self.config.gesture_choice == "outcome":
+            gesture, best_u, best_s, n_ok, n_drawn = self.select_gesture_by_outcome(rng, images, est, occ, features)
+        else:
+            best_u, best_s, n_ok, n_drawn = self.select_action(rng, images, est, gesture, occ, features)
         t3 = time.perf_counter()
         timings = {"image_processing": t1 - t0, "gesture_selection": t2 - t1, "action_selection": t3 - t2,
                    "total": t3 - t0}
@@ -535,19 +553,11 @@ class Planner:
             best_u, best_s = self._refine(rng, images, occ, est, gesture, best_u, best_s, cand, scores, features)
         return best_u, best_s, len(cand), n_drawn
 
-    def plan_best_gesture(self, depth: np.ndarray, rng: np.random.Generator | None = None) -> Plan:
-        """An outcome-driven gesture choice: :meth:`plan`'s action selection run for every gesture
-        (each with its own ``n_candidates``, in the order of ``gestures.GESTURES``, from ``rng``) and
-        the gesture whose best action the DGQNN scores highest, instead of the GSNN's argmax. The
-        GSNN's probabilities are still computed and returned (its choice is then comparable trial by
-        trial). The timings: image processing, the GSNN (``gesture_selection``) and the selection of
-        all three gestures' actions together (``action_selection``); n feasible / drawn: summed over
-        the gestures. A gesture with no candidate in C is skipped; PlanningError if none has one or
-        the planner has no GSNN."""
-        rng = rng if rng is not None else self.rng
-        torch.set_num_threads(self.config.threads)
-        images, est, _, probs, occ, (t0, t1, t2) = self.observe(depth)
-        features = self.image_features(images)
+    def select_gesture_by_outcome(self, rng, images, est, occ, features) -> tuple[str, np.ndarray, float, int, int]:
+        """The outcome-driven gesture choice: :meth:`select_action` for every gesture, in the order of
+        ``gestures.GESTURES``, and the one whose best action scores highest: ``(gesture, action, score,
+        feasible, drawn)``, the counts summed over the gestures; a gesture with no candidate in C is
+        skipped, PlanningError if none has one."""
         best, n_ok, n_drawn = None, 0, 0
         for g in gestures.GESTURES:
             try:
@@ -561,12 +571,7 @@ class Planner:
         if best is None:
             raise PlanningError(f"for no gesture is any of the {self.config.n_candidates} candidate grasps in the "
                                 "constraint set")
-        t3 = time.perf_counter()
-        timings = {"image_processing": t1 - t0, "gesture_selection": t2 - t1, "action_selection": t3 - t2,
-                   "total": t3 - t0}
-        return Plan(gesture=best[0], action=np.asarray(best[1], float), predicted_quality=float(best[2]),
-                    timings=timings, centroid=est.centroid, phi0=est.phi0, gesture_probs=probs,
-                    n_feasible=n_ok, n_candidates=n_drawn)
+        return best[0], best[1], float(best[2]), n_ok, n_drawn
 
     def random_feasible(self, depth: np.ndarray, rng: np.random.Generator) -> Plan:
         """The 'random' baseline: the GSNN gesture and a uniformly random action in C."""

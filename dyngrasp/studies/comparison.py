@@ -25,8 +25,8 @@ from dyngrasp.infra.rng import PLAN, PUSH, stream
 from dyngrasp.datasets.dataset import physics_state
 from dyngrasp.sim.episode.cpu import run_episode
 from dyngrasp.sim.scene import random_placement
-from dyngrasp.evaluate.evaluation import (EvalConfig, LastOnly, Q1AfterLift, mean_interval, observed_scene,
-    planners, static_planner)
+from dyngrasp.sim.episode.recorders import LastOnly, Q1AfterLift
+from dyngrasp.evaluate.evaluation import EvalConfig, mean_interval, observed_scene, planners, static_planner
 from dyngrasp.plan.planner import PlanningError
 from dyngrasp.studies.probes import heatmap_prism
 

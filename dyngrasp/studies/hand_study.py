@@ -1010,7 +1010,7 @@ def prism_frames(cfg: GenConfig, k: int, seed: int, **frame_kw) -> dict:
 
 
 def _prism_item(args):
-    from dyngrasp.evaluate.evaluation import LastOnly, Q1AfterLift
+    from dyngrasp.sim.episode.recorders import LastOnly, Q1AfterLift
     from dyngrasp.sim.quality import object_radius
 
     cfg, k, seed = args

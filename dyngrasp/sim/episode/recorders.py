@@ -1,9 +1,11 @@
-"""Recording an episode for figures: frames at the end of its phases, and the pre-shaped hand at an action's pose."""
+"""Recording an episode: frames at the end of its phases and the pre-shaped hand at an action's pose (for
+figures), and the object-hand contacts at the end of the hold after the lift (for Q1)."""
 from __future__ import annotations
 
 import mujoco
 import numpy as np
 
+from dyngrasp.sim import quality
 from dyngrasp.sim.actions import wrist_pose
 from dyngrasp.sim.episode.cpu import EpisodeConfig, preshape, run_episode
 from dyngrasp.sim.render import ColorRenderer, free_camera
@@ -83,3 +85,45 @@ def action_pictures(placed, action, rng, ep_cfg: EpisodeConfig, size=(360, 480),
     res, frames = record_frames(placed, action, rng, ep_cfg, phases=(sch.CLOSE_THUMB,), size=size,
                                 distance=distance, elevation=elevation)
     return pre, frames.get(sch.CLOSE_THUMB), res.failure
+
+
+class Q1AfterLift:
+    """Episode recorder: the object-hand contacts at the end of the hold after the lift."""
+
+    def __init__(self, torque_scale: float):
+        self.torque_scale = torque_scale
+        self.contacts = (np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0))
+        self.center = np.zeros(3)
+        self.object_rotation = np.eye(3)  # object body frame (= its resting frame, yawed) in world
+
+    def __call__(self, phase, m, d):
+        if phase == sch.HOLD_LIFTED:
+            self.contacts = quality.mujoco_contacts(m, d)
+            self.center = d.body("object").xipos.copy()
+            self.object_rotation = d.body("object").xmat.reshape(3, 3).copy()
+
+    def resting_face_fraction(self, cos_min: float = 0.9) -> float:
+        """Fraction of the contacts on the face the object rested on the table with: their
+        inward normal, in the object's frame, points up (the dynamic grasp's scoop)."""
+        n = self.contacts[1]
+        if not len(n):
+            return 0.0
+        up = (n @ self.object_rotation)[:, 2]  # R^T n, z component
+        return float(np.mean(up > cos_min))
+
+    def q1(self) -> float:
+        p, n, mu = self.contacts
+        return quality.q1(p, n, mu, self.center, torque_scale=self.torque_scale) if len(p) else 0.0
+
+
+class LastOnly:
+    """Wraps a recorder so that it only sees the last step of each phase it asks for."""
+
+    def __init__(self, rec, phase=sch.HOLD_LIFTED, every=10):
+        self.rec, self.phase, self.every, self.k = rec, phase, every, 0
+
+    def __call__(self, phase, m, d):
+        if phase == self.phase:
+            self.k += 1
+            if self.k % self.every == 0:
+                self.rec(phase, m, d)
