@@ -501,6 +501,7 @@ stages:
       - dyngrasp/config/params.py
       - dyngrasp/datasets/__init__.py
       - dyngrasp/datasets/dataset.py
+      - dyngrasp/datasets/onpolicy.py
       - dyngrasp/evaluate/__init__.py
       - dyngrasp/evaluate/evaluation.py
       - dyngrasp/evaluate/methods.py
@@ -519,9 +520,11 @@ stages:
       - dyngrasp/infra/timings.py
       - dyngrasp/learn/__init__.py
       - dyngrasp/learn/checkpoints.py
+      - dyngrasp/learn/inputs.py
       - dyngrasp/learn/nets.py
       - dyngrasp/learn/schedule.py
       - dyngrasp/learn/scores.py
+      - dyngrasp/learn/training.py
       - dyngrasp/plan/__init__.py
       - dyngrasp/plan/baselines.py
       - dyngrasp/plan/planner.py
@@ -609,6 +612,7 @@ stages:
       - dyngrasp/config/params.py
       - dyngrasp/datasets/__init__.py
       - dyngrasp/datasets/dataset.py
+      - dyngrasp/datasets/onpolicy.py
       - dyngrasp/evaluate/__init__.py
       - dyngrasp/evaluate/evaluation.py
       - dyngrasp/evaluate/methods.py
@@ -627,9 +631,11 @@ stages:
       - dyngrasp/infra/timings.py
       - dyngrasp/learn/__init__.py
       - dyngrasp/learn/checkpoints.py
+      - dyngrasp/learn/inputs.py
       - dyngrasp/learn/nets.py
       - dyngrasp/learn/schedule.py
       - dyngrasp/learn/scores.py
+      - dyngrasp/learn/training.py
       - dyngrasp/plan/__init__.py
       - dyngrasp/plan/baselines.py
       - dyngrasp/plan/planner.py
@@ -811,6 +817,7 @@ stages:
       - dyngrasp/config/profiles.py
       - dyngrasp/datasets/__init__.py
       - dyngrasp/datasets/dataset.py
+      - dyngrasp/datasets/onpolicy.py
       - dyngrasp/evaluate/__init__.py
       - dyngrasp/evaluate/evaluation.py
       - dyngrasp/evaluate/methods.py
@@ -829,9 +836,11 @@ stages:
       - dyngrasp/infra/timings.py
       - dyngrasp/learn/__init__.py
       - dyngrasp/learn/checkpoints.py
+      - dyngrasp/learn/inputs.py
       - dyngrasp/learn/nets.py
       - dyngrasp/learn/schedule.py
       - dyngrasp/learn/scores.py
+      - dyngrasp/learn/training.py
       - dyngrasp/plan/__init__.py
       - dyngrasp/plan/baselines.py
       - dyngrasp/plan/planner.py

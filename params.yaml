@@ -109,8 +109,10 @@ train:                       # paper Table 2 (SGD with momentum, cross-entropy)
   # the planner's DGQNN (one member) re-trained on nested subsets of the training objects
   learning_curve: {fractions: [0.125, 0.25, 0.5, 1.0], seed: 3}
   # on-policy rounds (dyngrasp.onpolicy): new training objects, the model's n_top best candidates
-  # and (grasps_per_object - n_top) random ones of C executed and added to the training data
-  onpolicy: {rounds: 1, n_objects: 600, grasps_per_object: 10, n_top: 6, seed: 101}
+  # and (grasps_per_object - n_top) explored ones executed and added to the training data; explore:
+  # uniform (random candidates of C) or elite (drawn near the best, from the Gaussian fitted to the
+  # model's n_elite best candidates, as the planner's CEM samples: the data where the planner acts)
+  onpolicy: {rounds: 3, n_objects: 600, grasps_per_object: 10, n_top: 6, seed: 101, explore: elite, n_elite: 25}
 
 evaluate:                    # simulated evaluation on unseen objects (paper 4.1, Table 3)
   sets: [unseen, ycb, thin]

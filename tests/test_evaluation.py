@@ -70,7 +70,9 @@ def test_summary_has_rates_intervals_and_per_object_results(cfg):
     assert "Liu et al. (2019)" in set(t3["method"])
     md = results.table3_markdown(t3)
     assert "| centroid heuristic | re-run here (test CPU) |" in md
-    assert "| Liu et al. (2019) | published (not re-run) | 0.23 | / | / | 3 s | 66.0 % |" in md
+    # the static planners' published Q1 with the planned ones, the paper's own with the executed ones
+    assert "| Liu et al. (2019) | published (not re-run) | / | / | 0.23 | 3 s | 66.0 % |" in md
+    assert "| paper (ours) | published (not re-run) | 0.31 | / | / | 0.41 s | 92.0 % |" in md
     # executed Q1 in the executed columns for every method, the static planner's planned Q1 apart
     row = t3.set_index("method").loc["centroid heuristic"]
     assert row.q1_all == m["q1_after_lift_mean"] and math.isnan(row.q1_planned_ycb)
@@ -135,6 +137,13 @@ def test_candidate_study_executes_the_top_and_random_candidates(cfg):
     assert 0.0 <= s["all"]["random_candidate_success"] <= 1.0
     again = evaluation.candidate_study(srcs, cfg, n_top=2, n_random=3, progress=False)
     assert df.equals(again)  # deterministic
+    # the outcome-driven choice (the configured one): the top candidates are of the gesture whose best
+    # candidate scores highest, the random ones drawn from C of every gesture
+    assert cfg.gesture_choice == "outcome"
+    assert top["gesture"].nunique() == 1 and top["score"].iloc[0] == df["score"].max()
+    gsnn = replace(cfg, planner=replace(cfg.planner, gesture_choice="gsnn"))
+    one = evaluation.candidate_study(srcs, gsnn, n_top=1, n_random=4, progress=False)
+    assert one["gesture"].nunique() == 1  # the GSNN's gesture only
 
 
 def test_gesture_rule_agreement_per_set():
@@ -162,6 +171,9 @@ def test_lever_ablation_executes_each_variant_first_choice(cfg, checkpoints, tmp
     a = evaluation.ablation_study(srcs, cfg, variants, trials=1, progress=False)
     b = evaluation.ablation_study(srcs, cfg, variants, trials=1, progress=False)
     assert a.drop(columns=[]).equals(b) and len(a) == 4
+    gsnn = replace(cfg, planner=replace(cfg.planner, gesture_choice="gsnn"))
+    g = evaluation.ablation_study(srcs, gsnn, variants, trials=1, progress=False)
+    assert (g.groupby("object")["gesture"].nunique() == 1).all()  # the GSNN's gesture, whatever the variant
     assert list(dict.fromkeys(a["variant"])) == ["paper", "canonical"]
     t = evaluation.ablation_table(a)
     assert list(t.index) == ["paper", "canonical"] and (t["placements"] == 2).all()
@@ -267,6 +279,8 @@ def test_the_paper_method_plans_with_its_own_networks_and_planners_load_lazily(c
                  paper_dgqnn_checkpoint=str(tmp_path / "pd.pt"))
     pls = evaluation.Planners(ok)
     assert pls["paper"].dgqnn is not pls["ours"].dgqnn and pls["paper"].dgqnn.view == 0
+    # the paper's method picks the gesture by the GSNN, whatever ours' choice
+    assert (pls["paper"].config.gesture_choice, pls["ours"].config.gesture_choice) == ("gsnn", cfg.gesture_choice)
     rows = evaluation.run_trial((evaluation.set_sources("unseen")[0], ok, 0, 0, 0))
     assert [r["method"] for r in rows] == ["paper", "ours"] and len({(r["x0"], r["yaw0"]) for r in rows}) == 1
 
@@ -328,8 +342,12 @@ def test_ours_chooses_the_gesture_by_outcome_and_the_gsnn_variant_by_the_gsnn(cf
     drop = ("wall_time_s", "plan_time_s", "timings")
     assert {k: v for k, v in alone.items() if k not in drop and not k.startswith("time_")} == \
         {k: v for k, v in ours.items() if k not in drop and not k.startswith("time_")}
+    # the choice has one home, the planner's configuration: the paper's method keeps the GSNN's gesture
+    assert cfg.gesture_choice == cfg.planner.gesture_choice
     with pytest.raises(ValueError, match="gesture_choice must be one of"):
-        replace(cfg, gesture_choice="rule")
+        replace(cfg, planner=replace(cfg.planner, gesture_choice="rule"))
+    with pytest.raises(TypeError):
+        replace(cfg, gesture_choice="gsnn")  # not a field of its own
 
 
 @pytest.mark.parametrize("edit, message", [

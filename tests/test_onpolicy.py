@@ -77,3 +77,53 @@ def test_bad_round_configs(checkpoint, tmp_path):
         _cfg(tmp_path / "missing.pt")
     with pytest.raises(ValueError, match="policy"):
         onpolicy.generate_round(dataset.GenConfig(kind="grasp", n_objects=1), tmp_path / "x")
+
+
+@pytest.fixture(scope="module")
+def elite_round(checkpoint, tmp_path_factory):
+    out = tmp_path_factory.mktemp("round") / "elite"
+    onpolicy.generate_round(_cfg(checkpoint, explore="elite", n_elite=5), out, progress=False)
+    return out
+
+
+def test_elite_exploration_keeps_the_top_grasps_and_explores_near_them(reference, elite_round, checkpoint):
+    """``explore = "elite"`` executes the same top candidates as ``uniform`` (the same candidates,
+    scores and grasp streams) and replaces only the explored grasps, as many as before."""
+    uni, eli = _rows(reference), _rows(elite_round)
+    assert set(uni["object_id"]) == set(eli["object_id"])
+    top_u = uni[uni["policy"] == "top"].reset_index(drop=True)
+    top_e = eli[eli["policy"] == "top"].reset_index(drop=True)
+    pd.testing.assert_frame_equal(top_u, top_e)
+    for oid, d in eli.groupby("object_id"):
+        assert len(d) == len(uni[uni["object_id"] == oid])  # as many grasps per object
+        explore = d[d["policy"] == "explore"]
+        assert list(explore["rank"]) == list(range(len(explore)))
+    assert not uni[uni["policy"] == "explore"][["x", "y", "z"]].reset_index(drop=True).equals(
+        eli[eli["policy"] == "explore"][["x", "y", "z"]].reset_index(drop=True))
+    assert _cfg(checkpoint, explore="elite").hash() != _cfg(checkpoint).hash()
+    assert _cfg(checkpoint, explore="elite", n_elite=5).hash() != _cfg(checkpoint, explore="elite").hash()
+
+
+def test_elite_round_is_reproducible_whatever_the_workers(elite_round, checkpoint, tmp_path):
+    onpolicy.generate_round(_cfg(checkpoint, explore="elite", n_elite=5), tmp_path / "two", n_workers=2,
+                            progress=False)
+    pd.testing.assert_frame_equal(_rows(elite_round), _rows(tmp_path / "two"))
+
+
+def test_bad_exploration_configs(checkpoint):
+    with pytest.raises(ValueError, match="explore must be one of uniform, elite"):
+        _cfg(checkpoint, explore="greedy")
+    with pytest.raises(ValueError, match="n_elite"):
+        _cfg(checkpoint, explore="elite", n_elite=1)
+
+
+def test_first_choice_sentence_gives_each_round_with_its_interval():
+    rounds = {"round": [1, 2, 3], "first_choice_n": [100, 100, 100], "first_choice_successes": [40, 55, 80]}
+    text = onpolicy.first_choice_sentence(rounds)
+    assert "round 1 40.0 % [30.9, 49.8] % (n = 100)" in text and "round 3 80.0 %" in text
+    assert text.endswith("above the first round's interval")
+    same = dict(rounds, first_choice_successes=[40, 42, 45])
+    assert onpolicy.first_choice_sentence(same).endswith("do not separate at this n")
+    worse = dict(rounds, first_choice_successes=[80, 60, 40])
+    assert onpolicy.first_choice_sentence(worse).endswith("below the first round's interval")
+    assert onpolicy.first_choice_sentence({}) == "" and onpolicy.first_choice_sentence(None) == ""

@@ -272,3 +272,23 @@ def test_best_gesture_plan_needs_some_gesture_in_c(nets, box_scene, monkeypatch)
 def test_an_unknown_gesture_choice_is_refused():
     with pytest.raises(ValueError, match="gesture_choice must be one of gsnn, outcome, got 'rule'"):
         planner.PlannerConfig(gesture_choice="rule")
+
+
+def test_around_draws_from_the_elites_gaussian_inside_the_action_space(pl):
+    """:meth:`Planner.around` (the CEM's sampling step): the draws' mean and spread are the elite's,
+    clipped to the action space; the aligned gestures keep phi = phi0; the same rng, the same draws."""
+    rng = np.random.default_rng(3)
+    phi0 = 0.4
+    elite = pl.sample(rng, phi0, "power", 25)
+    u = pl.around(np.random.default_rng(4), elite, phi0, "power", 20000)
+    lo, hi = pl.action_bounds(phi0)
+    assert u.shape == (20000, 7) and np.all(u >= lo) and np.all(u <= hi)
+    inner = np.all((u > lo) & (u < hi), axis=1)  # away from the clipped edges the Gaussian is the elite's
+    np.testing.assert_allclose(np.median(u[inner], 0), np.median(elite, 0), atol=0.35 * elite.std(0).max())
+    assert np.all(u.std(0) <= elite.std(0) + 1e-3 * (hi - lo) + 1e-9)
+    np.testing.assert_array_equal(u, pl.around(np.random.default_rng(4), elite, phi0, "power", 20000))
+    tight = pl.around(rng, np.repeat(elite[:1], 25, 0), phi0, "power", 100)  # one elite: the 1e-3 floor
+    assert np.all(np.abs(tight - elite[0]) <= 6e-3 * (hi - lo) + 1e-12)
+    assert np.all(pl.around(rng, elite, phi0, "precision", 50)[:, 5] == phi0)
+    with pytest.raises(ValueError):
+        pl.around(rng, elite[:, :3], phi0, "power", 5)

@@ -44,14 +44,20 @@ def test_prepare_copies_the_project_with_the_profile_params(tmp_path, repo_root)
     assert (dest / "models" / "gsnn.pt").is_file()  # committed checkpoints travel with the copy
 
 
-def test_paper_estimate_scales_generation_and_training():
-    default, paper = profiles.params_for("default"), profiles.params_for("paper")
+def measured_run():
+    """Stage times, data rates and the DGQNN stage's split of a made-up default run."""
     stage_s = {"world": 20.0, "hand": 900.0, "generate_data": 1000.0, "train_gsnn": 100.0, "train_dgqnn": 600.0,
                "planner_benchmark": 30.0, "evaluate": 800.0, "q1_comparison": 40.0, "hardware_twin": 500.0}
     data_t = {"grasp_worker_s": 2000.0, "grasp_rows": 20000, "gesture_worker_s": 1500.0, "gesture_rows": 15000,
               "episodes_per_s_per_worker": 10.0, "grasp_generation_this_run_s": 0.0,
               "gesture_generation_this_run_s": 0.0}
     dgqnn_t = {"onpolicy_generation_s": [200.0], "onpolicy_retrain_s": [100.0]}
+    return stage_s, data_t, dgqnn_t
+
+
+def test_paper_estimate_scales_generation_and_training():
+    default, paper = profiles.params_for("default"), profiles.params_for("paper")
+    stage_s, data_t, dgqnn_t = measured_run()
     est = profiles.estimate_paper_s(stage_s, data_t, default, paper, dgqnn_t)
     assert set(est) == set(stage_s)  # every stage is estimated
     for k in ("world", "hand", "planner_benchmark", "evaluate", "q1_comparison"):
@@ -67,6 +73,29 @@ def test_paper_estimate_scales_generation_and_training():
     # 300k grasps at 0.1 worker-s each + 60k images at 0.1 + 961 x 20 heat-map episodes at 0.1, on 2 workers
     heat0 = 13 * 13 * 10 / 10.0 / 2
     assert est["generate_data"] == pytest.approx(1000.0 - heat0 + (30000 + 6000 + 1922) / 2)
+
+
+def test_cluster_estimate_spreads_only_the_simulation_shards():
+    default, paper = profiles.params_for("default"), profiles.params_for("paper")
+    stage_s, data_t, dgqnn_t = measured_run()
+    here = profiles.estimate_paper_s(stage_s, data_t, default, paper, dgqnn_t)
+    at = {n: profiles.estimate_on_workers_s(stage_s, data_t, default, paper, dgqnn_t, n_workers=n)
+          for n in (2, 16, 256, 10_000)}
+    for k in ("world", "hand", "train_gsnn", "planner_benchmark", "evaluate", "q1_comparison", "hardware_twin"):
+        assert at[256][k] == here[k]  # not spread: as on this machine
+    assert at[2]["generate_data"] == pytest.approx(here["generate_data"], rel=1e-3)  # 2 workers: the same, up to waves
+    assert at[2]["train_dgqnn"] == pytest.approx(here["train_dgqnn"])
+    for k in ("generate_data", "train_dgqnn"):
+        assert at[2][k] > at[16][k] > at[256][k] >= at[10_000][k]
+    # 10,000 workers: every shard in one wave; what is left is the fixed part and one shard per part
+    fixed = 1000.0 - 13 * 13 * 10 / 10.0 / 2
+    shard = 30000 / 1200 + 6000 / 240 + 1922 / 961
+    assert at[10_000]["generate_data"] == pytest.approx(fixed + shard)
+    slower = profiles.estimate_on_workers_s(stage_s, data_t, default, paper, dgqnn_t, n_workers=256, overhead=0.1)
+    assert slower["generate_data"] - fixed == pytest.approx(1.1 * (at[256]["generate_data"] - fixed))
+    for bad in (0, -3, 2.5, True):
+        with pytest.raises(ValueError, match="n_workers"):
+            profiles.estimate_on_workers_s(stage_s, data_t, default, paper, dgqnn_t, n_workers=bad)
 
 
 def test_an_existing_run_keeps_its_lock_and_outputs(tmp_path, repo_root):

@@ -298,6 +298,8 @@ def test_every_method_on_every_set_and_the_shortfalls(tmp_path):
     assert "centroid heuristic on unseen" in sentence.split("overlap):")[1]
     short = sec.split("## Where the method falls short")[1]
     assert "ours, precision gesture chosen, unseen | 8.3 % (1 of 12)" in short
+    # a gesture the planner never chose is a row of its own, with how often the others were chosen
+    assert "ours, gestures never chosen, unseen | medium wrap |  | of 100 trials; chosen: power 88, precision 12" in short
     # the GSNN's agreement with the rule: of the variant with the GSNN's gesture (ours chooses by outcome)
     assert "methods.ours_gsnn_gesture.gesture_rule_agreement.thin" in short and "| 80.0 % |" in short
     assert "fewer than 20" in short.split("first choice succeeds, thin")[1].split("\n")[0]
@@ -384,7 +386,7 @@ def test_deviations_from_the_paper_come_from_the_metric_files(tmp_path):
     refinement = ev["planner_selection"]["comparisons"]["refinement"]
     neutral = {**ev["planner_selection"], "comparisons": {"refinement": dict(refinement, supported=False)}}
     assert results.planner_selection_sentence(neutral).endswith(
-        "the development set does not separate the refinement from its absence at this significance; it is kept as "
+        "the development set does not separate the refinement from the argmax at this significance; it is kept as "
         "configured, with no measured benefit")
     rejected = {**ev["planner_selection"], "comparisons": {"refinement": dict(refinement, supported=False,
                                                                                rejected=True)}}
@@ -407,10 +409,11 @@ def test_deviations_from_the_paper_come_from_the_metric_files(tmp_path):
     assert results.planner_selection_sentence(gsnn_only, "outcome_gesture").endswith(
         "supports the gesture chosen by the DGQNN, so the configured planner is not the development set's choice")
     onp = results.planner_selection_sentence(ev["planner_selection"], "onpolicy")
-    assert "the DGQNN before the on-policy round holds 70.0 % [66.0, 74.0] %" in onp
+    assert "the DGQNN before the on-policy rounds holds 70.0 % [66.0, 74.0] %" in onp
     assert onp.endswith("gains 35 placements and loses 30 (sign test p = 0.62; YCB outside test50 +30 / -20; thin "
-                        "development set +5 / -10): the development set does not separate the on-policy round from "
-                        "its absence at this significance; it is kept as configured, with no measured benefit")
+                        "development set +5 / -10): the development set does not separate the on-policy rounds from "
+                        "the DGQNN before the on-policy rounds at this significance; it is kept as configured, with no "
+                        "measured benefit")
     with pytest.raises(ValueError, match="unknown addition"):
         results.planner_selection_sentence(ev["planner_selection"], "magic")
     section = results.deviations_section(tmp_path)

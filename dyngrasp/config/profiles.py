@@ -6,7 +6,8 @@ run <name>``) copies the project's tracked files into ``runs/<name>/``, writes t
 ``params.yaml`` there and runs ``dvc repro`` in that copy, so the committed default results in the
 checkout are never overwritten; the run's wall time is recorded in ``timings/profiles/<name>.json``
 of the checkout. :func:`estimate_paper_s` estimates the paper profile's run time on this machine
-from the rates the default run measured (it takes too long to run here).
+from the rates the default run measured (it takes too long to run here), and
+:func:`estimate_on_workers_s` on a Dask cluster of N workers.
 """
 from __future__ import annotations
 
@@ -17,6 +18,7 @@ import shutil
 import subprocess
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import yaml
@@ -137,6 +139,86 @@ def run(name: str, root: str | Path = REPO_ROOT, dvc: str | None = None) -> int:
 
 # --------------------------------------------------------------------------- run-time estimate
 
+CLUSTER_WORKERS = 256
+"""Workers of the README's SLURM example (8 jobs of 32 single-threaded workers), for
+:func:`estimate_on_workers_s`."""
+
+
+@dataclass(frozen=True)
+class Spread:
+    """A part of a stage that runs as shards on the workers: ``worker_s`` worker-seconds in
+    ``batches`` sequential batches (on-policy rounds) of ``shards`` shards each."""
+    worker_s: float
+    shards: int
+    batches: int = 1
+
+    def wall_s(self, n_workers: int, overhead: float = 0.0) -> float:
+        """Wall time [s] on ``n_workers`` workers: whole waves of equal shards, each shard
+        ``1 + overhead`` times its own cost (Dask's measured overhead per shard)."""
+        per_shard = self.worker_s / (self.batches * self.shards)
+        return self.batches * -(-self.shards // n_workers) * per_shard * (1.0 + overhead)
+
+
+def _paper_estimate(stage_s: dict[str, float], data_t: dict, default: dict, paper: dict,
+                    dgqnn_t: dict | None) -> tuple[dict[str, float], dict[str, tuple[list[Spread], float]]]:
+    """:func:`estimate_paper_s`'s stage times, and per stage the parts of them spread over the
+    workers (with the wall time [s] those parts take in the estimate)."""
+    d0, d1 = default["data"], paper["data"]
+    workers = max(int(d1.get("n_workers", 1)), 1)
+    grasp_row_s = data_t["grasp_worker_s"] / max(data_t["grasp_rows"], 1)
+    image_s = data_t["gesture_worker_s"] / max(data_t["gesture_rows"], 1)
+
+    def side(d):
+        return int(round(0.06 / d["heatmap_step_m"])) + 1
+
+    def cells(d):
+        return side(d) * side(d) * d["heatmap_trials"]
+
+    def onpolicy(p):
+        o = p.get("train", {}).get("onpolicy") or {}
+        return int(o.get("rounds", 0)), int(o.get("n_objects", 0)), int(o.get("grasps_per_object", 0))
+
+    def onpolicy_rows(p):
+        rounds, n_objects, per_object = onpolicy(p)
+        return rounds * n_objects * per_object
+
+    grasps0 = d0["n_grasp_objects"] * d0["grasps_per_object"]
+    grasps1 = d1["n_grasp_objects"] * d1["grasps_per_object"]
+    per_shard = int(d1["objects_per_shard"])
+    out = dict(stage_s)
+    spread: dict[str, tuple[list[Spread], float]] = {}
+    if "generate_data" in out:
+        # the run's own duration, less the default heat map and whatever generation ran this time,
+        # plus generating the paper's datasets and heat map from scratch
+        fixed = max(out["generate_data"] - data_t.get("grasp_generation_this_run_s", 0.0)
+                    - data_t.get("gesture_generation_this_run_s", 0.0)
+                    - cells(d0) / data_t["episodes_per_s_per_worker"] / workers, 0.0)
+        parts = [Spread(grasps1 * grasp_row_s, -(-d1["n_grasp_objects"] // per_shard)),
+                 Spread(d1["n_gesture_images"] * image_s, -(-d1["n_gesture_images"] // (10 * per_shard))),
+                 Spread(cells(d1) / data_t["episodes_per_s_per_worker"], side(d1) * side(d1))]
+        generate = (parts[0].worker_s + parts[1].worker_s + parts[2].worker_s) / workers
+        out["generate_data"] = fixed + generate
+        spread["generate_data"] = (parts, generate)
+    if "train_gsnn" in out:
+        out["train_gsnn"] *= d1["n_gesture_images"] / d0["n_gesture_images"]
+    if "train_dgqnn" in out:
+        t = dgqnn_t or {}
+        gen0, fit0 = sum(t.get("onpolicy_generation_s", [])), sum(t.get("onpolicy_retrain_s", []))
+        uniform0 = max(out["train_dgqnn"] - gen0 - fit0, 0.0)
+        r0, r1 = onpolicy_rows(default), onpolicy_rows(paper)
+        gen1 = gen0 * r1 / r0 if r0 else 0.0
+        out["train_dgqnn"] = (uniform0 * grasps1 / grasps0 + gen1
+                              + (fit0 * (grasps1 + r1) / (grasps0 + r0) if r0 else 0.0))
+        rounds, n_objects, _ = onpolicy(paper)
+        if gen1 and rounds and n_objects:  # each round's shards on the default run's workers
+            w0 = max(int(d0.get("n_workers", 1)), 1)
+            spread["train_dgqnn"] = ([Spread(gen1 * w0, -(-n_objects // per_shard), rounds)], gen1)
+    h0, h1 = default.get("hardware_twin"), paper.get("hardware_twin")
+    if "hardware_twin" in out and h0 and h1:
+        out["hardware_twin"] *= (len(h1["objects"]) * h1["placements"]) / (len(h0["objects"]) * h0["placements"])
+    return out, spread
+
+
 def estimate_paper_s(stage_s: dict[str, float], data_t: dict, default: dict, paper: dict,
                      dgqnn_t: dict | None = None) -> dict[str, float]:
     """Estimated wall time [s] of every stage at ``paper``'s parameters on this machine, from the
@@ -153,43 +235,25 @@ def estimate_paper_s(stage_s: dict[str, float], data_t: dict, default: dict, pap
     * every other stage (world, hand, planner benchmark, evaluation, Q1, figures) does not depend
       on the profile's parameters: its measured time.
     """
-    d0, d1 = default["data"], paper["data"]
-    workers = max(int(d1.get("n_workers", 1)), 1)
-    grasp_row_s = data_t["grasp_worker_s"] / max(data_t["grasp_rows"], 1)
-    image_s = data_t["gesture_worker_s"] / max(data_t["gesture_rows"], 1)
+    return _paper_estimate(stage_s, data_t, default, paper, dgqnn_t)[0]
 
-    def cells(d):
-        n = int(round(0.06 / d["heatmap_step_m"])) + 1
-        return n * n * d["heatmap_trials"]
 
-    def onpolicy_rows(p):
-        o = p.get("train", {}).get("onpolicy") or {}
-        return int(o.get("rounds", 0)) * int(o.get("n_objects", 0)) * int(o.get("grasps_per_object", 0))
-
-    grasps0 = d0["n_grasp_objects"] * d0["grasps_per_object"]
-    grasps1 = d1["n_grasp_objects"] * d1["grasps_per_object"]
-    out = dict(stage_s)
-    if "generate_data" in out:
-        # the run's own duration, less the default heat map and whatever generation ran this time,
-        # plus generating the paper's datasets and heat map from scratch
-        fixed = max(out["generate_data"] - data_t.get("grasp_generation_this_run_s", 0.0)
-                    - data_t.get("gesture_generation_this_run_s", 0.0)
-                    - cells(d0) / data_t["episodes_per_s_per_worker"] / workers, 0.0)
-        generate = (grasps1 * grasp_row_s + d1["n_gesture_images"] * image_s
-                    + cells(d1) / data_t["episodes_per_s_per_worker"]) / workers
-        out["generate_data"] = fixed + generate
-    if "train_gsnn" in out:
-        out["train_gsnn"] *= d1["n_gesture_images"] / d0["n_gesture_images"]
-    if "train_dgqnn" in out:
-        t = dgqnn_t or {}
-        gen0, fit0 = sum(t.get("onpolicy_generation_s", [])), sum(t.get("onpolicy_retrain_s", []))
-        uniform0 = max(out["train_dgqnn"] - gen0 - fit0, 0.0)
-        r0, r1 = onpolicy_rows(default), onpolicy_rows(paper)
-        out["train_dgqnn"] = (uniform0 * grasps1 / grasps0 + (gen0 * r1 / r0 if r0 else 0.0)
-                              + (fit0 * (grasps1 + r1) / (grasps0 + r0) if r0 else 0.0))
-    h0, h1 = default.get("hardware_twin"), paper.get("hardware_twin")
-    if "hardware_twin" in out and h0 and h1:
-        out["hardware_twin"] *= (len(h1["objects"]) * h1["placements"]) / (len(h0["objects"]) * h0["placements"])
+def estimate_on_workers_s(stage_s: dict[str, float], data_t: dict, default: dict, paper: dict,
+                          dgqnn_t: dict | None = None, n_workers: int = CLUSTER_WORKERS,
+                          overhead: float = 0.0) -> dict[str, float]:
+    """:func:`estimate_paper_s` on ``n_workers`` Dask workers: the simulation that runs as shards
+    (the grasp and gesture datasets and the heat map of ``generate_data``, each on-policy round's
+    episodes of ``train_dgqnn``) spread over the workers in whole waves of shards, each shard
+    ``1 + overhead`` times its cost (``overhead``: Dask's measured overhead per shard,
+    ``timings/scaling.json``; negative values count as 0); the training (one process) and every
+    other stage as estimated on this machine, so the figure is an upper bound for those stages.
+    """
+    if isinstance(n_workers, bool) or not isinstance(n_workers, int) or n_workers < 1:
+        raise ValueError(f"n_workers must be a positive integer, got {n_workers!r}")
+    out, spread = _paper_estimate(stage_s, data_t, default, paper, dgqnn_t)
+    o = max(float(overhead), 0.0)
+    for k, (parts, wall) in spread.items():
+        out[k] = max(out[k] - wall, 0.0) + sum(part.wall_s(n_workers, o) for part in parts)
     return out
 
 

@@ -7,7 +7,11 @@ scores them with that model and executes
 
 * its ``n_top`` best candidates (``policy = "top"``, ``rank`` 0, 1, ...): the hard examples,
   whose false positives the next model learns from, and
-* ``grasps_per_object - n_top`` uniformly random candidates of C (``policy = "explore"``),
+* ``grasps_per_object - n_top`` explored ones (``policy = "explore"``): with ``explore = "uniform"``
+  uniformly random candidates of C; with ``explore = "elite"`` actions drawn near the best ones, from
+  the Gaussian fitted to the model's ``n_elite`` best candidates (the cross-entropy method's sampling
+  step, :meth:`~dyngrasp.plan.planner.Planner.around`) and kept where they are in C, so that the data
+  concentrate where the planner acts (random candidates of C fill in where too few are),
 
 with the labelled gesture (as in the uniform data), the same randomisation and the same
 episode. Rows record their ``round``, ``policy``, ``rank`` and the model's ``predicted``
@@ -30,6 +34,7 @@ import pandas as pd
 from dyngrasp.datasets.dataset import (GenConfig, generate, grasp_row, load, object_record,
     physics_state, place_sample)
 from dyngrasp.infra.io import file_sha256
+from dyngrasp.infra.metrics import wilson_interval
 from dyngrasp.infra.rng import EXPLORE, POLICY, grasp_key, stream
 from dyngrasp.learn.checkpoints import save_checkpoint
 from dyngrasp.learn.inputs import grasp_arrays
@@ -40,21 +45,31 @@ from dyngrasp.plan.planner import Planner, PlannerConfig, PlanningError
 
 ID_OFFSET = 1_000_000
 """Object ids of round r start at r * ID_OFFSET (the uniform set's ids are below it)."""
+EXPLORE_POLICIES = ("uniform", "elite")
+"""How a round explores beside its top candidates (module docstring)."""
+ELITE_DRAWS = 10
+"""Actions drawn near the elite per explored grasp (the first of them in C are executed)."""
 
 
 def round_config(base: GenConfig, checkpoint: str | Path, round_index: int, n_objects: int, seed: int,
-                 n_top: int, n_candidates: int = 1000) -> GenConfig:
+                 n_top: int, n_candidates: int = 1000, explore: str = "uniform", n_elite: int = 25) -> GenConfig:
     """The dataset configuration of on-policy round ``round_index`` (>= 1) with the DGQNN of
-    ``checkpoint``: ``base`` (the uniform set's) with its own objects, seed and policy."""
+    ``checkpoint``: ``base`` (the uniform set's) with its own objects, seed and policy; ``explore``
+    one of :data:`EXPLORE_POLICIES`, ``n_elite`` the best candidates the elite Gaussian is fitted to."""
     if isinstance(round_index, bool) or not isinstance(round_index, (int, np.integer)) or round_index < 1:
         raise ValueError(f"on-policy rounds are numbered from 1, got {round_index!r}")
     if isinstance(n_top, bool) or not isinstance(n_top, (int, np.integer)) or not 0 <= n_top <= base.grasps_per_object:
         raise ValueError(f"n_top must be in [0, grasps_per_object = {base.grasps_per_object}], got {n_top!r}")
+    if explore not in EXPLORE_POLICIES:
+        raise ValueError(f"on-policy explore must be one of {', '.join(EXPLORE_POLICIES)}, got {explore!r}")
+    if isinstance(n_elite, bool) or not isinstance(n_elite, (int, np.integer)) or not 2 <= n_elite <= n_candidates:
+        raise ValueError(f"on-policy n_elite must be an integer in [2, n_candidates = {n_candidates}], got {n_elite!r}")
     checkpoint = Path(checkpoint)
     if not checkpoint.is_file():
         raise FileNotFoundError(f"on-policy round {round_index}: checkpoint not found: {checkpoint}")
     policy = {"round": int(round_index), "dgqnn": str(checkpoint), "dgqnn_sha256": file_sha256(checkpoint),
-              "n_top": int(n_top), "n_candidates": int(n_candidates), "id_offset": int(round_index) * ID_OFFSET}
+              "n_top": int(n_top), "n_candidates": int(n_candidates), "id_offset": int(round_index) * ID_OFFSET,
+              "explore": str(explore), "n_elite": int(n_elite)}
     return replace(base, kind="grasp", n_objects=int(n_objects), seed=int(seed), policy=policy,
                    balance_gestures=False)
 
@@ -93,22 +108,33 @@ def policy_rows(cfg: GenConfig, i: int) -> list[dict]:
     scores = pl.score(images, cand, est.phi0, gesture)
     order = np.argsort(-scores, kind="stable")
     n_top = min(pol["n_top"], len(cand))
+    n_explore = cfg.grasps_per_object - n_top
+    e_rng = stream(cfg.seed, i, POLICY, EXPLORE)
+    # (policy, action, model score, rank): the top candidates, then the explored ones
+    picks = [("top", cand[k], float(scores[k]), r) for r, k in enumerate(order[:n_top])]
+    if pol.get("explore", "uniform") == "elite" and n_explore:
+        elite = cand[order[:pol["n_elite"]]]
+        u = pl.around(e_rng, elite, est.phi0, gesture, ELITE_DRAWS * n_explore)
+        u = u[pl.feasible(u, est.centroid, gesture, occ)][:n_explore]
+        if len(u):
+            s = pl.score(images, u, est.phi0, gesture)
+            picks += [("explore", u[r], float(s[r]), r) for r in range(len(u))]
     rest = order[n_top:]
-    n_explore = min(cfg.grasps_per_object - n_top, len(rest))
-    explore = stream(cfg.seed, i, POLICY, EXPLORE).choice(rest, n_explore, replace=False) if n_explore else []
-    picks = [("top", int(k), r) for r, k in enumerate(order[:n_top])] + \
-            [("explore", int(k), r) for r, k in enumerate(explore)]
+    n_random = min(n_explore - (len(picks) - n_top), len(rest))
+    if n_random > 0:  # uniform exploration, or filling in where too few elite draws are in C
+        picks += [("explore", cand[k], float(scores[k]), len(picks) - n_top + r)
+                  for r, k in enumerate(e_rng.choice(rest, n_random, replace=False))]
     oid = pol["id_offset"] + i
     base = {**object_record(obj, oid, label, data, ps.pooled, ps.canonical, est, ps.sigma, cfg.seed),
             "round": pol["round"]}
     state = physics_state(sc, data)
     rows = []
-    for j, (policy, k, rank) in enumerate(picks):
+    for j, (policy, u, predicted, rank) in enumerate(picks):
         g_rng = stream(cfg.seed, i, grasp_key(j))
         rnd = Randomization.draw(g_rng, cfg.randomization)
-        res = run_episode(sc, state, est.centroid, label, cand[k], g_rng, cfg.episode, rnd).as_row()
-        rows.append(grasp_row(oid * cfg.grasps_per_object + j, j, base, cand[k], est.phi0, rnd, res,
-                              {"policy": policy, "rank": rank, "predicted": float(scores[k])}))
+        res = run_episode(sc, state, est.centroid, label, u, g_rng, cfg.episode, rnd).as_row()
+        rows.append(grasp_row(oid * cfg.grasps_per_object + j, j, base, u, est.phi0, rnd, res,
+                              {"policy": policy, "rank": rank, "predicted": predicted}))
     return rows
 
 
@@ -136,21 +162,21 @@ class Rounds:
 def run_rounds(base: GenConfig, data: GraspData, train_cfg: TrainConfig, model, history: pd.DataFrame,
                checkpoint: str | Path, wall_s: float, rounds: int, n_objects: int, seed: int, n_top: int,
                grasps_per_object: int, out_dir: str | Path, ablation_dir: str | Path, columns: list[str],
-               executor=None) -> Rounds:
+               executor=None, explore: str = "uniform", n_elite: int = 25) -> Rounds:
     """The on-policy rounds of the DGQNN stage: round ``r`` (1 .. ``rounds``) is generated with
     the model of the round before (``checkpoint`` for round 1) into ``out_dir/round-r``; the
     DGQNN is then re-trained (``train_cfg``) on the uniform training split of ``data`` plus
     every round's rows so far, and saved as ``ablation_dir/onpolicy_round{r}.pt``.
 
     Round ``r`` has ``n_objects`` new objects from seed ``seed + r - 1`` and executes
-    ``grasps_per_object`` grasps of each, the ``n_top`` best of the model's candidates among them
-    (:func:`round_config`). ``base`` is the uniform set's configuration, ``model``, ``history``
+    ``grasps_per_object`` grasps of each, the ``n_top`` best of the model's candidates among them and
+    the rest explored as ``explore`` says (``n_elite``: :func:`round_config`). ``base`` is the uniform set's configuration, ``model``, ``history``
     and ``wall_s`` the round-0 model, its history and training time (returned as they are when
     ``rounds`` is 0); ``columns``: the dataset columns loaded of each round; ``executor``: where
     the rounds' shards run (:func:`generate_round`).
 
     Each round's summary row: its objects and rows, the success of the previous model's first
-    choices (rank 0), of its top and explore grasps, the mean predicted score of its first
+    choices (rank 0; with their number and successes, for an interval), of its top and explore grasps, the mean predicted score of its first
     choices, the generation and re-training times [s], and the re-trained model's validation
     and test ROC AUC and average precision on the uniform data (:meth:`GraspData.lever_row`).
     """
@@ -158,7 +184,8 @@ def run_rounds(base: GenConfig, data: GraspData, train_cfg: TrainConfig, model, 
     prev = checkpoint
     rows, frames = [], []
     for r in range(1, int(rounds) + 1):
-        rcfg = round_config(base, prev, r, int(n_objects), int(seed) + r - 1, int(n_top))
+        rcfg = round_config(base, prev, r, int(n_objects), int(seed) + r - 1, int(n_top), explore=explore,
+                            n_elite=int(n_elite))
         rcfg = replace(rcfg, grasps_per_object=int(grasps_per_object))
         t0 = time.perf_counter()
         generate_round(rcfg, Path(out_dir) / f"round-{r}", executor=executor)
@@ -176,6 +203,7 @@ def run_rounds(base: GenConfig, data: GraspData, train_cfg: TrainConfig, model, 
         save_checkpoint(ckpt, model, train_cfg, {"rounds": r, "onpolicy_rows": len(allop)})
         rows.append({"round": r, "objects": int(rdf["object_id"].nunique()), "rows": len(rdf),
                      "first_choice_success": float(first["success"].mean()) if len(first) else float("nan"),
+                     "first_choice_n": len(first), "first_choice_successes": int(first["success"].sum()),
                      "top_success": float(top["success"].mean()) if len(top) else float("nan"),
                      "explore_success": float(exp["success"].mean()) if len(exp) else float("nan"),
                      "first_choice_predicted": float(first["predicted"].mean()) if len(first) else float("nan"),
@@ -185,4 +213,32 @@ def run_rounds(base: GenConfig, data: GraspData, train_cfg: TrainConfig, model, 
     return Rounds(model, history, wall_s, rows, frames)
 
 
-__all__ = ["round_config", "generate_round", "policy_rows", "run_rounds", "Rounds", "ID_OFFSET"]
+def _interval_text(ci) -> str:
+    return f"[{100 * ci[0]:.1f}, {100 * ci[1]:.1f}] %" if ci else ""
+
+
+def first_choice_sentence(rounds: dict | None) -> str:
+    """The on-policy rounds' first choices in words (``metrics/dgqnn.json: onpolicy_rounds``, column
+    lists): for each round the success of the first choice of the model before it on the round's fresh
+    training objects, with n and its Wilson interval, and whether the last round's interval lies above,
+    below or across the first round's. Empty without rounds."""
+    if not rounds or not rounds.get("round") or "first_choice_n" not in rounds:
+        return ""
+    parts, cis = [], []
+    for r, k, n in zip(rounds["round"], rounds["first_choice_successes"], rounds["first_choice_n"]):
+        ci = wilson_interval(int(k), int(n)) if n else None
+        cis.append(ci)
+        rate = f"{100 * k / n:.1f} %" if n else "not measured"
+        parts.append(f"round {int(r)} {rate} {_interval_text(ci)} (n = {int(n)})")
+    text = "first choice of the model before each round, on the round's fresh objects: " + ", ".join(parts)
+    if len(cis) < 2 or cis[0] is None or cis[-1] is None:
+        return text
+    first, last = cis[0], cis[-1]
+    trend = ("above the first round's interval" if last[0] > first[1] else
+             "below the first round's interval" if last[1] < first[0] else
+             "overlapping the first round's interval: the rounds do not separate at this n")
+    return text + f"; the last round's interval lies {trend}"
+
+
+__all__ = ["first_choice_sentence", "round_config", "generate_round", "policy_rows", "run_rounds", "Rounds",
+           "ID_OFFSET", "EXPLORE_POLICIES", "ELITE_DRAWS"]

@@ -51,7 +51,7 @@ import pandas as pd
 from dyngrasp.sim import objects, quality
 
 from dyngrasp.datasets.dataset import GenConfig, physics_state, settled_scene
-from dyngrasp.sim.gestures import gesture_label
+from dyngrasp.sim.gestures import GESTURES, gesture_label
 from dyngrasp.sim.episode.cpu import EpisodeConfig, run_episode
 from dyngrasp.sim.episode.recorders import LastOnly, Q1AfterLift
 from dyngrasp.infra.executors import ExecutorConfig, run_shards
@@ -218,9 +218,9 @@ class EvalConfig:
     dgqnn_round0_checkpoint: str = "models/dgqnn_round0.pt"  # of ours_round0: before the on-policy rounds
     paper_gsnn_checkpoint: str = "models/paper_gsnn.pt"  # of paper: the networks as published
     paper_dgqnn_checkpoint: str = "models/paper_dgqnn.pt"
-    planner: PlannerConfig = field(default_factory=PlannerConfig)
+    # the planners' sampling and constraints, and the gesture choice of ours, ours_argmax and ours_round0
+    planner: PlannerConfig = field(default_factory=lambda: PlannerConfig(gesture_choice="outcome"))
     cem_iterations: int = 3  # CEM refinement rounds of ours (and ours_round0); ours_argmax has none
-    gesture_choice: str = "outcome"  # of ours, ours_argmax and ours_round0 (planner.GESTURE_CHOICES)
     static_samples: int = 200
     static_anneal: int = 200
     gen: GenConfig = field(default_factory=lambda: GenConfig(kind="grasp", n_objects=1))
@@ -236,9 +236,11 @@ class EvalConfig:
                 raise ValueError(f"unknown evaluation method {m!r}; expected some of {', '.join(METHODS)}")
         if not self.methods:
             raise ValueError("evaluation needs at least one method")
-        if self.gesture_choice not in GESTURE_CHOICES:
-            raise ValueError(f"evaluation gesture_choice must be one of {', '.join(GESTURE_CHOICES)}, "
-                             f"got {self.gesture_choice!r}")
+
+    @property
+    def gesture_choice(self) -> str:
+        """How ours, ours_argmax and ours_round0 pick the gesture (``planner.gesture_choice``)."""
+        return self.planner.gesture_choice
 
     @property
     def episode(self) -> EpisodeConfig:
@@ -259,8 +261,9 @@ class EvalConfig:
                    paper_gsnn_checkpoint=str(ev["paper_gsnn_checkpoint"]),
                    paper_dgqnn_checkpoint=str(ev["paper_dgqnn_checkpoint"]),
                    planner=PlannerConfig(n_candidates=int(ev["n_candidates"]), action_space=gen.action_space,
-                                         pregrasp_height=gen.episode.pregrasp_height),
-                   cem_iterations=int(ev["cem_iterations"]), gesture_choice=str(ev["gesture_choice"]),
+                                         pregrasp_height=gen.episode.pregrasp_height,
+                                         gesture_choice=str(ev["gesture_choice"])),
+                   cem_iterations=int(ev["cem_iterations"]),
                    static_samples=int(ev["static_samples"]), static_anneal=int(ev["static_anneal"]), gen=gen)
 
 
@@ -303,7 +306,7 @@ class Planners(dict):
         if method not in PLANNER_METHODS:
             raise KeyError(f"no planner for method {method!r}; the planners are {', '.join(PLANNER_METHODS)}")
         cfg, cam = self.cfg, self.cfg.gen.scene.camera
-        argmax = replace(cfg.planner, gesture_choice=cfg.gesture_choice)
+        argmax = cfg.planner
         refined = replace(argmax, cem_iterations=cfg.cem_iterations)
         if method == "ours_argmax":
             p = Planner.from_checkpoints(cfg.gsnn_checkpoint, cfg.dgqnn_checkpoint, camera=cam, config=argmax)
@@ -316,7 +319,7 @@ class Planners(dict):
             p = Planner(self["ours"].gsnn, r0.dgqnn, camera=cam, config=refined)
         else:  # "paper"
             p = Planner.from_checkpoints(cfg.paper_gsnn_checkpoint, cfg.paper_dgqnn_checkpoint, camera=cam,
-                                         config=cfg.planner)
+                                         config=replace(cfg.planner, gesture_choice="gsnn"))
         self[method] = p
         return p
 
@@ -324,8 +327,7 @@ class Planners(dict):
 def planners(cfg: EvalConfig) -> Planners:
     """The planners of this process (each loaded once per worker, when first used)."""
     key = (cfg.gsnn_checkpoint, cfg.dgqnn_checkpoint, cfg.dgqnn_round0_checkpoint, cfg.paper_gsnn_checkpoint,
-           cfg.paper_dgqnn_checkpoint, repr(cfg.planner), cfg.cem_iterations, cfg.gesture_choice,
-           cfg.gen.scene.camera)
+           cfg.paper_dgqnn_checkpoint, repr(cfg.planner), cfg.cem_iterations, cfg.gen.scene.camera)
     if key not in PLANNER_CACHE:
         PLANNER_CACHE.clear()
         PLANNER_CACHE[key] = Planners(cfg)
@@ -478,7 +480,7 @@ def paired_with(trials: pd.DataFrame, reference: str, methods) -> dict:
 
 SELECTION_METHODS = ("ours_argmax", "ours", "ours_round0", "ours_gsnn_gesture")
 """The methods the development set compares: ``ours`` and ``ours`` without each of its three
-planning-time additions (the CEM refinement, the on-policy round, the outcome-driven gesture choice)."""
+planning-time additions (the CEM refinement, the on-policy rounds, the outcome-driven gesture choice)."""
 
 SELECTION_COMPARISONS = {"refinement": ("ours_argmax", "ours"), "onpolicy": ("ours_round0", "ours"),
                          "outcome_gesture": ("ours_gsnn_gesture", "ours")}
@@ -496,7 +498,7 @@ def planner_selection(cfg: EvalConfig, trials: int, max_objects: int = 0, n_work
     (:data:`SELECTION_COMPARISONS`): ``ours`` (the on-policy DGQNN, CEM refinement of
     ``cfg.cem_iterations`` rounds, the gesture choice ``cfg.gesture_choice``) against ``ours_argmax``
     (the same networks and gesture choice, sample-filter-argmax), against ``ours_round0`` (the same
-    planner, the DGQNN before the on-policy round) and against ``ours_gsnn_gesture`` (the same planner,
+    planner, the DGQNN before the on-policy rounds) and against ``ours_gsnn_gesture`` (the same planner,
     the GSNN's gesture), on ``trials`` placements of each development object
     (:data:`dyngrasp.sim.testsets.DEVELOPMENT_SETS`: the YCB objects outside test50 and the thin
     set's development twin; the first ``max_objects`` of each, 0: all; never reported as a
@@ -951,47 +953,66 @@ def trial_frames(row: dict, sources: dict[str, list[ObjectSource]], cfg: EvalCon
 
 def _placed_candidates(source, cfg: EvalConfig, set_index: int, k: int, t: int, pl: Planner):
     """Placement ``t`` of object ``k`` and ``pl``'s view of it: (scene, physics state, images,
-    pose estimate, GSNN gesture, candidates in C, the rng that drew them), or None when the
-    planner sees nothing to grasp. The candidate study and the lever ablation share it, so
-    both rank the same candidates."""
+    pose estimate, candidates in C by gesture, the rng that drew them), or None when the planner
+    sees nothing to grasp. With the outcome-driven gesture choice (``cfg.gesture_choice``) every
+    gesture's candidates, drawn in the order of ``gestures.GESTURES`` from one stream (a gesture with
+    none in C is left out); with the GSNN's, its gesture's only. The candidate study and the lever
+    ablation share it, so both rank the same candidates."""
     obj = source.build(cfg.seed)
     sc, d, depth, _, _ = place_trial(obj, cfg, set_index, k, t)
     state = physics_state(sc, d)
     rng = stream(cfg.seed, set_index, k, t, CANDIDATES)
     try:
         images, est, gesture, _, occ, _ = pl.observe(depth)
-        cand, _ = pl.candidates(rng, est, gesture, occ)
     except PlanningError:
         return None
-    return sc, state, images, est, gesture, cand, rng
+    cands = {}
+    for g in (GESTURES if cfg.gesture_choice == "outcome" else (gesture,)):
+        try:
+            cands[g] = pl.candidates(rng, est, g, occ)[0]
+        except PlanningError:
+            continue
+    if not cands:
+        return None
+    return sc, state, images, est, cands, rng
+
+
+def _scored(pl: Planner, images, est, cands: dict) -> tuple[str, dict]:
+    """Every gesture's candidates scored by ``pl``'s DGQNN, and the gesture whose best candidate
+    scores highest (the first such in the order of ``cands``): the planner's gesture choice."""
+    scores = {g: pl.score(images, c, est.phi0, g) for g, c in cands.items()}
+    return max(scores, key=lambda g: float(scores[g].max())), scores
 
 
 def _study_trial(args) -> list[dict]:
-    """Execute the DGQNN's ``n_top`` best and ``n_random`` random candidates of C on one placement."""
+    """Execute the DGQNN's ``n_top`` best candidates of the gesture it chooses and ``n_random``
+    uniformly random candidates of C (of every gesture tried) on one placement."""
     source, cfg, set_index, k, t, n_top, n_random = args
     pl = planners(cfg)["ours_argmax"]  # the study ranks by the DGQNN's argmax, without the refinement
     placed = _placed_candidates(source, cfg, set_index, k, t, pl)
     if placed is None:
         return []
-    sc, state, images, est, gesture, cand, rng = placed
-    scores = pl.score(images, cand, est.phi0, gesture)
-    order = np.argsort(-scores, kind="stable")
-    picks = [("top", int(i), r) for r, i in enumerate(order[:n_top])]
-    picks += [("random", int(i), r) for r, i in enumerate(rng.choice(len(cand), min(n_random, len(cand)),
-                                                                       replace=False))]
+    sc, state, images, est, cands, rng = placed
+    gesture, scores = _scored(pl, images, est, cands)
+    order = np.argsort(-scores[gesture], kind="stable")
+    picks = [("top", gesture, int(i), r) for r, i in enumerate(order[:n_top])]
+    pool = [(g, i) for g, c in cands.items() for i in range(len(c))]
+    picks += [("random", *pool[int(j)], r) for r, j in enumerate(rng.choice(len(pool), min(n_random, len(pool)),
+                                                                             replace=False))]
     rows = []
-    for kind, i, r in picks:
-        res = run_episode(sc, state, est.centroid, gesture, cand[i], stream(cfg.seed, set_index, k, t, PUSH),
+    for kind, g, i, r in picks:
+        res = run_episode(sc, state, est.centroid, g, cands[g][i], stream(cfg.seed, set_index, k, t, PUSH),
                           cfg.episode)
-        rows.append({"test_set": source.test_set, "object": source.name, "trial": t, "gesture": gesture, "pick": kind,
-                     "rank": r, "score": float(scores[i]), "success": bool(res.success), "failure": res.failure})
+        rows.append({"test_set": source.test_set, "object": source.name, "trial": t, "gesture": g, "pick": kind,
+                     "rank": r, "score": float(scores[g][i]), "success": bool(res.success), "failure": res.failure})
     return rows
 
 
 def candidate_study(sources_by_set: dict[str, list[ObjectSource]], cfg: EvalConfig, n_top: int = 10,
                     n_random: int = 20, trials: int = 1, n_workers: int = 0, progress: bool = True) -> pd.DataFrame:
-    """Execute many candidates of the same placements: the DGQNN's top ``n_top`` and ``n_random``
-    uniform draws from C (first ``trials`` placements of every object, the same as the evaluation's).
+    """Execute many candidates of the same placements: the DGQNN's top ``n_top`` (of the gesture it
+    chooses, as ``cfg.gesture_choice`` says) and ``n_random`` uniform draws from C (of every gesture
+    the choice considers), on the first ``trials`` placements of every object, the evaluation's.
 
     It separates the two possible causes of a low success rate: the random rows estimate how many
     grasps in C succeed at all (and, best of ``n_random``, whether any does: an oracle bound), and
@@ -1031,22 +1052,23 @@ def study_summary(df: pd.DataFrame) -> dict:
 # --------------------------------------------------------------------------- lever ablation
 
 def _ablation_trial(args) -> list[dict]:
-    """Every DGQNN variant's first choice on one placement (the GSNN gesture, the same candidates)."""
+    """Every DGQNN variant's first choice on one placement (the same candidates of the same gestures;
+    each variant chooses the gesture as ``cfg.gesture_choice`` says)."""
     source, cfg, set_index, k, t, variants = args
     base = _ablation_planner(next(iter(variants.values())), cfg, with_gsnn=True)
     placed = _placed_candidates(source, cfg, set_index, k, t, base)
     if placed is None:
         return []
-    sc, state, images, est, gesture, cand, _ = placed
+    sc, state, images, est, cands, _ = placed
     rows = []
     for name, path in variants.items():
-        pl = _ablation_planner(path, cfg)
-        scores = pl.score(images, cand, est.phi0, gesture)
-        i = int(np.argmax(scores))
-        res = run_episode(sc, state, est.centroid, gesture, cand[i], stream(cfg.seed, set_index, k, t, PUSH),
-                          cfg.episode)
+        gesture, scores = _scored(_ablation_planner(path, cfg), images, est, cands)
+        i = int(np.argmax(scores[gesture]))
+        res = run_episode(sc, state, est.centroid, gesture, cands[gesture][i],
+                          stream(cfg.seed, set_index, k, t, PUSH), cfg.episode)
         rows.append({"test_set": source.test_set, "object": source.name, "trial": t, "gesture": gesture,
-                     "variant": name, "score": float(scores[i]), "success": bool(res.success), "failure": res.failure})
+                     "variant": name, "score": float(scores[gesture][i]), "success": bool(res.success),
+                     "failure": res.failure})
     return rows
 
 
@@ -1066,8 +1088,9 @@ def ablation_study(sources_by_set: dict[str, list[ObjectSource]], cfg: EvalConfi
                    trials: int = 1, n_workers: int = 0, progress: bool = True) -> pd.DataFrame:
     """Top-1 success of several DGQNN checkpoints (``variants``: name -> path) on the same
     placements (the first ``trials`` of every object, those of the candidate study), the same
-    GSNN gesture, the same 1000 candidates of C and the same pushes: only the ranking differs,
-    so each row of the table is one lever's effect on the planner's first choice."""
+    candidates of C (of every gesture with the outcome-driven choice, the GSNN's gesture's otherwise)
+    and the same pushes: only the ranking (and with it the gesture chosen) differs, so each row of
+    the table is one lever's effect on the planner's first choice."""
     if not variants:
         return pd.DataFrame()
     jobs = []

@@ -5,7 +5,7 @@ then the cross-entropy refinement of the best ones (GQ-CNN's CEM, ``evaluate.cem
 rounds), run for each gesture, and the gesture whose best action scores highest
 (``evaluate.gesture_choice: outcome``; ``gsnn``: the GSNN's argmax). Each addition is judged on the
 development set (``evaluation.planner_selection``) against ``ours`` without it: ``ours_argmax`` (no
-refinement: the paper's sample-filter-argmax), ``ours_round0`` (the DGQNN before the on-policy round)
+refinement: the paper's sample-filter-argmax), ``ours_round0`` (the DGQNN before the on-policy rounds)
 and ``ours_gsnn_gesture`` (the GSNN's gesture, as in the paper).
 """
 

@@ -349,7 +349,7 @@ class Planner:
                                    float(np.linalg.norm(c[k[1]].mean(0) - GRASP_CENTER_LOCAL)))
                          for g, r in self.spheres.radii.items()}
         self.rng = np.random.default_rng(seed)
-        self._bounds = self._action_bounds()
+        self._bounds = self._relative_bounds()
 
     @classmethod
     def from_checkpoints(cls, gsnn_path: str | Path | None, dgqnn_path: str | Path, **kw) -> "Planner":
@@ -375,7 +375,7 @@ class Planner:
             raise ValueError(f"{dgqnn_path}: holds a {payload['arch']}, expected a DGQNN or an ensemble")
         return cls(gsnn, dgqnn, **kw)
 
-    def _action_bounds(self) -> np.ndarray:
+    def _relative_bounds(self) -> np.ndarray:
         a = self.config.action_space
         return np.array([a.x, a.y, a.z, a.psi, a.theta, a.dphi, a.q], float)  # (7, 2), dphi relative
 
@@ -450,19 +450,31 @@ class Planner:
         action-stream pass."""
         return self.scorer.bind(image_for(self.dgqnn, images.pooled, images.canonical))
 
+    def action_bounds(self, phi0: float) -> tuple[np.ndarray, np.ndarray]:
+        """The action space's lower and upper bounds (7,) each, phi absolute (about ``phi0``)."""
+        lo, hi = self._bounds[:, 0].copy(), self._bounds[:, 1].copy()
+        lo[5] += phi0
+        hi[5] += phi0
+        return lo, hi
+
+    def around(self, rng: np.random.Generator, elite: np.ndarray, phi0: float, gesture: str, n: int) -> np.ndarray:
+        """``n`` actions (n, 7) drawn from the Gaussian fitted to ``elite`` (m, 7): per dimension their
+        mean and standard deviation (plus 1e-3 of the range, so that it never collapses), clipped to the
+        action space; phi fixed at ``phi0`` for the aligned gestures. The cross-entropy method's
+        sampling step (:meth:`_refine`), also the on-policy rounds' exploration near the best candidates."""
+        lo, hi = self.action_bounds(phi0)
+        mu, sd = elite.mean(0), elite.std(0) + 1e-3 * (hi - lo)
+        u = np.clip(mu + sd * rng.standard_normal((n, 7)), lo, hi)
+        if gesture in self.config.aligned_gestures:
+            u[:, 5] = phi0
+        return u
+
     def _refine(self, rng, images, occ, est, gesture, best_u, best_s, cand, scores, features=None):
         cfg = self.config
-        lo, hi = self._bounds[:, 0].copy(), self._bounds[:, 1].copy()
-        lo[5] += est.phi0
-        hi[5] += est.phi0
-        aligned = gesture in cfg.aligned_gestures
         order = np.argsort(-scores)[:cfg.cem_elite]
         elite, elite_s = cand[order], scores[order]
         for _ in range(cfg.cem_iterations):
-            mu, sd = elite.mean(0), elite.std(0) + 1e-3 * (hi - lo)
-            u = np.clip(mu + sd * rng.standard_normal((cfg.cem_samples, 7)), lo, hi)
-            if aligned:
-                u[:, 5] = est.phi0
+            u = self.around(rng, elite, est.phi0, gesture, cfg.cem_samples)
             ok = self.feasible(u, est.centroid, gesture, occ)
             if not ok.any():
                 break

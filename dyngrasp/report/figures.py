@@ -186,8 +186,10 @@ def fig7(panels: dict, trials: pd.DataFrame):
     static planner's planned Q1 apart (right of the dashed line)."""
     order = [*GESTURE_ORDER, "card"]
     letters = dict(zip(order, "ABCE"))  # D is the Q1 panel
-    picks = sorted(dict.fromkeys(m["pick"] for _, m in panels.values()),
+    # every panel of the paper's figure, one without a trial to show saying so
+    picks = sorted(set(order) | {m["pick"] for _, m in panels.values()},
                    key=lambda p: order.index(p) if p in order else len(order))
+    ours_all = trials[(trials["method"] == "ours") & trials["gesture"].notna()] if "method" in trials else trials.iloc[:0]
     n = max(len(picks), 1)
     fig = plt.figure(figsize=(3.3 * (n + 1.6), 6.0))
     gs = fig.add_gridspec(2, n + 2, width_ratios=[1] * n + [0.8, 0.8])
@@ -196,6 +198,15 @@ def fig7(panels: dict, trials: pd.DataFrame):
             ax = fig.add_subplot(gs[i, j])
             ax.set_xticks([]); ax.set_yticks([])
             hit = panels.get(f"{pick}_{phase}")
+            if hit is None and not any(k.startswith(f"{pick}_") for k in panels):
+                if i == 0:
+                    what = "thin object" if pick == "card" else readable(pick)
+                    k = int((ours_all["gesture"] == pick).sum()) if pick in GESTURE_ORDER else None
+                    why = (f"ours chose it in {k} of {len(ours_all)} trials" if k is not None
+                           else "no thin-object trial recorded")
+                    ax.set_title(f"{letters.get(pick, '?')}: {what}\nno trial to show\n{why}", fontsize=8)
+                ax.set_axis_off()
+                continue
             if hit is None:
                 ax.text(0.5, 0.5, "not lifted: nothing to show", ha="center", va="center", transform=ax.transAxes,
                         fontsize=8, color="0.4")
@@ -223,6 +234,7 @@ def fig7(panels: dict, trials: pd.DataFrame):
         if len(d):
             data.append(d.to_numpy()); labels.append(f"ours\n{readable(g)}\n(n={len(d)}){_held(dg, d)}")
     n_executed = len(data)
+    never = [readable(g) for g in GESTURE_ORDER if not len(ours[ours["gesture"] == g]["q1_after_lift"].dropna())]
     if len(static):  # executed like ours (after the lift), and as planned: the two apart
         for col, what in (("q1_after_lift", "executed"), ("static_q1", "planned")):
             d = static[col].dropna() if col in static else pd.Series(dtype=float)
@@ -239,7 +251,8 @@ def fig7(panels: dict, trials: pd.DataFrame):
     ax.set_ylim(bottom=0)
     ax.tick_params(axis="x", labelsize=7)
     ax.legend(fontsize=7)
-    ax.set_title("D: grasp quality on the 50 YCB test objects\n(executed: after the lift; right: as planned)", fontsize=9)
+    ax.set_title("D: grasp quality on the 50 YCB test objects\n(executed: after the lift; right: as planned)"
+                 + (f"\nours never chose {' or '.join(never)} here" if never else ""), fontsize=9)
     fig.suptitle("Figure 7 analogue: the planner's grasps (A-C, E) and their Q1 (D)")
     fig.tight_layout()
     return fig
@@ -267,7 +280,7 @@ def fig9(curve: pd.DataFrame, panels: dict, dynamic_q1: float | None, n_dynamic:
     gs = fig.add_gridspec(1, 3, width_ratios=[1, 1.3, 1.3])
     ax = fig.add_subplot(gs[0])
     ax.plot(curve["mu"], curve["q1_inclined_faces"], "k--", label="4 contacts on the inclined faces")
-    ax.plot(curve["mu"], curve["q1_static"], "o-", label="static planner, best grasp")
+    ax.plot(curve["mu"], curve["q1_static"], "o-", label="static planner, best grasp (planned contacts)")
     ax.axvline(tan30, color="grey", lw=0.8)
     top = max(float(np.nanmax(curve[["q1_inclined_faces", "q1_static"]].to_numpy())), paper_q1,
               dynamic_q1 or 0.0) * 1.25 + 1e-3

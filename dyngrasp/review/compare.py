@@ -371,10 +371,15 @@ HEADLINE = ("success, paper, unseen", "success, paper, ycb", "success, paper, th
 """The claims whose machine-to-machine shift RESULTS.md states."""
 
 
-def spread_markdown(outcomes: list[Outcome]) -> str:
-    """The headline claims of two runs on different machines: each value, the shift and verdict."""
+RUN_NAMES = ("committed run", "re-run")
+"""The two runs' column names: this checkout's outputs and the run it is checked against."""
+
+
+def spread_markdown(outcomes: list[Outcome], names: tuple[str, str] = RUN_NAMES) -> str:
+    """The headline claims of two runs on different machines: each value, the shift and verdict
+    (``names``: the two runs' columns)."""
     by = {o.claim.label: o for o in outcomes}
-    lines = ["| claim | n | committed run | re-run | shift | verdict |", "|---|---|---|---|---|---|"]
+    lines = [f"| claim | n | {names[0]} | {names[1]} | shift | verdict |", "|---|---|---|---|---|---|"]
     for label in HEADLINE:
         o = by.get(label)
         if o is None or o.verdict == MISSING:
@@ -413,8 +418,9 @@ def method_comparisons(base: Run, other: Run, ours: str = "ours") -> list[dict]:
     return rows
 
 
-def comparisons_markdown(rows: list[dict], ours: str = "ours") -> str:
-    lines = [f"| set | {ours} minus | committed run | re-run | verdict |", "|---|---|---|---|---|"]
+def comparisons_markdown(rows: list[dict], ours: str = "ours", names: tuple[str, str] = RUN_NAMES) -> str:
+    """:func:`method_comparisons` as a table (``names``: the two runs' columns)."""
+    lines = [f"| set | {ours} minus | {names[0]} | {names[1]} | verdict |", "|---|---|---|---|---|"]
     for r in rows:
         verdict = ("survives the machine: the same order, intervals apart in both runs" if r["survives"] else
                    "the same order in both runs, intervals not apart in both" if r["same_sign"] else
@@ -447,10 +453,12 @@ def spread_section(folder: str | Path, alpha: float = ALPHA) -> str:
         shown = folder.resolve().relative_to(REPO_ROOT).as_posix()
     except ValueError:
         shown = folder.as_posix()
+    names = ("first machine", "second machine")
     text = ["", "## Across machines: the measured spread", "",
-            f"A from-scratch run of the pipeline (code `{record['commit'][:7]}`, with an older hand and parameters than "
-            f"the results above) was repeated on a second machine "
-            f"({'; '.join(ctx)}). The committed run and the re-run (`{shown}`, the files unedited) compare "
+            f"One configuration of the pipeline (code `{record['commit'][:7]}`; its hand and parameters are not those "
+            f"of the results above, so its numbers are not theirs) was run from scratch on two machines "
+            f"({'; '.join(ctx)}; `{shown}`: `committed/` holds the first machine's outputs, `rerun/` the second's, "
+            f"the files unedited). The two runs compare "
             f"as follows: of {len(out)} claims, {c[SAME]} are the same, {c[NOISE]} within noise and {c[DIFFERENT]} "
             f"different (Holm-corrected, family-wise alpha = {alpha:g}), {c[NOT_JUDGED]} shown without a test, "
             f"{c[MISSING]} not in both runs "
@@ -458,11 +466,11 @@ def spread_section(folder: str | Path, alpha: float = ALPHA) -> str:
                                          f"{100 * biggest.diff:+.1f} points (n = {biggest.n[0]}). " if biggest else "")
             + "Its spread between the machines is the measure of machine-to-machine noise used here; a re-run of "
             "the results above on another machine is judged by `make check RUN=<folder>`.", "",
-            spread_markdown(out), "",
+            spread_markdown(out, names), "",
             "Comparisons between methods, in both runs (95 % Wilson intervals). A comparison between methods is "
             "claimed only where it survives the machine: "
             + (", ".join(survive) if survive else "none") + "; the order flips between the machines for "
-            + (", ".join(flip) if flip else "none") + ".", "", comparisons_markdown(rows)]
+            + (", ".join(flip) if flip else "none") + ".", "", comparisons_markdown(rows, names=names)]
     return "\n".join(text)
 
 
