@@ -196,7 +196,7 @@ def _paper_estimate(stage_s: dict[str, float], data_t: dict, default: dict, pape
         parts = [Spread(grasps1 * grasp_row_s, -(-d1["n_grasp_objects"] // per_shard)),
                  Spread(d1["n_gesture_images"] * image_s, -(-d1["n_gesture_images"] // (10 * per_shard))),
                  Spread(cells(d1) / data_t["episodes_per_s_per_worker"], side(d1) * side(d1))]
-        generate = (parts[0].worker_s + parts[1].worker_s + parts[2].worker_s) / workers
+        generate = sum(part.worker_s for part in parts) / workers
         out["generate_data"] = fixed + generate
         spread["generate_data"] = (parts, generate)
     if "train_gsnn" in out:
